@@ -8,7 +8,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
-option(GRANITE_NATIVE "Compile for this machine's CPU (-march=native); the binary may not run elsewhere" OFF)
+# The contact pass is written to vectorise; -march=native lets it use the machine's widest vectors
+# (AVX-512 where there is one). Turn it off to build a binary for another machine.
+option(GRANITE_NATIVE "Compile for this machine's CPU (-march=native); the binary may not run elsewhere" ON)
 option(GRANITE_TESTS "Build the test suite" ON)
 option(GRANITE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GRANITE_FUZZ "Build the libFuzzer targets (clang; implies the sanitizers)" OFF)
@@ -21,9 +23,18 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(tomlplusplus REQUIRED)
+find_package(OpenMP REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
-if(GRANITE_NATIVE)
+# Only IEEE basic operations, each rounded once (no fused multiply-add contraction), so that a
+# contact computed in a vector lane and one computed by scalar code give the same bits: results
+# do not depend on where a contact falls in the list. sqrt without errno, and no floating-point
+# traps (Granite never enables them), let sqrt and branch-free selects vectorise; neither
+# changes a result.
+add_compile_options(-ffp-contract=off -fno-math-errno -fno-trapping-math)
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=native GRANITE_HAS_MARCH_NATIVE)
+if(GRANITE_NATIVE AND GRANITE_HAS_MARCH_NATIVE)
   add_compile_options(-march=native)
 endif()
 if(GRANITE_SANITIZE)

@@ -5,7 +5,7 @@ add_library(granite_core STATIC ${granite_sources})
 set_target_properties(granite_core PROPERTIES OUTPUT_NAME granite)
 target_include_directories(granite_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(granite_core PUBLIC GRANITE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(granite_core PUBLIC fmt::fmt nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
+target_link_libraries(granite_core PUBLIC fmt::fmt nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX)
 
 # The thin command line on top; its commands live in a library too so tests can call them.
 file(GLOB granite_app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/granite/app/*.cpp)

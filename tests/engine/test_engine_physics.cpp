@@ -43,7 +43,7 @@ void run_until_free(Simulation& sim, int max_steps = 200000) {
     sim.advance(1);
     const bool touching = sim.step_and_measure().contacts + sim.last_sums().wall_contacts > 0;
     touched |= touching;
-    if (touched && !touching && ps.vz[0] >= 0.0) return;
+    if (touched && !touching && ps.v[0].z >= 0.0) return;
   }
   FAIL() << "the impact did not end";
 }
@@ -52,7 +52,7 @@ double kinetic(const World& w) {
   const ParticleStore& ps = w.particles;
   double e = 0.0;
   for (std::size_t p = 0; p < ps.size(); ++p)
-    e += 0.5 * (ps.mass[p] * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia[p] * dot(ps.spin(p), ps.spin(p)));
+    e += 0.5 * (ps.mass[p] * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
   return e;
 }
 }  // namespace
@@ -61,7 +61,7 @@ TEST(WallImpact, NormalReboundHasTheAskedRestitution) {
   for (double e : {0.5, 0.8}) {
     Simulation sim(sphere_on_wall("hertz-mindlin", {0, 0, -0.1}, e));
     run_until_free(sim);
-    EXPECT_NEAR(sim.world().particles.vz[0] / 0.1, e, 0.005) << e;
+    EXPECT_NEAR(sim.world().particles.v[0].z / 0.1, e, 0.005) << e;
   }
 }
 
@@ -76,9 +76,9 @@ TEST(WallImpact, ObliqueSlidingImpactFollowsCoulomb) {
     ASSERT_GT(vt / vn, 3.5 * mu * 2.0);
     run_until_free(sim);
     const ParticleStore& ps = sim.world().particles;
-    EXPECT_NEAR(ps.vz[0] / vn, 1.0, 1e-3) << law;
-    EXPECT_NEAR((vt - ps.vx[0]) / (2.0 * mu * vn), 1.0, 0.005) << law;
-    EXPECT_NEAR(ps.wy[0] * radius / (2.5 * 2.0 * mu * vn), 1.0, 0.005) << law;
+    EXPECT_NEAR(ps.v[0].z / vn, 1.0, 1e-3) << law;
+    EXPECT_NEAR((vt - ps.v[0].x) / (2.0 * mu * vn), 1.0, 0.005) << law;
+    EXPECT_NEAR(ps.w[0].y * radius / (2.5 * 2.0 * mu * vn), 1.0, 0.005) << law;
   }
 }
 
@@ -140,7 +140,7 @@ TEST(NeighbourLists, ResultDoesNotDependOnTheRebuildInterval) {
       for (int k = 0; k < 6; ++k)
         s.particles.push_back({{(i + 0.5) * 2 * radius * 0.999, (j + 0.5) * 2 * radius * 0.999, (k + 0.5) * 2 * radius * 0.999},
                                {0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng)}, {}, radius * (1 + 0.05 * u(rng)), 0, false});
-  std::vector<std::vector<double>> finals;
+  std::vector<std::vector<Vec3>> finals;
   for (std::int64_t every : {0, 1, 7}) {
     Simulation sim(s);
     sim.set_rebuild_every(every);
@@ -149,7 +149,7 @@ TEST(NeighbourLists, ResultDoesNotDependOnTheRebuildInterval) {
     EXPECT_GT(m.sliding_fraction, 0.0);
     const ParticleStore& ps = sim.world().particles;
     finals.push_back(ps.x);
-    finals.back().insert(finals.back().end(), ps.wz.begin(), ps.wz.end());
+    finals.back().insert(finals.back().end(), ps.w.begin(), ps.w.end());
     if (every == 1) {
       EXPECT_GT(sim.rebuilds(), 3000);
     }

@@ -38,7 +38,9 @@ TEST(RandomPacking, SameSeedSamePackingAndTargetReached) {
   spec.sizes.min_radius = 0.8e-4;
   spec.sizes.max_radius = 1.2e-4;
   spec.seed = 42;
-  spec.solid_fraction = 0.58;
+  // Above jamming for this friction (phi_J is about 0.58-0.59 at mu = 0.3): at 0.58 the packing
+  // may stay jammed or slowly unjam to zero stress, depending on round-off in the growth.
+  spec.solid_fraction = 0.59;
   spec.packing_friction = 0.3;
   spec.material = test::paper_rock();
   const packing::RandomPacking a = packing::random_packing(spec), b = packing::random_packing(spec);
@@ -47,7 +49,7 @@ TEST(RandomPacking, SameSeedSamePackingAndTargetReached) {
     ASSERT_EQ(a.particles[p].position, b.particles[p].position);
     ASSERT_EQ(a.particles[p].radius, b.particles[p].radius);
   }
-  EXPECT_NEAR(a.solid_fraction, 0.58, 1e-9);
+  EXPECT_NEAR(a.solid_fraction, 0.59, 1e-9);
   EXPECT_GT(a.coordination, 3.0);  // a dense, load-bearing packing
   spec.seed = 43;
   EXPECT_NE(packing::random_packing(spec).particles[0].position, a.particles[0].position);

@@ -37,7 +37,7 @@ struct HertzNormal {
   double total = 0.0;           // elastic + dashpot, clamped at zero, N
   double damping_work = 0.0;    // J over the step
 
-  HertzNormal(const ContactKinematics& k, const PairProperties& pair, double damping_coefficient) {
+  [[gnu::always_inline]] HertzNormal(const ContactKinematics& k, const PairProperties& pair, double damping_coefficient) {
     contact_radius = hertz::contact_radius_from_overlap(pair.radius, k.overlap);
     stiffness = hertz::normal_stiffness(pair.young, contact_radius);
     elastic = (4.0 / 3.0) * pair.young * contact_radius * k.overlap;

@@ -47,40 +47,47 @@ class HertzMindlinLaw {
   const Parameters& parameters() const { return p_; }
   double damping_coefficient() const { return damping_; }
 
-  double tangential_stiffness(const PairProperties& pair, double contact_radius) const {
+  [[gnu::always_inline]] double tangential_stiffness(const PairProperties& pair, double contact_radius) const {
     return p_.kt_over_kn > 0.0 ? p_.kt_over_kn * hertz::normal_stiffness(pair.young, contact_radius)
                                : hertz::tangential_stiffness(pair.shear, contact_radius);
   }
 
   ContactResult evaluate(const ContactKinematics& k, const PairProperties& pair, History& h) const {
-    ContactResult r;
-    if (k.overlap <= 0.0) {
-      h = {};
-      return r;
-    }
-    const HertzNormal n(k, pair, damping_);
-    r.normal_elastic = n.elastic;
-    r.normal_force = n.total;
-    r.damping_work = n.damping_work;
+    const double length = norm(h.spring);
+    h.spring = rotate_about(h.spring, k.normal, k.twist);
+    return evaluate_turned(k, pair, h, length);
+  }
 
+  // The law once the stored spring has been turned with the pair's twist (`length`: its length
+  // before the turn). Branch-free, so that the engine's contact pass vectorises it; a pair that
+  // does not touch (overlap <= 0) gets no force and a cleared history.
+  [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h, double length) const {
+    const bool touching = k.overlap > 0.0;
+    const HertzNormal n(k, pair, damping_);
     const double kt = tangential_stiffness(pair, n.contact_radius);
     const double limit = pair.friction * n.elastic;
-    h.spring = carry_into_tangent_plane(h.spring, k.normal, k.twist);
-    if (p_.update == TangentialUpdate::incremental) {
-      if (kt < h.stiffness) h.spring *= kt / h.stiffness;
-      h.spring += k.tangential_displacement() * kt;
-      r.friction_work = clamp_to_coulomb(h.spring, limit, kt, r.sliding);
-      r.tangential_force = -h.spring;
-    } else {
-      h.spring += k.tangential_displacement();
-      Vec3 force = h.spring * kt;
-      r.friction_work = clamp_to_coulomb(force, limit, kt, r.sliding);
-      if (r.sliding) h.spring = force / kt;
-      r.tangential_force = -force;
-    }
-    h.stiffness = kt;
-    r.normal_stiffness = n.stiffness;
-    r.tangential_stiffness = kt;
+    const Vec3 restored = restore_in_tangent_plane(h.spring, k.normal, length);
+    // Both updates in one branch-free form (selects, not branches, keep it vectorisable):
+    // incremental stores the force S, total-displacement stores U with S = k_t U.
+    const bool incremental = p_.update == TangentialUpdate::incremental;
+    const double shrink = kt < h.stiffness ? kt / h.stiffness : 1.0;
+    const Vec3 du = k.tangential_displacement();
+    const Vec3 stored = incremental ? restored * shrink + du * kt : restored + du;
+    Vec3 force = incremental ? stored : stored * kt;
+    ContactResult r;
+    r.friction_work = clamp_to_coulomb(force, limit, kt, r.sliding);
+    r.tangential_force = -force;
+    const Vec3 spring = incremental ? force : r.sliding ? force * (1.0 / kt) : stored;
+    h.spring = touching ? spring : Vec3{};
+    h.stiffness = touching ? kt : 0.0;
+    r.sliding = r.sliding & touching;
+    r.friction_work = touching ? r.friction_work : 0.0;
+    r.tangential_force = touching ? r.tangential_force : Vec3{};
+    r.normal_elastic = touching ? n.elastic : 0.0;
+    r.normal_force = touching ? n.total : 0.0;
+    r.damping_work = touching ? n.damping_work : 0.0;
+    r.normal_stiffness = touching ? n.stiffness : 0.0;
+    r.tangential_stiffness = touching ? kt : 0.0;
     return r;
   }
 

@@ -39,25 +39,27 @@ struct ContactResult {
 
 // Carries a stored tangential vector into the current tangent plane: turn it with the pair's
 // twist about the normal, drop its normal component, and restore its length (a rotation, not a
-// projection, so the spring neither gains nor loses energy as the contact rolls).
-inline Vec3 carry_into_tangent_plane(const Vec3& stored, const Vec3& normal, double twist) {
-  const double length = norm(stored);
-  if (length == 0.0) return stored;
-  Vec3 t = twist != 0.0 ? rotate_about(stored, normal, twist) : stored;
-  t -= normal * dot(t, normal);
+// projection, so the spring neither gains nor loses energy as the contact rolls). In two parts:
+// the turn (rotate_about), then `restore_in_tangent_plane` with the length before the turn; the
+// engine's vectorised contact pass does the turn for a whole batch first (vec3.hpp).
+[[gnu::always_inline]] inline Vec3 restore_in_tangent_plane(const Vec3& turned, const Vec3& normal, double length) {
+  const Vec3 t = turned - normal * dot(turned, normal);
   const double projected = norm(t);
   return projected > 0.0 ? t * (length / projected) : Vec3{};
 }
+inline Vec3 carry_into_tangent_plane(const Vec3& stored, const Vec3& normal, double twist) {
+  return restore_in_tangent_plane(rotate_about(stored, normal, twist), normal, norm(stored));
+}
 
 // Coulomb limit on a spring force: returns the work done against friction by the slip it takes
-// to bring `spring` back to `limit`, given the tangent stiffness that built it.
-inline double clamp_to_coulomb(Vec3& spring, double limit, double stiffness, bool& sliding) {
+// to bring `spring` back to `limit`, given the tangent stiffness that built it. Branch-free (the
+// contact pass vectorises it); sliding implies |spring| > limit >= 0, so the division is safe.
+[[gnu::always_inline]] inline double clamp_to_coulomb(Vec3& spring, double limit, double stiffness, bool& sliding) {
   const double magnitude = norm(spring);
   sliding = magnitude > limit;
-  if (!sliding) return 0.0;
+  spring *= sliding ? limit / magnitude : 1.0;
   const double slip = stiffness > 0.0 ? (magnitude - limit) / stiffness : 0.0;
-  spring = magnitude > 0.0 ? spring * (limit / magnitude) : Vec3{};
-  return limit * slip;
+  return sliding ? limit * slip : 0.0;
 }
 
 }  // namespace granite::contact

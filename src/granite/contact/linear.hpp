@@ -36,20 +36,27 @@ class LinearLaw {
   const Parameters& parameters() const { return p_; }
 
   ContactResult evaluate(const ContactKinematics& k, const PairProperties& pair, History& h) const {
+    const double length = norm(h.spring);
+    h.spring = rotate_about(h.spring, k.normal, k.twist);
+    return evaluate_turned(k, pair, h, length);
+  }
+
+  // The law once the stored spring has been turned with the pair's twist (`length`: its length
+  // before the turn); branch-free for the engine's vectorised contact pass (hertz_mindlin.hpp).
+  [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h, double length) const {
+    const bool touching = k.overlap > 0.0;
     ContactResult r;
-    if (k.overlap <= 0.0) {
-      h = {};
-      return r;
-    }
     const double rate = k.normal_speed();
     r.normal_elastic = p_.normal_stiffness * k.overlap;
     const double dashpot = 2.0 * p_.damping_ratio * std::sqrt(pair.mass * p_.normal_stiffness);
     r.normal_force = std::max(0.0, r.normal_elastic + dashpot * rate);
     r.damping_work = (r.normal_force - r.normal_elastic) * rate * k.dt;
 
-    h.spring = carry_into_tangent_plane(h.spring, k.normal, k.twist) + k.tangential_displacement() * p_.tangential_stiffness;
-    r.friction_work = clamp_to_coulomb(h.spring, pair.friction * r.normal_elastic, p_.tangential_stiffness, r.sliding);
-    r.tangential_force = -h.spring;
+    Vec3 spring = restore_in_tangent_plane(h.spring, k.normal, length) + k.tangential_displacement() * p_.tangential_stiffness;
+    r.friction_work = clamp_to_coulomb(spring, pair.friction * r.normal_elastic, p_.tangential_stiffness, r.sliding);
+    h.spring = touching ? spring : Vec3{};
+    if (!touching) return {};
+    r.tangential_force = -spring;
     r.normal_stiffness = p_.normal_stiffness;
     r.tangential_stiffness = p_.tangential_stiffness;
     return r;

@@ -29,13 +29,19 @@ inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 // Rodrigues' rotation of v about the unit axis k by angle theta (rad). Contacts turn by tiny
 // angles each step; below 1e-3 rad the series sin = t - t^3/6, 1 - cos = t^2/2 - t^4/24 are exact
 // to double precision (next terms t^5/120, t^6/720 < 1e-17) and much cheaper than sincos.
-inline Vec3 rotate_about(const Vec3& v, const Vec3& k, double theta) {
+inline constexpr double small_rotation_limit = 1e-6;  // theta^2 below which the series is exact
+inline bool is_small_rotation(double theta) { return theta * theta < small_rotation_limit; }
+
+inline Vec3 rotate_about_axis(const Vec3& v, const Vec3& k, double s, double one_minus_c) {
+  return v * (1.0 - one_minus_c) + cross(k, v) * s + k * (dot(k, v) * one_minus_c);
+}
+// The series alone, for |theta| below 1e-3 rad: no branch and no call, so it vectorises.
+inline Vec3 rotate_about_small(const Vec3& v, const Vec3& k, double theta) {
   const double t2 = theta * theta;
-  const bool small = t2 < 1e-6;
-  const double s = small ? theta * (1.0 - t2 / 6.0) : std::sin(theta);
-  const double one_minus_c = small ? t2 * (0.5 - t2 / 24.0) : 1.0 - std::cos(theta);
-  const double c = 1.0 - one_minus_c;
-  return v * c + cross(k, v) * s + k * (dot(k, v) * one_minus_c);
+  return rotate_about_axis(v, k, theta * (1.0 - t2 / 6.0), t2 * (0.5 - t2 / 24.0));
+}
+inline Vec3 rotate_about(const Vec3& v, const Vec3& k, double theta) {
+  return is_small_rotation(theta) ? rotate_about_small(v, k, theta) : rotate_about_axis(v, k, std::sin(theta), 1.0 - std::cos(theta));
 }
 
 }  // namespace granite

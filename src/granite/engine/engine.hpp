@@ -6,14 +6,26 @@
 // Leapfrog (Cundall & Strack 1979; as in PFC and Yade): v(t + dt/2) = v(t - dt/2) + F(t)/m dt,
 // x(t + dt) = x(t) + (v(t + dt/2) + L x(t)) dt, so the displacement a law sees in a step is
 // exactly v(t - dt/2) dt, the motion since the previous force evaluation.
+//
+// Parallel and deterministic (OpenMP). The particles, sorted along a space-filling curve, are cut
+// into a fixed number of blocks that depends on N only, never on the thread count. A block's pairs
+// (those whose first particle it holds) are evaluated in list order, in batches: gather, a
+// vectorised pass for the kinematics and the law, then the forces are added to the block's own
+// particles; a force on a particle of another block goes to that pair's export slot instead. Once
+// every block is done, each block adds its imports in slot order. So every particle sums the same
+// terms in the same order whatever the number of threads, and energies and stress sums are summed
+// per block, then over the blocks in order: 1 and 2 threads give the same bits.
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <numeric>
+#include <optional>
+#include <type_traits>
 #include <vector>
 
 #include <fmt/format.h>
-
-#include <optional>
-#include <type_traits>
 
 #include "granite/core/binary.hpp"
 #include "granite/engine/fault.hpp"
@@ -23,29 +35,59 @@
 
 namespace granite::engine {
 
+// A law whose per-contact work after the twist turn is branch-free (evaluate_turned), so the
+// contact pass vectorises it; other laws are called one contact at a time.
+// Its history is the stored spring, and possibly the stiffness of the previous step, held in
+// lanes by a batch.
+template <class History>
+concept SpringHistory = requires(History& h) {
+  { h.spring } -> std::same_as<Vec3&>;
+} && (sizeof(History) == sizeof(Vec3) || (sizeof(History) == sizeof(Vec3) + sizeof(double) && requires(History& h) {
+                                            { h.stiffness } -> std::same_as<double&>;
+                                          }));
+template <class Law>
+concept VectorisableLaw = SpringHistory<typename Law::History> &&
+                          requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& p,
+                                   typename Law::History& h) {
+                            { law.evaluate_turned(k, p, h, 0.0) } -> std::same_as<contact::ContactResult>;
+                          };
+
+// Below this many particles the store is not re-sorted: it fits in the caches anyway.
+inline constexpr std::size_t spatial_sort_threshold = 4096;
+inline constexpr std::int64_t default_spatial_sort_interval = 1000;  // steps
+
 template <class Law>
 class Engine {
  public:
   using History = typename Law::History;
 
-  Engine(Law law, World& world) : law_(std::move(law)), w_(world) { rebuild(); }
+  Engine(Law law, World& world) : law_(std::move(law)), w_(world) {
+    sort_interval_ = w_.particles.size() >= spatial_sort_threshold ? default_spatial_sort_interval : 0;
+    if (sort_interval_ > 0) sort_particles();
+    rebuild();
+  }
 
   const Law& law() const { return law_; }
   std::int64_t rebuilds() const { return rebuilds_; }
   std::size_t listed_pairs() const { return pairs_.size(); }
+  std::size_t blocks() const { return blocks_.size(); }
+  std::size_t export_slots() const { return exports_.size(); }
   // Force the next step to rebuild the lists (tests use it to vary the rebuild interval).
   void rebuild_now() { rebuild(); }
   void set_rebuild_every(std::int64_t steps) { rebuild_every_ = steps; }
+  // Re-sort the store along the space-filling curve at every multiple of `steps` (0: never). The
+  // sort steps depend on the step count only, so the run does not depend on the rebuild interval.
+  void set_spatial_sort_interval(std::int64_t steps) { sort_interval_ = steps; }
 
   // One time step; on a measuring step `sums` collects the contact measurements at time t.
   void step(measure::ContactSums* sums) {
-    clear_forces();
     pair_forces(sums);
     wall_forces(sums);
     if (overlap_fault_) report_overlap_fault();
     integrate();
     ++w_.step;
     w_.time += w_.time_step;
+    if (sort_interval_ > 0 && w_.step % sort_interval_ == 0) sort_particles();
     if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild()) rebuild();
   }
 
@@ -56,11 +98,11 @@ class Engine {
     std::vector<Pair> keys;
     std::vector<History> kept;
     for (std::size_t c = 0; c < pairs_.size(); ++c)
-      if (touching_[c]) keys.push_back(pairs_[c]), kept.push_back(history_[c]);
+      if (pairs_[c].touching) keys.push_back(pairs_[c]), kept.push_back(history_[c]);
     std::vector<WallPair> wall_keys;
     std::vector<History> wall_kept;
     for (std::size_t c = 0; c < wall_pairs_.size(); ++c)
-      if (wall_touching_[c]) wall_keys.push_back(wall_pairs_[c]), wall_kept.push_back(wall_history_[c]);
+      if (wall_pairs_[c].touching) wall_keys.push_back(wall_pairs_[c]), wall_kept.push_back(wall_history_[c]);
     out.put(keys), out.put(kept), out.put(wall_keys), out.put(wall_kept);
   }
   void load(BinaryReader& in) {
@@ -71,34 +113,97 @@ class Engine {
     std::vector<History> wall_kept;
     in.get(keys), in.get(kept), in.get(wall_keys), in.get(wall_kept);
     if (keys.size() != kept.size() || wall_keys.size() != wall_kept.size()) throw CheckpointError("checkpoint contact tables are corrupt");
-    std::size_t c = 0;
-    for (std::size_t k = 0; k < keys.size(); ++k) {
-      while (c < pairs_.size() && pairs_[c] < keys[k]) ++c;
-      if (c == pairs_.size() || !same_contact(pairs_[c], keys[k])) throw CheckpointError("checkpoint holds a contact the particles do not make");
-      history_[c] = kept[k], touching_[c] = 1;
-    }
-    c = 0;
-    for (std::size_t k = 0; k < wall_keys.size(); ++k) {
-      while (c < wall_pairs_.size() && wall_pairs_[c] < wall_keys[k]) ++c;
-      if (c == wall_pairs_.size() || wall_keys[k] < wall_pairs_[c]) throw CheckpointError("checkpoint holds a wall contact the particles do not make");
-      wall_history_[c] = wall_kept[k], wall_touching_[c] = 1;
-    }
+    restore(keys, kept, pairs_, history_, "checkpoint holds a contact the particles do not make");
+    restore(wall_keys, wall_kept, wall_pairs_, wall_history_, "checkpoint holds a wall contact the particles do not make");
   }
 
  private:
-  Law law_;
-  World& w_;
+  static constexpr std::size_t batch_size = 64;
+
+  struct WallPair {
+    std::uint32_t particle, wall;
+    std::uint8_t touching = 0;  // in contact at the last force evaluation (not part of the key)
+    friend bool operator<(const WallPair& a, const WallPair& b) {
+      return a.particle != b.particle ? a.particle < b.particle : a.wall < b.wall;
+    }
+    friend bool same_contact(const WallPair& a, const WallPair& b) { return a.particle == b.particle && a.wall == b.wall; }
+  };
   struct OverlapFault {
     std::uint32_t i, j;  // j = UINT32_MAX: a wall, index `wall`
     std::size_t wall;
     double ratio;
   };
+  struct Block {
+    std::uint32_t first = 0, end = 0;            // particles [first, end)
+    std::size_t first_pair = 0, end_pair = 0;    // pairs whose i it holds
+    std::size_t first_export = 0;                // its first export slot
+    std::size_t first_import = 0, end_import = 0;
+  };
+  struct Export {
+    Vec3 force, torque;  // on the pair's j
+  };
+  // What a block sums, then added over the blocks in order. Summed in a local and stored once,
+  // on a cache line of its own: threads never write to the same line while they run.
+  struct alignas(64) BlockTotals {
+    double friction = 0.0, contact_damping = 0.0, boundary_power = 0.0;
+    Mat3 force_branch, stiffness;
+    std::optional<OverlapFault> fault;
+  };
+  struct alignas(64) MotionTotals {
+    double local_damping = 0.0, body_work = 0.0;
+  };
+  // One batch of pairs in structure-of-arrays form, on the stack of the thread that evaluates it.
+  struct Lanes3 {
+    alignas(64) double x[batch_size], y[batch_size], z[batch_size];
+    Vec3 get(std::size_t l) const { return {x[l], y[l], z[l]}; }
+    void set(std::size_t l, const Vec3& v) { x[l] = v.x, y[l] = v.y, z[l] = v.z; }
+  };
+  struct Batch {
+    // gathered
+    Lanes3 branch, velocity, spin_i, spin_j;  // velocity: v_i - v_j
+    alignas(64) double radius_i[batch_size], radius_j[batch_size], mass_i[batch_size], mass_j[batch_size];
+    alignas(64) double young[batch_size], shear[batch_size], friction[batch_size];
+    Lanes3 spring;                             // a VectorisableLaw's history, in lanes
+    alignas(64) double stiffness[batch_size];
+    // results
+    Lanes3 normal, force, torque_i, torque_j;
+    alignas(64) double overlap[batch_size], distance[batch_size], arm_i[batch_size];
+    alignas(64) double normal_force[batch_size], friction_work[batch_size], damping_work[batch_size];
+    alignas(64) double normal_stiffness[batch_size], tangential_stiffness[batch_size];
+    // Flags as 0 or 1 in doubles: as wide as the rest, so the loop vectorises at 8 lanes, not 64.
+    alignas(64) double sliding[batch_size], touching[batch_size], large_twist[batch_size];
+  };
+  struct Frame {
+    bool periodic;
+    Mat3 H, L;
+    double dt;
+  };
+
+  Law law_;
+  World& w_;
   std::optional<OverlapFault> overlap_fault_;
+  std::vector<Pair> pairs_;
+  std::vector<History> history_;
+  std::vector<WallPair> wall_pairs_;
+  std::vector<History> wall_history_;
+  std::vector<Block> blocks_;
+  std::vector<Export> exports_;
+  std::vector<std::uint32_t> import_slot_, import_target_;  // by target block, in slot order
+  std::vector<BlockTotals> totals_;
+  std::vector<MotionTotals> motion_totals_;
+  // Reference for the rebuild criterion.
+  std::vector<Vec3> displacement_;  // fluctuating displacement since the last rebuild
+  Mat3 edges_at_rebuild_;
+  std::vector<Vec3> wall_points_at_rebuild_;
+  std::int64_t rebuilds_ = 0;
+  std::int64_t rebuild_every_ = 0;
+  std::int64_t sort_interval_ = 0;
 
   [[noreturn]] void report_overlap_fault() const {
     const OverlapFault& f = *overlap_fault_;
-    const std::string what = f.j == UINT32_MAX ? fmt::format("particle {} and wall '{}'", f.i, w_.walls[f.wall].name)
-                                               : fmt::format("particles {} and {}", f.i, f.j);
+    const auto& id = w_.particles.id;
+    const std::string what = f.j == UINT32_MAX ? fmt::format("particle {} and wall '{}'", id[f.i], w_.walls[f.wall].name)
+                                               : fmt::format("particles {} and {}", id[f.i], id[f.j]);
     if (w_.step == 0)
       throw NumericalFault(fmt::format("{} start overlapping by {:.3g}% of the smaller radius (limit {:.3g}%): move them apart, "
                                        "or raise integration.max_overlap if the overlap is intended",
@@ -110,112 +215,256 @@ class Engine {
         "integration.max_overlap if such overlaps are intended",
         what, 100.0 * f.ratio, 100.0 * w_.overlap_limit, w_.step, w_.time, w_.time_step, w_.critical_time_step));
   }
-  std::vector<Pair> pairs_;
-  std::vector<History> history_;
-  std::vector<std::uint8_t> touching_;
-  struct WallPair {
-    std::uint32_t particle, wall;
-    friend bool operator<(const WallPair& a, const WallPair& b) {
-      return a.particle != b.particle ? a.particle < b.particle : a.wall < b.wall;
-    }
-  };
-  std::vector<WallPair> wall_pairs_;
-  std::vector<History> wall_history_;
-  std::vector<std::uint8_t> wall_touching_;
-  // Reference for the rebuild criterion.
-  std::vector<Vec3> displacement_;  // fluctuating displacement since the last rebuild
-  Mat3 edges_at_rebuild_;
-  std::vector<Vec3> wall_points_at_rebuild_;
-  std::int64_t rebuilds_ = 0;
-  std::int64_t rebuild_every_ = 0;
 
-  void clear_forces() {
-    ParticleStore& ps = w_.particles;
-    std::fill(ps.fx.begin(), ps.fx.end(), 0.0);
-    std::fill(ps.fy.begin(), ps.fy.end(), 0.0);
-    std::fill(ps.fz.begin(), ps.fz.end(), 0.0);
-    std::fill(ps.tx.begin(), ps.tx.end(), 0.0);
-    std::fill(ps.ty.begin(), ps.ty.end(), 0.0);
-    std::fill(ps.tz.begin(), ps.tz.end(), 0.0);
-    for (auto& wall : w_.walls) wall.force = {};
+  Frame frame() const {
+    const bool periodic = w_.cell.has_value();
+    return {periodic, periodic ? w_.cell->edges : Mat3{}, periodic ? w_.cell->velocity_gradient : Mat3{}, w_.time_step};
   }
 
-  void add_force(std::size_t p, const Vec3& f, const Vec3& t) {
-    ParticleStore& ps = w_.particles;
-    ps.fx[p] += f.x, ps.fy[p] += f.y, ps.fz[p] += f.z;
-    ps.tx[p] += t.x, ps.ty[p] += t.y, ps.tz[p] += t.z;
-  }
+  // ---- pair forces ---------------------------------------------------------------------------
 
   void pair_forces(measure::ContactSums* sums) {
+    const Frame fr = frame();
+    const bool stress = sums != nullptr;
+    const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
+    if (sums && sums->full) {  // the full measurements gather per contact: one thread, same arithmetic
+      for (std::ptrdiff_t b = 0; b < nb; ++b) evaluate_block(static_cast<std::size_t>(b), fr, stress, sums);
+    } else {
+      // Static, as the integration: a thread keeps the same blocks, whose particles stay in its
+      // core's caches (a dynamic schedule moved them between cores and cost a third of the speed).
+#pragma omp parallel for schedule(static) if (nb > 1)
+      for (std::ptrdiff_t b = 0; b < nb; ++b) evaluate_block(static_cast<std::size_t>(b), fr, stress, nullptr);
+    }
     ParticleStore& ps = w_.particles;
-    const bool periodic = w_.cell.has_value();
-    const Mat3 H = periodic ? w_.cell->edges : Mat3{};
-    const Mat3 L = periodic ? w_.cell->velocity_gradient : Mat3{};
-    const bool deforming = periodic && !(L == Mat3{});
-    const double dt = w_.time_step;
-    double boundary_power = 0.0;
-    for (std::size_t c = 0; c < pairs_.size(); ++c) {
-      const Pair& pr = pairs_[c];
-      const std::uint32_t i = pr.i, j = pr.j;
-      Vec3 branch = ps.position(j) - ps.position(i);
-      if (periodic) branch += H * Vec3{double(pr.image[0]), double(pr.image[1]), double(pr.image[2])};
-      const double distance2 = dot(branch, branch);
-      const double reach = ps.radius[i] + ps.radius[j];
-      if (distance2 >= reach * reach) {
-        if (touching_[c]) history_[c] = History{}, touching_[c] = 0;
-        continue;
-      }
-      touching_[c] = 1;
-      const double distance = std::sqrt(distance2);
-      contact::ContactKinematics k;
-      k.normal = branch / distance;
-      k.overlap = reach - distance;
-      if (k.overlap > w_.overlap_limit * std::min(ps.radius[i], ps.radius[j]) && !overlap_fault_)
-        overlap_fault_ = OverlapFault{i, j, 0, k.overlap / std::min(ps.radius[i], ps.radius[j])};
-      k.dt = dt;
-      const double arm_i = ps.radius[i] - 0.5 * k.overlap, arm_j = ps.radius[j] - 0.5 * k.overlap;
-      const Vec3 wi = ps.spin(i), wj = ps.spin(j);
-      k.velocity = ps.velocity(i) - ps.velocity(j) + cross(wi * arm_i + wj * arm_j, k.normal);
-      if (deforming) k.velocity -= L * branch;
-      k.twist = 0.5 * dot(wi + wj, k.normal) * dt;
-      const contact::ElasticPair& e = w_.elastic(ps.material[i], ps.material[j]);
-      const contact::PairProperties props = contact::reduce_spheres(e, ps.radius[i], ps.radius[j], ps.mass[i], ps.mass[j]);
-      const contact::ContactResult r = law_.evaluate(k, props, history_[c]);
-      const Vec3 f = r.force_on_i(k.normal);
-      add_force(i, f, cross(k.normal * arm_i, r.tangential_force));
-      add_force(j, -f, cross(k.normal * arm_j, r.tangential_force));
-      w_.energy.friction += r.friction_work;
-      w_.energy.contact_damping += r.damping_work;
-      if (deforming) boundary_power -= dot(-f, L * branch);
-      if (sums) {
-        sums->force_branch += outer(-f, branch);
-        sums->add_stiffness(k.normal, distance, r.normal_stiffness, r.tangential_stiffness);
-      }
-      if (sums && sums->full) {
-        sums->fabric += outer(k.normal, k.normal);
-        ++sums->contacts;
-        const auto energy = law_.elastic_energy(k.overlap, props, history_[c]);
-        sums->add_state(r.sliding, r.normal_force, energy.normal, energy.tangential);
-        ++sums->per_particle[i];
-        ++sums->per_particle[j];
-        if (sums->keep_records) sums->records.push_back({i, j, ps.position(i) + k.normal * arm_i, -f, branch});
+#pragma omp parallel for schedule(static) if (nb > 1)
+    for (std::ptrdiff_t b = 0; b < nb; ++b) {
+      const Block& block = blocks_[static_cast<std::size_t>(b)];
+      for (std::size_t k = block.first_import; k < block.end_import; ++k) {
+        const Export& e = exports_[import_slot_[k]];
+        const std::uint32_t p = import_target_[k];
+        ps.f[p] += e.force;
+        ps.t[p] += e.torque;
       }
     }
-    w_.energy.boundary_work += boundary_power * dt;
+    double boundary_power = 0.0;
+    for (const BlockTotals& t : totals_) {
+      w_.energy.friction += t.friction;
+      w_.energy.contact_damping += t.contact_damping;
+      boundary_power += t.boundary_power;
+      if (stress) sums->force_branch += t.force_branch, sums->stiffness += t.stiffness;
+      if (t.fault && !overlap_fault_) overlap_fault_ = t.fault;
+    }
+    w_.energy.boundary_work += boundary_power * fr.dt;
+  }
+
+  void evaluate_block(std::size_t b, const Frame& fr, bool stress, measure::ContactSums* full) {
+    const Block& block = blocks_[b];
+    BlockTotals t;
+    ParticleStore& ps = w_.particles;
+    std::fill(ps.f.begin() + block.first, ps.f.begin() + block.end, Vec3{});
+    std::fill(ps.t.begin() + block.first, ps.t.begin() + block.end, Vec3{});
+    RowSum row;
+    std::size_t slot = block.first_export;
+    Batch batch;
+    for (std::size_t c0 = block.first_pair; c0 < block.end_pair; c0 += batch_size) {
+      const std::size_t count = std::min(batch_size, block.end_pair - c0);
+      if (w_.materials.size() == 1)
+        gather<true>(batch, c0, count, fr);
+      else
+        gather<false>(batch, c0, count, fr);
+      evaluate_batch(batch, c0, count, fr);
+      scatter(batch, c0, count, block, fr, slot, row, t, stress, full);
+    }
+    row.flush(ps);
+    totals_[b] = t;
+  }
+
+  // Loads what a batch of pairs needs from the particles. Scalar loads: on the AMD machine these
+  // figures come from, AVX-512 gathers were slower than the loads they replace (bench/README.md).
+  template <bool one_material>
+  [[gnu::optimize("no-tree-vectorize")]] void gather(Batch& s, std::size_t c0, std::size_t count, const Frame& fr) const {
+    const ParticleStore& ps = w_.particles;
+    const Pair* pairs = pairs_.data() + c0;
+    const Mat3 H = fr.H;  // zero without a cell: the image shift then adds exact zeros
+    const std::size_t materials = w_.materials.size();
+    for (std::size_t l = 0; l < count; ++l) {
+      const std::uint32_t i = pairs[l].i, j = pairs[l].j;
+      const Vec3 image{double(pairs[l].image[0]), double(pairs[l].image[1]), double(pairs[l].image[2])};
+      s.branch.set(l, ps.x[j] - ps.x[i] + H * image);
+      s.velocity.set(l, ps.v[i] - ps.v[j]);
+      s.spin_i.set(l, ps.w[i]);
+      s.spin_j.set(l, ps.w[j]);
+      s.radius_i[l] = ps.radius[i], s.radius_j[l] = ps.radius[j];
+      s.mass_i[l] = ps.mass[i], s.mass_j[l] = ps.mass[j];
+      const contact::ElasticPair& e = w_.material_pairs[one_material ? 0 : ps.material[i] * materials + ps.material[j]];
+      s.young[l] = e.young, s.shear[l] = e.shear, s.friction[l] = e.friction;
+      if constexpr (VectorisableLaw<Law>) set_lane_history(s, l, history_[c0 + l]);
+    }
+  }
+
+  static constexpr bool keeps_stiffness = sizeof(History) > sizeof(Vec3);
+  [[gnu::always_inline]] static History lane_history(const Batch& s, std::size_t l) {
+    History h;
+    h.spring = s.spring.get(l);
+    if constexpr (keeps_stiffness) h.stiffness = s.stiffness[l];
+    return h;
+  }
+  [[gnu::always_inline]] static void set_lane_history(Batch& s, std::size_t l, const History& h) {
+    s.spring.set(l, h.spring);
+    if constexpr (keeps_stiffness) s.stiffness[l] = h.stiffness;
+  }
+
+  struct LaneKinematics {
+    contact::ContactKinematics k;
+    double distance, arm_i, arm_j;
+    bool touching;
+  };
+  [[gnu::always_inline]] static LaneKinematics kinematics(const Batch& s, std::size_t l, const Mat3& L, double dt) {
+    LaneKinematics q;
+    const Vec3 branch = s.branch.get(l);
+    const double distance2 = dot(branch, branch);
+    const double reach = s.radius_i[l] + s.radius_j[l];
+    q.touching = distance2 < reach * reach;
+    q.distance = std::sqrt(distance2);
+    q.k.normal = branch * (1.0 / q.distance);
+    q.k.overlap = reach - q.distance;
+    q.arm_i = s.radius_i[l] - 0.5 * q.k.overlap, q.arm_j = s.radius_j[l] - 0.5 * q.k.overlap;
+    const Vec3 wi = s.spin_i.get(l), wj = s.spin_j.get(l);
+    q.k.velocity = s.velocity.get(l) + cross(wi * q.arm_i + wj * q.arm_j, q.k.normal) - L * branch;
+    q.k.twist = 0.5 * dot(wi + wj, q.k.normal) * dt;
+    q.k.dt = dt;
+    return q;
+  }
+
+  // Kinematics and law over a batch, in one loop. For a VectorisableLaw it vectorises: the stored
+  // spring is turned by the series form of the twist rotation, and the rare lane whose twist is
+  // too large for it is evaluated again afterwards by the law's scalar form.
+  void evaluate_batch(Batch& s, std::size_t c0, std::size_t count, const Frame& fr) {
+    const Mat3 L = fr.L;
+    const double dt = fr.dt;
+    if constexpr (VectorisableLaw<Law>) {
+      const Law law = law_;  // a local copy: the batch's stores cannot alias its parameters
+#pragma GCC ivdep
+      for (std::size_t l = 0; l < count; ++l) {
+        const LaneKinematics q = kinematics(s, l, L, dt);
+        History h = lane_history(s, l);
+        const double length = norm(h.spring);
+        s.large_twist[l] = is_small_rotation(q.k.twist) ? 0.0 : 1.0;
+        h.spring = rotate_about_small(h.spring, q.k.normal, q.k.twist);
+        store(s, l, q, law.evaluate_turned(q.k, properties(s, l), h, length));
+        set_lane_history(s, l, h);
+      }
+      for (std::size_t l = 0; l < count; ++l)
+        if (s.large_twist[l] != 0.0) {
+          const LaneKinematics q = kinematics(s, l, L, dt);
+          History h = history_[c0 + l];
+          store(s, l, q, law_.evaluate(q.k, properties(s, l), h));
+          set_lane_history(s, l, h);
+        }
+    } else {
+      for (std::size_t l = 0; l < count; ++l) {
+        const LaneKinematics q = kinematics(s, l, L, dt);
+        store(s, l, q, law_.evaluate(q.k, properties(s, l), history_[c0 + l]));
+      }
+    }
+  }
+
+  [[gnu::always_inline]] static void store(Batch& s, std::size_t l, const LaneKinematics& q, const contact::ContactResult& r) {
+    const Vec3& n = q.k.normal;
+    s.touching[l] = q.touching ? 1.0 : 0.0;
+    s.normal.set(l, n);
+    s.overlap[l] = q.k.overlap, s.distance[l] = q.distance, s.arm_i[l] = q.arm_i;
+    s.force.set(l, r.force_on_i(n));
+    s.torque_i.set(l, cross(n * q.arm_i, r.tangential_force));
+    s.torque_j.set(l, cross(n * q.arm_j, r.tangential_force));
+    s.normal_force[l] = r.normal_force, s.friction_work[l] = r.friction_work, s.damping_work[l] = r.damping_work;
+    s.normal_stiffness[l] = r.normal_stiffness, s.tangential_stiffness[l] = r.tangential_stiffness;
+    s.sliding[l] = r.sliding ? 1.0 : 0.0;
+  }
+
+  [[gnu::always_inline]] static contact::PairProperties properties(const Batch& s, std::size_t l) {
+    const double ri = s.radius_i[l], rj = s.radius_j[l], mi = s.mass_i[l], mj = s.mass_j[l];
+    return {ri * rj / (ri + rj), mi * mj / (mi + mj), s.young[l], s.shear[l], s.friction[l]};
+  }
+
+  // The force and torque on a row's particle i, summed over its pairs and added once: a row's
+  // pairs are consecutive in the list, so the sum does not depend on where batches begin.
+  struct RowSum {
+    std::uint32_t particle = UINT32_MAX;
+    Vec3 force, torque;
+    void flush(ParticleStore& ps) {
+      if (particle == UINT32_MAX) return;
+      ps.f[particle] += force;
+      ps.t[particle] += torque;
+    }
+    void add(ParticleStore& ps, std::uint32_t i, const Vec3& f, const Vec3& t) {
+      if (i != particle) {
+        flush(ps);
+        particle = i, force = f, torque = t;
+      } else {
+        force += f, torque += t;
+      }
+    }
+  };
+
+  void scatter(const Batch& s, std::size_t c0, std::size_t count, const Block& block, const Frame& fr, std::size_t& slot,
+               RowSum& row, BlockTotals& t, bool stress, measure::ContactSums* full) {
+    ParticleStore& ps = w_.particles;
+    const bool deforming = fr.periodic && !(fr.L == Mat3{});
+    for (std::size_t l = 0; l < count; ++l) {
+      const std::size_t c = c0 + l;
+      pairs_[c].touching = s.touching[l] != 0.0;
+      if constexpr (VectorisableLaw<Law>) history_[c] = lane_history(s, l);
+      const std::uint32_t i = pairs_[c].i, j = pairs_[c].j;
+      const bool exported = j < block.first || j >= block.end;
+      if (s.touching[l] == 0.0) {
+        if (exported) exports_[slot++] = {};
+        continue;
+      }
+      const Vec3 f = s.force.get(l), tj = s.torque_j.get(l);
+      row.add(ps, i, f, s.torque_i.get(l));
+      if (exported) {
+        exports_[slot++] = {-f, tj};
+      } else {
+        ps.f[j] -= f;
+        ps.t[j] += tj;
+      }
+      t.friction += s.friction_work[l];
+      t.contact_damping += s.damping_work[l];
+      const double smaller = std::min(s.radius_i[l], s.radius_j[l]);
+      if (s.overlap[l] > w_.overlap_limit * smaller && !t.fault) t.fault = OverlapFault{i, j, 0, s.overlap[l] / smaller};
+      const Vec3 branch = s.branch.get(l);
+      if (deforming) t.boundary_power -= dot(-f, fr.L * branch);
+      if (stress) {
+        t.force_branch += outer(-f, branch);
+        measure::add_contact_stiffness(t.stiffness, s.normal.get(l), s.distance[l], s.normal_stiffness[l], s.tangential_stiffness[l]);
+      }
+      if (full) {
+        const Vec3 n = s.normal.get(l);
+        full->fabric += outer(n, n);
+        ++full->contacts;
+        const auto energy = law_.elastic_energy(s.overlap[l], properties(s, l), history_[c]);
+        full->add_state(s.sliding[l] != 0.0, s.normal_force[l], energy.normal, energy.tangential);
+        ++full->per_particle[i];
+        ++full->per_particle[j];
+        if (full->keep_records) full->records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch});
+      }
+    }
   }
 
   void wall_forces(measure::ContactSums* sums) {
     ParticleStore& ps = w_.particles;
     const double dt = w_.time_step;
+    for (auto& wall : w_.walls) wall.force = {};
     for (std::size_t c = 0; c < wall_pairs_.size(); ++c) {
       const std::uint32_t i = wall_pairs_[c].particle;
       boundary::Wall& wall = w_.walls[wall_pairs_[c].wall];
       const double gap = wall.distance(ps.position(i));
       if (gap >= ps.radius[i]) {
-        if (wall_touching_[c]) wall_history_[c] = History{}, wall_touching_[c] = 0;
+        if (wall_pairs_[c].touching) wall_history_[c] = History{}, wall_pairs_[c].touching = 0;
         continue;
       }
-      wall_touching_[c] = 1;
+      wall_pairs_[c].touching = 1;
       contact::ContactKinematics k;
       k.normal = -wall.normal;
       k.overlap = ps.radius[i] - gap;
@@ -230,7 +479,8 @@ class Engine {
           contact::reduce(w_.elastic_wall(ps.material[i], wall_pairs_[c].wall), 1.0 / ps.radius[i], 1.0 / ps.mass[i]);
       const contact::ContactResult r = law_.evaluate(k, props, wall_history_[c]);
       const Vec3 f = r.force_on_i(k.normal);
-      add_force(i, f, cross(k.normal * arm, r.tangential_force));
+      ps.f[i] += f;
+      ps.t[i] += cross(k.normal * arm, r.tangential_force);
       wall.force -= f;
       w_.energy.friction += r.friction_work;
       w_.energy.contact_damping += r.damping_work;
@@ -246,22 +496,39 @@ class Engine {
     }
   }
 
+  // ---- integration ---------------------------------------------------------------------------
+
   void integrate() {
+    const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
+#pragma omp parallel for schedule(static) if (nb > 1)
+    for (std::ptrdiff_t b = 0; b < nb; ++b) integrate_block(static_cast<std::size_t>(b));
+    for (const MotionTotals& t : motion_totals_) {
+      w_.energy.local_damping += t.local_damping;
+      w_.energy.body_work += t.body_work;
+    }
+    if (w_.cell) w_.cell->advance(w_.time_step);
+    for (auto& wall : w_.walls) wall.point += wall.velocity * w_.time_step;
+  }
+
+  void integrate_block(std::size_t b) {
     ParticleStore& ps = w_.particles;
+    const Block& block = blocks_[b];
     const double dt = w_.time_step, alpha = w_.local_damping;
     const bool periodic = w_.cell.has_value();
     const Mat3 L = periodic ? w_.cell->velocity_gradient : Mat3{};
     const Vec3 g = w_.gravity;
-    double damping = 0.0, body = 0.0;
-    for (std::size_t p = 0; p < ps.size(); ++p) {
-      const Vec3 x = ps.position(p);
-      const Vec3 affine_velocity = periodic ? L * x : Vec3{};
-      if (w_.affine) {
+    if (w_.affine) {
+      for (std::size_t p = block.first; p < block.end; ++p) {
         ps.set_velocity(p, {});
         ps.set_spin(p, {});
-        ps.set_position(p, x + affine_velocity * dt);
-        continue;
+        ps.set_position(p, ps.position(p) + L * ps.position(p) * dt);
       }
+      motion_totals_[b] = {};
+      return;
+    }
+    double damping = 0.0, body = 0.0;
+    for (std::size_t p = block.first; p < block.end; ++p) {
+      const Vec3 x = ps.position(p);
       Vec3 f = ps.force(p) + g * ps.mass[p];
       Vec3 t = ps.torque(p);
       Vec3 v = ps.velocity(p), w = ps.spin(p);
@@ -272,18 +539,15 @@ class Engine {
         t += td;
       }
       v += f * (dt / ps.mass[p]);
-      w += t * (dt / ps.inertia[p]);
-      const Vec3 dx = (v + affine_velocity) * dt;
+      w += t * (dt / ps.inertia(p));
+      const Vec3 dx = (v + L * x) * dt;
       body += ps.mass[p] * dot(g, dx);
       ps.set_velocity(p, v);
       ps.set_spin(p, w);
       ps.set_position(p, x + dx);
       displacement_[p] += v * dt;
     }
-    w_.energy.local_damping += damping;
-    w_.energy.body_work += body;
-    if (periodic) w_.cell->advance(dt);
-    for (auto& wall : w_.walls) wall.point += wall.velocity * dt;
+    motion_totals_[b] = {damping, body};
   }
 
   static Vec3 local_damping_force(const Vec3& f, const Vec3& v, double alpha) {
@@ -291,12 +555,16 @@ class Engine {
     return {component(f.x, v.x), component(f.y, v.y), component(f.z, v.z)};
   }
 
+  // ---- lists, blocks, sorting ----------------------------------------------------------------
+
   // Rebuild when two surfaces may have closed by more than the skin since the last rebuild:
   // twice the largest fluctuating displacement, plus what the cell's deformation does to the
   // longest listed branch, plus the largest wall travel.
   bool needs_rebuild() const {
     double largest = 0.0;
-    for (const Vec3& d : displacement_) largest = std::max(largest, dot(d, d));
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(displacement_.size());
+#pragma omp parallel for reduction(max : largest) schedule(static) if (blocks_.size() > 1)
+    for (std::ptrdiff_t p = 0; p < n; ++p) largest = std::max(largest, dot(displacement_[p], displacement_[p]));
     const double moved = std::sqrt(largest);
     double pair_closing = 2.0 * moved;
     if (w_.cell) {
@@ -310,47 +578,144 @@ class Engine {
     return std::max(pair_closing, moved + wall_travel) > w_.skin;
   }
 
-  // New lists; each pair that was listed before keeps its history (merge of two sorted lists).
+  // Fresh lists; a pair listed before keeps its history and its touching flag (merge of two
+  // sorted lists). The old lists are freed before the new histories are filled in.
+  template <class Key>
+  static void carry_histories(std::vector<Key>& keys, std::vector<History>& history, std::vector<Key>&& fresh) {
+    std::vector<History> kept(fresh.size());
+    std::size_t old = 0;
+    for (std::size_t c = 0; c < fresh.size(); ++c) {
+      while (old < keys.size() && keys[old] < fresh[c]) ++old;
+      if (old < keys.size() && same_contact(keys[old], fresh[c])) kept[c] = history[old], fresh[c].touching = keys[old].touching;
+    }
+    std::vector<Key>().swap(keys);
+    std::vector<History>().swap(history);
+    keys = std::move(fresh);
+    history = std::move(kept);
+  }
+
+  template <class Key>
+  static void restore(const std::vector<Key>& saved, const std::vector<History>& saved_history, std::vector<Key>& keys,
+                      std::vector<History>& history, const char* error) {
+    std::size_t c = 0;
+    for (std::size_t k = 0; k < saved.size(); ++k) {
+      while (c < keys.size() && keys[c] < saved[k]) ++c;
+      if (c == keys.size() || !same_contact(keys[c], saved[k])) throw CheckpointError(error);
+      history[c] = saved_history[k], keys[c].touching = 1;
+    }
+  }
+
   void rebuild() {
     ++rebuilds_;
     const ParticleStore& ps = w_.particles;
-    std::vector<Pair> fresh = find_pairs(ps, w_.cell ? &*w_.cell : nullptr, w_.skin);
-    std::vector<History> kept(fresh.size());
-    std::vector<std::uint8_t> kept_touching(fresh.size(), 0);
-    std::size_t old = 0;
-    for (std::size_t c = 0; c < fresh.size(); ++c) {
-      while (old < pairs_.size() && pairs_[old] < fresh[c]) ++old;
-      if (old < pairs_.size() && same_contact(pairs_[old], fresh[c])) {
-        kept[c] = history_[old];
-        kept_touching[c] = touching_[old];
-      }
-    }
-    pairs_ = std::move(fresh);
-    history_ = std::move(kept);
-    touching_ = std::move(kept_touching);
-
+    carry_histories(pairs_, history_, find_pairs(ps, w_.cell ? &*w_.cell : nullptr, w_.skin));
     std::vector<WallPair> fresh_walls;
     for (std::uint32_t p = 0; p < ps.size(); ++p)
       for (std::uint32_t k = 0; k < w_.walls.size(); ++k)
-        if (w_.walls[k].distance(ps.position(p)) < ps.radius[p] + w_.skin) fresh_walls.push_back({p, k});
-    std::vector<History> kept_walls(fresh_walls.size());
-    std::vector<std::uint8_t> kept_wall_touching(fresh_walls.size(), 0);
-    old = 0;
-    for (std::size_t c = 0; c < fresh_walls.size(); ++c) {
-      while (old < wall_pairs_.size() && wall_pairs_[old] < fresh_walls[c]) ++old;
-      if (old < wall_pairs_.size() && !(fresh_walls[c] < wall_pairs_[old])) {
-        kept_walls[c] = wall_history_[old];
-        kept_wall_touching[c] = wall_touching_[old];
-      }
-    }
-    wall_pairs_ = std::move(fresh_walls);
-    wall_history_ = std::move(kept_walls);
-    wall_touching_ = std::move(kept_wall_touching);
-
+        if (w_.walls[k].distance(ps.position(p)) < ps.radius[p] + w_.skin) fresh_walls.push_back({p, k, 0});
+    carry_histories(wall_pairs_, wall_history_, std::move(fresh_walls));
+    make_blocks();
     displacement_.assign(ps.size(), Vec3{});
     if (w_.cell) edges_at_rebuild_ = w_.cell->edges;
     wall_points_at_rebuild_.clear();
     for (const auto& wall : w_.walls) wall_points_at_rebuild_.push_back(wall.point);
+  }
+
+  // Blocks of consecutive particles, as many as N allows up to 64 (about 2,000 particles each):
+  // enough to share among the threads, few enough that most pairs stay inside one block.
+  void make_blocks() {
+    const std::size_t n = w_.particles.size();
+    const std::size_t count = std::clamp<std::size_t>(n / 2048, 1, 64);
+    blocks_.assign(count, Block{});
+    totals_.assign(count, BlockTotals{});
+    motion_totals_.assign(count, MotionTotals{});
+    std::vector<std::uint32_t> firsts(count);
+    for (std::size_t b = 0; b < count; ++b) {
+      blocks_[b].first = static_cast<std::uint32_t>(b * n / count);
+      blocks_[b].end = static_cast<std::uint32_t>((b + 1) * n / count);
+      firsts[b] = blocks_[b].first;
+    }
+    auto block_of = [&firsts](std::uint32_t p) {
+      return static_cast<std::size_t>(std::upper_bound(firsts.begin(), firsts.end(), p) - firsts.begin()) - 1;
+    };
+    // Pairs are sorted by i: each block's pairs are one range. Export slots follow list order.
+    std::vector<std::size_t> imports(count + 1, 0);
+    std::size_t slots = 0, c = 0;
+    for (std::size_t b = 0; b < count; ++b) {
+      Block& block = blocks_[b];
+      block.first_pair = c;
+      block.first_export = slots;
+      for (; c < pairs_.size() && pairs_[c].i < block.end; ++c)
+        if (pairs_[c].j < block.first || pairs_[c].j >= block.end) ++slots, ++imports[block_of(pairs_[c].j) + 1];
+      block.end_pair = c;
+    }
+    for (std::size_t b = 0; b < count; ++b) imports[b + 1] += imports[b];
+    exports_.assign(slots, Export{});
+    import_slot_.resize(slots);
+    import_target_.resize(slots);
+    std::vector<std::size_t> fill(imports.begin(), imports.end() - 1);
+    slots = 0;
+    for (std::size_t b = 0; b < count; ++b) {
+      const Block& block = blocks_[b];
+      for (std::size_t k = block.first_pair; k < block.end_pair; ++k) {
+        const std::uint32_t j = pairs_[k].j;
+        if (j >= block.first && j < block.end) continue;
+        const std::size_t at = fill[block_of(j)]++;
+        import_slot_[at] = static_cast<std::uint32_t>(slots++);
+        import_target_[at] = j;
+      }
+    }
+    for (std::size_t b = 0; b < count; ++b) blocks_[b].first_import = imports[b], blocks_[b].end_import = imports[b + 1];
+  }
+
+  // Re-sorts the store along the space-filling curve. The lists follow the particles: keys are
+  // renumbered (their roles, set by the ids, do not change) and re-sorted in place with their
+  // histories, so no rebuild is needed and the re-sort costs little memory.
+  void sort_particles() {
+    ParticleStore& ps = w_.particles;
+    const std::vector<std::uint32_t> order = spatial_order(ps, w_.cell ? &*w_.cell : nullptr, w_.skin);
+    std::vector<std::uint32_t> index_of(order.size());
+    bool moved = false;
+    for (std::size_t k = 0; k < order.size(); ++k) index_of[order[k]] = static_cast<std::uint32_t>(k), moved |= order[k] != k;
+    if (!moved) return;
+    ps.permute(order);
+    permute(w_.initial_positions, order);
+    if (!displacement_.empty()) permute(displacement_, order);
+    for (std::uint32_t& p : w_.tracked) p = index_of[p];
+    for (Pair& p : pairs_) p.i = index_of[p.i], p.j = index_of[p.j];
+    sort_in_place(pairs_, history_);
+    for (WallPair& p : wall_pairs_) p.particle = index_of[p.particle];
+    sort_in_place(wall_pairs_, wall_history_);
+    make_blocks();
+  }
+
+  template <class T>
+  static void permute(std::vector<T>& values, const std::vector<std::uint32_t>& order) {
+    std::vector<T> moved(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) moved[k] = values[order[k]];
+    values.swap(moved);
+  }
+
+  // Sorts keys and histories together by key: sort an index, then follow its cycles.
+  template <class Key>
+  static void sort_in_place(std::vector<Key>& keys, std::vector<History>& history) {
+    std::vector<std::uint32_t> from(keys.size());
+    std::iota(from.begin(), from.end(), 0u);
+    std::sort(from.begin(), from.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+    for (std::size_t c = 0; c < from.size(); ++c) {
+      if (from[c] == c) continue;
+      const Key key = keys[c];
+      const History h = history[c];
+      std::size_t at = c;
+      while (from[at] != c) {
+        const std::size_t next = from[at];
+        keys[at] = keys[next], history[at] = history[next];
+        from[at] = static_cast<std::uint32_t>(at);
+        at = next;
+      }
+      keys[at] = key, history[at] = h;
+      from[at] = static_cast<std::uint32_t>(at);
+    }
   }
 };
 

@@ -39,59 +39,107 @@ bool lexicographically_positive(const std::array<int, 3>& s) {
   return false;
 }
 
-}  // namespace
-
-std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin) {
-  const std::size_t n = ps.size();
-  std::vector<Pair> pairs;
-  if (n == 0) return pairs;
-  const double largest = *std::max_element(ps.radius.begin(), ps.radius.end());
-  const double cutoff = 2.0 * largest + skin;
-
-  // Coordinates scaled to [0, 1) along each grid axis.
-  std::vector<std::array<double, 3>> coordinate(n);
-  std::vector<std::array<int, 3>> whole(n, {0, 0, 0});  // integer part of the fractional coordinates
+// Each particle's coordinates scaled to [0, 1) along the grid axes, and the grid of bins at
+// least `cutoff` wide (fractional coordinates of the periodic cell, or the bounding box).
+struct Binned {
   Grid g;
   Mat3 H;
+  std::vector<std::array<double, 3>> coordinate;
+  std::vector<std::array<int, 3>> whole;  // integer part of the fractional coordinates
+};
+
+Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell, double cutoff) {
+  const std::size_t n = ps.size();
+  Binned b;
+  b.coordinate.resize(n);
+  b.whole.assign(n, {0, 0, 0});
+  Grid& g = b.g;
   if (cell) {
-    H = cell->edges;
-    const Mat3 inv = inverse(H);
+    b.H = cell->edges;
+    const Mat3 inv = inverse(b.H);
     for (std::size_t p = 0; p < n; ++p) {
       const Vec3 s = inv * ps.position(p);
       const double f[3] = {s.x, s.y, s.z};
       for (int k = 0; k < 3; ++k) {
         const double w = std::floor(f[k]);
-        whole[p][k] = static_cast<int>(w);
-        coordinate[p][k] = f[k] - w;
+        b.whole[p][k] = static_cast<int>(w);
+        b.coordinate[p][k] = f[k] - w;
       }
     }
     for (int k = 0; k < 3; ++k) {
       g.periodic[k] = true;
       const double width = cell->width(k);
-      g.bins[k] = std::max(1, static_cast<int>(width / cutoff));
+      g.bins[k] = std::clamp(static_cast<int>(width / cutoff), 1, 1 << 20);
       g.reach[k] = g.bins[k] >= 2 ? 1 : static_cast<int>(std::ceil(cutoff / width));
       if (g.reach[k] > 100) throw std::runtime_error("neighbour search: periodic cell thinner than 1/100 of a particle");
     }
   } else {
     std::array<double, 3> low{1e300, 1e300, 1e300}, high{-1e300, -1e300, -1e300};
     for (std::size_t p = 0; p < n; ++p) {
-      const double c[3] = {ps.x[p], ps.y[p], ps.z[p]};
+      const double c[3] = {ps.x[p].x, ps.x[p].y, ps.x[p].z};
       for (int k = 0; k < 3; ++k) low[k] = std::min(low[k], c[k]), high[k] = std::max(high[k], c[k]);
     }
     for (int k = 0; k < 3; ++k) {
       const double extent = std::max(high[k] - low[k], cutoff);
       g.bins[k] = std::clamp(static_cast<int>(extent / cutoff), 1, 1 << 10);
       for (std::size_t p = 0; p < n; ++p) {
-        const double c = k == 0 ? ps.x[p] : k == 1 ? ps.y[p] : ps.z[p];
-        coordinate[p][k] = (c - low[k]) / (extent * (1.0 + 1e-12));
+        const double c = k == 0 ? ps.x[p].x : k == 1 ? ps.x[p].y : ps.x[p].z;
+        b.coordinate[p][k] = (c - low[k]) / (extent * (1.0 + 1e-12));
       }
     }
   }
+  return b;
+}
+
+double contact_range(const ParticleStore& ps, double skin) {
+  return 2.0 * *std::max_element(ps.radius.begin(), ps.radius.end()) + skin;
+}
+
+// Spreads the low 21 bits of v three apart (Morton interleaving).
+std::uint64_t spread_bits(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> spatial_order(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin) {
+  const std::size_t n = ps.size();
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t p = 0; p < n; ++p) order[p] = static_cast<std::uint32_t>(p);
+  if (n == 0) return order;
+  const Binned b = scale_to_grid(ps, cell, contact_range(ps, skin));
+  std::vector<std::uint64_t> code(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    std::uint64_t c = 0;
+    for (int k = 0; k < 3; ++k) {
+      const auto bin = static_cast<std::uint64_t>(std::clamp(static_cast<int>(b.coordinate[p][k] * b.g.bins[k]), 0, b.g.bins[k] - 1));
+      c |= spread_bits(bin) << k;
+    }
+    code[p] = c;
+  }
+  std::stable_sort(order.begin(), order.end(), [&code](std::uint32_t a, std::uint32_t c) { return code[a] < code[c]; });
+  return order;
+}
+
+std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin) {
+  const std::size_t n = ps.size();
+  if (n == 0) return {};
+  const Binned binned = scale_to_grid(ps, cell, contact_range(ps, skin));
+  const Grid& g = binned.g;
+  const Mat3& H = binned.H;
+  const auto& whole = binned.whole;
 
   std::vector<std::uint32_t> start, order, bin_of;
-  bin_particles(coordinate, g, start, order, bin_of);
+  bin_particles(binned.coordinate, g, start, order, bin_of);
 
-  for (std::size_t i = 0; i < n; ++i) {
+  // Each row's pairs with j seen from i; `emit` receives them in no particular order.
+  auto search_row = [&](std::size_t i, auto&& emit) {
     const std::uint32_t b = bin_of[i];
     const std::array<int, 3> bi{static_cast<int>(b % g.bins[0]), static_cast<int>((b / g.bins[0]) % g.bins[1]),
                                 static_cast<int>(b / (static_cast<std::size_t>(g.bins[0]) * g.bins[1]))};
@@ -118,7 +166,7 @@ std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCe
           const std::size_t bin = (static_cast<std::size_t>(nb[2]) * g.bins[1] + nb[1]) * g.bins[0] + nb[0];
           for (std::uint32_t q = start[bin]; q < start[bin + 1]; ++q) {
             const std::uint32_t j = order[q];
-            if (j < i) continue;
+            if (ps.id[j] < ps.id[i]) continue;
             // The bins hold the wrapped copies x - H whole; the image between the real positions:
             std::array<int, 3> image;
             for (int k = 0; k < 3; ++k) image[k] = shift[k] - whole[j][k] + whole[i][k];
@@ -130,11 +178,30 @@ std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCe
             p.i = static_cast<std::uint32_t>(i);
             p.j = j;
             for (int k = 0; k < 3; ++k) p.image[k] = static_cast<std::int16_t>(image[k]);
-            pairs.push_back(p);
+            emit(p);
           }
         }
+  };
+
+  // Two passes over fixed ranges of rows: count, then write each range's pairs in place and sort
+  // them. The list is written once (no per-thread copies to join) and does not depend on the
+  // number of threads.
+  const std::size_t ranges = std::clamp<std::size_t>(n / 4096, 1, 256);
+  std::vector<std::size_t> offset(ranges + 1, 0);
+#pragma omp parallel for schedule(dynamic, 1) if (ranges > 1)
+  for (std::size_t r = 0; r < ranges; ++r) {
+    std::size_t count = 0;
+    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i) search_row(i, [&count](const Pair&) { ++count; });
+    offset[r + 1] = count;
   }
-  std::sort(pairs.begin(), pairs.end());
+  for (std::size_t r = 0; r < ranges; ++r) offset[r + 1] += offset[r];
+  std::vector<Pair> pairs(offset[ranges]);
+#pragma omp parallel for schedule(dynamic, 1) if (ranges > 1)
+  for (std::size_t r = 0; r < ranges; ++r) {
+    std::size_t at = offset[r];
+    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i) search_row(i, [&](const Pair& p) { pairs[at++] = p; });
+    std::sort(pairs.begin() + static_cast<std::ptrdiff_t>(offset[r]), pairs.begin() + static_cast<std::ptrdiff_t>(offset[r + 1]));
+  }
   return pairs;
 }
 

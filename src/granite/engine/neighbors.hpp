@@ -12,9 +12,13 @@
 namespace granite::engine {
 
 struct Pair {
-  std::uint32_t i = 0, j = 0;           // i < j, or i == j for a contact with its own image
+  std::uint32_t i = 0, j = 0;           // store indices; id[i] < id[j], or i == j for a contact with
+                                        // its own image: the roles follow the particles' ids, so a
+                                        // spatial re-sort of the store never swaps them
   std::array<std::int16_t, 3> image{};  // j is seen from i at x_j + H image: with unwrapped
                                         // positions this is constant, the contact's key
+  std::uint8_t touching = 0;            // in contact at the last force evaluation (not part
+                                        // of the key; it fills the key's padding)
 
   friend bool operator<(const Pair& a, const Pair& b) {
     if (a.i != b.i) return a.i < b.i;
@@ -25,7 +29,12 @@ struct Pair {
 };
 
 // Every pair closer than `skin` surface to surface, sorted by (i, j, image). Positions may lie
-// anywhere (they are not wrapped); with a cell, each is binned by its fractional part.
+// anywhere (they are not wrapped); with a cell, each is binned by its fractional part. Rows are
+// searched in parallel (OpenMP); the list does not depend on the number of threads.
 std::vector<Pair> find_pairs(const ParticleStore& particles, const boundary::PeriodicCell* cell, double skin);
+
+// A spatially coherent order of the particles: new position k holds particle order[k]. Bins of
+// about one contact range, visited along a Morton (Z-order) curve; ties keep the present order.
+std::vector<std::uint32_t> spatial_order(const ParticleStore& particles, const boundary::PeriodicCell* cell, double skin);
 
 }  // namespace granite::engine

@@ -1,11 +1,15 @@
 #pragma once
 // The particle store: one contiguous array per quantity (structure of arrays), so the hot loops
-// stream only what they use and vectorise. Velocities are measured relative to the periodic
+// stream only what they use. Vector quantities are arrays of 3-vectors (as LAMMPS' x[i][3]): the
+// contact pass reads a neighbour's position, velocity and spin from three cache lines, not nine. Velocities are measured relative to the periodic
 // cell's homogeneous flow (v' = v - L x); without a cell L = 0 and they are plain velocities.
 // Positions are never wrapped into the periodic cell during a run (the neighbour search and the
 // output do it on the fly), so a contact's periodic image is a constant of the contact and the
-// run is bit-identical whatever the neighbour-list rebuild interval.
+// run is bit-identical whatever the neighbour-list rebuild interval. The engine re-sorts the
+// store along a space-filling curve every so often, so neighbours sit near each other in memory;
+// `id` is each particle's index in the case (its name in every output).
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "granite/core/vec3.hpp"
@@ -13,37 +17,68 @@
 namespace granite::engine {
 
 struct ParticleStore {
-  std::vector<double> x, y, z;     // position, m
-  std::vector<double> vx, vy, vz;  // velocity relative to the cell's homogeneous flow, m/s
-  std::vector<double> wx, wy, wz;  // angular velocity, rad/s
-  std::vector<double> fx, fy, fz;  // force, N
-  std::vector<double> tx, ty, tz;  // torque, N m
-  std::vector<double> radius;      // m
-  std::vector<double> mass;        // kg (after mass scaling)
-  std::vector<double> inertia;     // kg m2, 2/5 m r^2 (after mass scaling)
+  std::vector<Vec3> x;         // position, m
+  std::vector<Vec3> v;         // velocity relative to the cell's homogeneous flow, m/s
+  std::vector<Vec3> w;         // angular velocity, rad/s
+  std::vector<Vec3> f;         // force, N
+  std::vector<Vec3> t;         // torque, N m
+  std::vector<double> radius;  // m
+  std::vector<double> mass;    // kg (after mass scaling)
   std::vector<std::uint32_t> material;
+  std::vector<std::uint32_t> id;  // index in the case, fixed for the run
 
   std::size_t size() const { return x.size(); }
 
   void add(const Vec3& position, const Vec3& velocity, const Vec3& spin, double r, double m, std::uint32_t mat) {
-    x.push_back(position.x), y.push_back(position.y), z.push_back(position.z);
-    vx.push_back(velocity.x), vy.push_back(velocity.y), vz.push_back(velocity.z);
-    wx.push_back(spin.x), wy.push_back(spin.y), wz.push_back(spin.z);
-    for (auto* v : {&fx, &fy, &fz, &tx, &ty, &tz}) v->push_back(0.0);
+    x.push_back(position), v.push_back(velocity), w.push_back(spin), f.emplace_back(), t.emplace_back();
     radius.push_back(r);
     mass.push_back(m);
-    inertia.push_back(0.4 * m * r * r);
     material.push_back(mat);
+    id.push_back(static_cast<std::uint32_t>(id.size()));
   }
 
-  Vec3 position(std::size_t i) const { return {x[i], y[i], z[i]}; }
-  Vec3 velocity(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
-  Vec3 spin(std::size_t i) const { return {wx[i], wy[i], wz[i]}; }
-  Vec3 force(std::size_t i) const { return {fx[i], fy[i], fz[i]}; }
-  Vec3 torque(std::size_t i) const { return {tx[i], ty[i], tz[i]}; }
-  void set_position(std::size_t i, const Vec3& p) { x[i] = p.x, y[i] = p.y, z[i] = p.z; }
-  void set_velocity(std::size_t i, const Vec3& v) { vx[i] = v.x, vy[i] = v.y, vz[i] = v.z; }
-  void set_spin(std::size_t i, const Vec3& w) { wx[i] = w.x, wy[i] = w.y, wz[i] = w.z; }
+  // Reorders the store: new index k holds the particle at old index order[k].
+  void permute(const std::vector<std::uint32_t>& order) {
+    reorder(order, x, v, w, f, t, radius, mass, material, id);
+  }
+
+  // Checkpoints: every per-particle array in a fixed order.
+  template <class Writer>
+  void save(Writer& out) const {
+    out.put(x), out.put(v), out.put(w), out.put(f), out.put(t), out.put(radius), out.put(mass), out.put(material), out.put(id);
+  }
+  template <class Reader>
+  void load(Reader& in) {
+    in.get(x), in.get(v), in.get(w), in.get(f), in.get(t), in.get(radius), in.get(mass), in.get(material), in.get(id);
+  }
+  bool consistent() const {
+    const std::size_t n = x.size();
+    return v.size() == n && w.size() == n && f.size() == n && t.size() == n && radius.size() == n && mass.size() == n &&
+           material.size() == n && id.size() == n;
+  }
+
+  // kg m2: a solid sphere's 2/5 m r^2, from the mass after scaling (computed, not stored: it
+  // follows the radius when a packing grows the spheres).
+  double inertia(std::size_t i) const { return 0.4 * mass[i] * radius[i] * radius[i]; }
+  Vec3 position(std::size_t i) const { return x[i]; }
+  Vec3 velocity(std::size_t i) const { return v[i]; }
+  Vec3 spin(std::size_t i) const { return w[i]; }
+  Vec3 force(std::size_t i) const { return f[i]; }
+  Vec3 torque(std::size_t i) const { return t[i]; }
+  void set_position(std::size_t i, const Vec3& p) { x[i] = p; }
+  void set_velocity(std::size_t i, const Vec3& u) { v[i] = u; }
+  void set_spin(std::size_t i, const Vec3& u) { w[i] = u; }
+
+ private:
+  template <class... Arrays>
+  static void reorder(const std::vector<std::uint32_t>& order, Arrays&... arrays) {
+    auto one = [&order](auto& a) {
+      std::remove_reference_t<decltype(a)> moved(order.size());
+      for (std::size_t k = 0; k < order.size(); ++k) moved[k] = a[order[k]];
+      a.swap(moved);
+    };
+    (one(arrays), ...);
+  }
 };
 
 }  // namespace granite::engine

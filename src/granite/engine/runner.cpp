@@ -61,7 +61,7 @@ void check_state(const World& w, const StageSetup& stage, const measure::Measure
       if (w.walls[k].distance(w.particles.position(p)) < 0.0)
         throw NumericalFault(fmt::format("particle {} left the domain through wall '{}' at step {} (t = {:.6g} s) in stage '{}': "
                                          "the time step ({:.4g} s, critical estimate {:.4g} s) is too large for its speed",
-                                         p, w.walls[k].name, m.step, m.time, stage.name, w.time_step, w.critical_time_step));
+                                         w.particles.id[p], w.walls[k].name, m.step, m.time, stage.name, w.time_step, w.critical_time_step));
 }
 }  // namespace
 

@@ -34,6 +34,18 @@ std::int64_t Simulation::rebuilds() const {
 std::size_t Simulation::listed_pairs() const {
   return std::visit([](const auto& e) { return e.listed_pairs(); }, *engine_);
 }
+void Simulation::set_spatial_sort_interval(std::int64_t steps) {
+  std::visit([steps](auto& e) { e.set_spatial_sort_interval(steps); }, *engine_);
+}
+
+std::size_t Simulation::blocks() const {
+  return std::visit([](const auto& e) { return e.blocks(); }, *engine_);
+}
+
+std::size_t Simulation::export_slots() const {
+  return std::visit([](const auto& e) { return e.export_slots(); }, *engine_);
+}
+
 void Simulation::set_rebuild_every(std::int64_t steps) {
   std::visit([steps](auto& e) { e.set_rebuild_every(steps); }, *engine_);
 }
@@ -79,7 +91,7 @@ measure::Measurement Simulation::step_and_measure(bool keep_contact_records) {
     const ParticleStore& ps = world_->particles;
     double kinetic = 0.0;
     for (std::size_t p = 0; p < ps.size(); ++p)
-      kinetic += 0.5 * (ps.mass[p] * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia[p] * dot(ps.spin(p), ps.spin(p)));
+      kinetic += 0.5 * (ps.mass[p] * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
     std::visit([this](auto& e) { e.step(&sums_); }, *engine_);
     world_->initial_energy = kinetic + sums_.elastic_normal + sums_.elastic_tangential;
     initial_energy_set_ = true;

@@ -26,6 +26,11 @@ class Simulation {
   std::int64_t rebuilds() const;
   std::size_t listed_pairs() const;
   void set_rebuild_every(std::int64_t steps);  // 0: only when the skin requires it
+  // Re-sort the particles along the space-filling curve every `steps` (0: never; the default is
+  // every 1,000 steps from 4,096 particles on, see engine.hpp).
+  void set_spatial_sort_interval(std::int64_t steps);
+  std::size_t blocks() const;        // the fixed blocks the contact pass is cut into
+  std::size_t export_slots() const;  // pairs whose second particle lies in another block
 
   void advance(std::int64_t steps);
   // One step that also measures the state (at the step's force evaluation).

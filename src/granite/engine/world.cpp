@@ -98,9 +98,8 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
 
 void save_state(const World& w, BinaryWriter& out) {
   const ParticleStore& ps = w.particles;
-  for (const auto* v : {&ps.x, &ps.y, &ps.z, &ps.vx, &ps.vy, &ps.vz, &ps.wx, &ps.wy, &ps.wz, &ps.radius, &ps.mass, &ps.inertia})
-    out.put(*v);
-  out.put(w.initial_positions);
+  ps.save(out);
+  out.put(w.initial_positions), out.put(w.tracked);
   out.put(w.cell.has_value());
   if (w.cell) out.put(*w.cell);
   out.put<std::uint64_t>(w.walls.size());
@@ -111,11 +110,15 @@ void save_state(const World& w, BinaryWriter& out) {
 void load_state(World& w, BinaryReader& in) {
   ParticleStore& ps = w.particles;
   const std::size_t n = ps.size();
-  for (auto* v : {&ps.x, &ps.y, &ps.z, &ps.vx, &ps.vy, &ps.vz, &ps.wx, &ps.wy, &ps.wz, &ps.radius, &ps.mass, &ps.inertia}) {
-    in.get(*v);
-    if (v->size() != n) throw CheckpointError("checkpoint holds another number of particles than the case");
-  }
-  in.get(w.initial_positions);
+  const auto tracked = w.tracked.size();
+  ps.load(in);
+  if (!ps.consistent() || ps.size() != n) throw CheckpointError("checkpoint holds another number of particles than the case");
+  in.get(w.initial_positions), in.get(w.tracked);
+  if (w.initial_positions.size() != n || w.tracked.size() != tracked) throw CheckpointError("checkpoint particle tables are corrupt");
+  for (std::size_t p = 0; p < n; ++p)
+    if (ps.id[p] >= n || ps.material[p] >= w.materials.size()) throw CheckpointError("checkpoint particle tables are corrupt");
+  for (std::uint32_t p : w.tracked)
+    if (p >= n) throw CheckpointError("checkpoint particle tables are corrupt");
   if (in.get<bool>() != w.cell.has_value()) throw CheckpointError("checkpoint and case disagree on the periodic cell");
   if (w.cell) *w.cell = in.get<boundary::PeriodicCell>();
   if (in.get<std::uint64_t>() != w.walls.size()) throw CheckpointError("checkpoint holds another number of walls than the case");

@@ -48,14 +48,16 @@ struct ContactSums {
     elastic_normal += energy_normal;
     elastic_tangential += energy_tangential;
   }
-  void add_stiffness(const Vec3& n, double length, double kn, double kt) {
-    const double c[3] = {n.x, n.y, n.z};
-    for (int k = 0; k < 3; ++k)
-      for (int l = 0; l < 3; ++l) {
-        const double nn = c[k] * c[l];
-        stiffness(k, l) += length * length * (kn * nn * nn + kt * (0.5 * (c[k] * c[k] + c[l] * c[l]) - nn * nn));
-      }
-  }
 };
+
+// One contact's share of ContactSums::stiffness: normal n, branch length, k_n, k_t.
+inline void add_contact_stiffness(Mat3& stiffness, const Vec3& n, double length, double kn, double kt) {
+  const double c[3] = {n.x, n.y, n.z};
+  for (int k = 0; k < 3; ++k)
+    for (int l = 0; l < 3; ++l) {
+      const double nn = c[k] * c[l];
+      stiffness(k, l) += length * length * (kn * nn * nn + kt * (0.5 * (c[k] * c[k] + c[l] * c[l]) - nn * nn));
+    }
+}
 
 }  // namespace granite::measure

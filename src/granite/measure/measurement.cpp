@@ -47,7 +47,7 @@ Measurement measure(const engine::World& w, const ContactSums& sums) {
     m.max_spin = std::max(m.max_spin, norm(ps.spin(p)));
     const Vec3 v = ps.velocity(p), s = ps.spin(p);
     m.energy.kinetic_translational += 0.5 * ps.mass[p] * dot(v, v);
-    m.energy.kinetic_rotational += 0.5 * ps.inertia[p] * dot(s, s);
+    m.energy.kinetic_rotational += 0.5 * ps.inertia(p) * dot(s, s);
     if (m.volume > 0.0) m.kinetic_stress += outer(v, v) * (ps.mass[p] / m.volume);
     resultant += norm(ps.force(p) + w.gravity * ps.mass[p]);
   }

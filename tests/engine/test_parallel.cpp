@@ -1,0 +1,105 @@
+// The parallel engine is deterministic: 1 and 2 threads, any rebuild interval and a spatial
+// re-sort of the store give the same run bit for bit, on a sheared dense packing with sliding
+// contacts; re-sorting changes the order of the store, not the physics.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <random>
+
+#include "granite/engine/simulation.hpp"
+#include "support/contact_harness.hpp"
+
+using namespace granite;
+using namespace granite::engine;
+
+namespace {
+constexpr double radius = 1e-4;
+constexpr int side = 16;  // 4,096 spheres: several blocks, so pairs cross between blocks
+
+Setup sheared_packing(const std::string& law) {
+  Setup s;
+  s.materials = {test::paper_rock()};
+  s.law.name = law;
+  s.law.restitution = 0.5;
+  s.law.normal_stiffness = 1.395e5;
+  s.law.kt_over_kn = law == "linear" ? 0.7 : 0.0;
+  s.integration.time_step_fraction = 0.2;
+  s.integration.max_overlap = 0.2;
+  const double cell = side * 2 * radius * 0.999;
+  s.cell.periodic = true;
+  s.cell.edges = Mat3::diagonal(cell, cell, cell);
+  s.cell.velocity_gradient(0, 1) = 200.0;  // simple shear: contacts slide, some across the boundary
+  s.cell.velocity_gradient(2, 2) = -50.0;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j)
+      for (int k = 0; k < side; ++k)
+        s.particles.push_back({{(i + 0.5) * 2 * radius * 0.999, (j + 0.5) * 2 * radius * 0.999, (k + 0.5) * 2 * radius * 0.999},
+                               {0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng)},
+                               {500 * u(rng), 500 * u(rng), 500 * u(rng)},
+                               radius * (1 + 0.03 * u(rng)),
+                               0,
+                               false});
+  return s;
+}
+
+struct Outcome {
+  std::vector<Vec3> position, spin;  // by particle id
+  EnergyLedger energy;
+  double sliding_fraction = 0.0, p = 0.0;
+};
+
+Outcome run(const Setup& s, int threads, std::int64_t rebuild_every, std::int64_t sort_every, int steps) {
+  omp_set_num_threads(threads);
+  Simulation sim(s);
+  sim.set_rebuild_every(rebuild_every);
+  sim.set_spatial_sort_interval(sort_every);
+  sim.advance(steps);
+  const measure::Measurement m = sim.step_and_measure();
+  omp_set_num_threads(2);
+  const ParticleStore& ps = sim.world().particles;
+  Outcome r;
+  r.position.resize(ps.size());
+  r.spin.resize(ps.size());
+  for (std::size_t p = 0; p < ps.size(); ++p) r.position[ps.id[p]] = ps.x[p], r.spin[ps.id[p]] = ps.w[p];
+  r.energy = sim.world().energy;
+  r.sliding_fraction = m.sliding_fraction;
+  r.p = m.p;
+  EXPECT_GT(sim.blocks(), 1u);
+  EXPECT_GT(sim.export_slots(), 0u);
+  return r;
+}
+
+void expect_identical(const Outcome& a, const Outcome& b, const std::string& what) {
+  EXPECT_EQ(a.position, b.position) << what;
+  EXPECT_EQ(a.spin, b.spin) << what;
+  EXPECT_EQ(a.energy.friction, b.energy.friction) << what;
+  EXPECT_EQ(a.energy.contact_damping, b.energy.contact_damping) << what;
+  EXPECT_EQ(a.energy.boundary_work, b.energy.boundary_work) << what;
+  EXPECT_EQ(a.p, b.p) << what;
+}
+}  // namespace
+
+TEST(Parallel, OneAndTwoThreadsGiveTheSameBits) {
+  for (const char* law : {"hertz-mindlin", "mindlin-deresiewicz"}) {  // the vectorised and the scalar contact pass
+    const engine::Setup s = sheared_packing(law);
+    const Outcome one = run(s, 1, 0, 50, 200);
+    EXPECT_GT(one.sliding_fraction, 0.01) << law;
+    EXPECT_GT(one.energy.friction, 0.0) << law;
+    expect_identical(one, run(s, 2, 0, 50, 200), std::string(law) + ": 2 threads");
+    expect_identical(one, run(s, 2, 7, 50, 200), std::string(law) + ": 2 threads, rebuild every 7 steps");
+    expect_identical(one, run(s, 1, 1, 50, 200), std::string(law) + ": rebuild every step");
+  }
+}
+
+TEST(Parallel, SortingTheStoreChangesOrderNotPhysics) {
+  const engine::Setup s = sheared_packing("hertz-mindlin");
+  const Outcome sorted = run(s, 2, 0, 20, 100), unsorted = run(s, 2, 0, 0, 100);
+  // Only the order of summation differs: round-off, far below any physical difference.
+  double largest = 0.0;
+  for (std::size_t p = 0; p < sorted.position.size(); ++p) largest = std::max(largest, norm(sorted.position[p] - unsorted.position[p]));
+  EXPECT_LT(largest, 1e-9 * radius);
+  EXPECT_NEAR(sorted.p / unsorted.p, 1.0, 1e-9);
+  EXPECT_NEAR(sorted.energy.friction / unsorted.energy.friction, 1.0, 1e-6);
+}
