@@ -119,6 +119,7 @@ class Engine {
 
  private:
   static constexpr std::size_t batch_size = 64;
+  static constexpr std::size_t prefetch_distance = 16;  // pairs
 
   struct WallPair {
     std::uint32_t particle, wall;
@@ -285,10 +286,14 @@ class Engine {
   [[gnu::optimize("no-tree-vectorize")]] void gather(Batch& s, std::size_t c0, std::size_t count, const Frame& fr) const {
     const ParticleStore& ps = w_.particles;
     const Pair* pairs = pairs_.data() + c0;
+    const std::size_t last = pairs_.size() - 1;
     const Mat3 H = fr.H;  // zero without a cell: the image shift then adds exact zeros
     const std::size_t materials = w_.materials.size();
     for (std::size_t l = 0; l < count; ++l) {
       const std::uint32_t i = pairs[l].i, j = pairs[l].j;
+      // The neighbours are scattered in memory: ask for a later pair's j early.
+      const std::uint32_t ahead = pairs_[std::min(c0 + l + prefetch_distance, last)].j;
+      __builtin_prefetch(&ps.x[ahead]), __builtin_prefetch(&ps.v[ahead]), __builtin_prefetch(&ps.w[ahead]);
       const Vec3 image{double(pairs[l].image[0]), double(pairs[l].image[1]), double(pairs[l].image[2])};
       s.branch.set(l, ps.x[j] - ps.x[i] + H * image);
       s.velocity.set(l, ps.v[i] - ps.v[j]);
