@@ -183,3 +183,12 @@ TEST(CalibrateCli, PackingFlags) {
 }
 
 }  // namespace
+
+TEST(Cli, ThreadCountIsCheckedAndDoesNotChangeResults) {
+  const CliResult bad = calibrate(with(paper_kgf_cm, {"--threads", "0"}));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--threads"), std::string::npos) << bad.err;
+  const CliResult one = calibrate(with(paper_kgf_cm, {"--threads", "1"})), two = calibrate(with(paper_kgf_cm, {"--threads", "2"}));
+  EXPECT_EQ(one.code, 0) << one.err;
+  EXPECT_EQ(one.out, two.out);
+}

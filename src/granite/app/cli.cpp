@@ -1,5 +1,7 @@
 #include <fmt/format.h>
 
+#include <omp.h>
+
 #include <cstdio>
 
 #include "granite/app/commands.hpp"
@@ -11,6 +13,10 @@ int run_cli(int argc, const char* const* argv) {
   CLI::App app{"Granite: discrete element simulation of granular materials", "granite"};
   app.set_version_flag("--version", std::string(GRANITE_VERSION));
   app.require_subcommand(1);
+  app.fallthrough();  // --threads may follow the command: granite run case.toml --threads 2
+  app.add_option_function<int>("--threads", [](int threads) { omp_set_num_threads(threads); },
+                               "threads for the engine (default: OMP_NUM_THREADS, else every core); results do not depend on it")
+      ->check(CLI::Range(1, 4096));
   add_calibrate_command(app);
   add_run_command(app);
   add_study_command(app);
