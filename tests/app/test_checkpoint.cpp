@@ -64,8 +64,11 @@ local_damping = 0.1
 struct Exit {
   int code = -1, signal = 0;
 };
-// Runs the granite binary; kills it with `kill_signal` after `kill_after` seconds when given.
-Exit run_granite(const std::vector<std::string>& args, int kill_signal = 0, double kill_after = 0.0) {
+// Runs the granite binary; kills it with `kill_signal` after `kill_after` seconds when given,
+// counted from when `wait_for` exists if that is given (slow builds, e.g. under the sanitizers,
+// take longer to write their first checkpoint; 60 s at most).
+Exit run_granite(const std::vector<std::string>& args, int kill_signal = 0, double kill_after = 0.0,
+                 const fs::path& wait_for = {}) {
   const pid_t pid = fork();
   if (pid == 0) {
     std::vector<char*> argv{const_cast<char*>(GRANITE_BINARY)};
@@ -77,6 +80,8 @@ Exit run_granite(const std::vector<std::string>& args, int kill_signal = 0, doub
     _exit(127);
   }
   if (kill_signal) {
+    for (int waited = 0; !wait_for.empty() && !fs::exists(wait_for) && waited < 6000; ++waited)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     std::this_thread::sleep_for(std::chrono::duration<double>(kill_after));
     kill(pid, kill_signal);
   }
@@ -114,13 +119,13 @@ TEST(Checkpoint, KilledRunResumesBitIdentically) {
     const fs::path d = scratch(fmt::format("kill{}", trial));
     fs::copy_file(ref / "case.toml", d / "case.toml");
     const std::string c = (d / "case.toml").string(), out = (d / "out").string();
-    // Killed at a random moment after the first checkpoints (every 250 steps).
-    const double after = std::uniform_real_distribution<double>(0.15, 0.8)(rng);
-    const Exit killed = run_granite({"run", c, "--out", out, "--checkpoint-every", "250"}, SIGKILL, after);
+    // Killed at a random moment after the first checkpoint (they come every 250 steps).
+    const double after = std::uniform_real_distribution<double>(0.0, 0.65)(rng);
+    const Exit killed = run_granite({"run", c, "--out", out, "--checkpoint-every", "250"}, SIGKILL, after, d / "out" / "checkpoint.bin");
     ASSERT_EQ(killed.signal, SIGKILL) << "the run finished before it was killed: make the case longer";
     ASSERT_TRUE(fs::exists(d / "out" / "checkpoint.bin"));
     ASSERT_EQ(run_granite({"run", c, "--resume", out, "--checkpoint-every", "250"}).code, 0);
-    EXPECT_EQ(slurp(d / "out" / "history.csv"), slurp(ref / "out" / "history.csv")) << "killed after " << after << " s";
+    EXPECT_EQ(slurp(d / "out" / "history.csv"), slurp(ref / "out" / "history.csv")) << "killed " << after << " s after the first checkpoint";
     EXPECT_EQ(slurp(d / "out" / "particles.csv"), slurp(ref / "out" / "particles.csv"));
     EXPECT_EQ(final_state(d / "out"), final_state(ref / "out"));
   }
