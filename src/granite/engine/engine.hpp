@@ -95,15 +95,8 @@ class Engine {
   // rebuilt on restore, which changes nothing since results do not depend on when lists are built.
   void save(BinaryWriter& out) const {
     static_assert(std::is_trivially_copyable_v<History>);
-    std::vector<Pair> keys;
-    std::vector<History> kept;
-    for (std::size_t c = 0; c < pairs_.size(); ++c)
-      if (pairs_[c].touching) keys.push_back(pairs_[c]), kept.push_back(history_[c]);
-    std::vector<WallPair> wall_keys;
-    std::vector<History> wall_kept;
-    for (std::size_t c = 0; c < wall_pairs_.size(); ++c)
-      if (wall_pairs_[c].touching) wall_keys.push_back(wall_pairs_[c]), wall_kept.push_back(wall_history_[c]);
-    out.put(keys), out.put(kept), out.put(wall_keys), out.put(wall_kept);
+    save_touching(out, pairs_, history_);
+    save_touching(out, wall_pairs_, wall_history_);
   }
   void load(BinaryReader& in) {
     rebuild();
@@ -388,8 +381,7 @@ class Engine {
   }
 
   [[gnu::always_inline]] static contact::PairProperties properties(const Batch& s, std::size_t l) {
-    const double ri = s.radius_i[l], rj = s.radius_j[l], mi = s.mass_i[l], mj = s.mass_j[l];
-    return {ri * rj / (ri + rj), mi * mj / (mi + mj), s.young[l], s.shear[l], s.friction[l]};
+    return contact::reduce_spheres({s.young[l], s.shear[l], s.friction[l]}, s.radius_i[l], s.radius_j[l], s.mass_i[l], s.mass_j[l]);
   }
 
   // The force and torque on a row's particle i, summed over its pairs and added once: a row's
@@ -600,6 +592,15 @@ class Engine {
   }
 
   template <class Key>
+  static void save_touching(BinaryWriter& out, const std::vector<Key>& keys, const std::vector<History>& history) {
+    std::vector<Key> touching;
+    std::vector<History> kept;
+    for (std::size_t c = 0; c < keys.size(); ++c)
+      if (keys[c].touching) touching.push_back(keys[c]), kept.push_back(history[c]);
+    out.put(touching), out.put(kept);
+  }
+
+  template <class Key>
   static void restore(const std::vector<Key>& saved, const std::vector<History>& saved_history, std::vector<Key>& keys,
                       std::vector<History>& history, const char* error) {
     std::size_t c = 0;
@@ -684,21 +685,14 @@ class Engine {
     for (std::size_t k = 0; k < order.size(); ++k) index_of[order[k]] = static_cast<std::uint32_t>(k), moved |= order[k] != k;
     if (!moved) return;
     ps.permute(order);
-    permute(w_.initial_positions, order);
-    if (!displacement_.empty()) permute(displacement_, order);
+    apply_order(w_.initial_positions, order);
+    if (!displacement_.empty()) apply_order(displacement_, order);
     for (std::uint32_t& p : w_.tracked) p = index_of[p];
     for (Pair& p : pairs_) p.i = index_of[p.i], p.j = index_of[p.j];
     sort_in_place(pairs_, history_);
     for (WallPair& p : wall_pairs_) p.particle = index_of[p.particle];
     sort_in_place(wall_pairs_, wall_history_);
     make_blocks();
-  }
-
-  template <class T>
-  static void permute(std::vector<T>& values, const std::vector<std::uint32_t>& order) {
-    std::vector<T> moved(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) moved[k] = values[order[k]];
-    values.swap(moved);
   }
 
   // Sorts keys and histories together by key: sort an index, then follow its cycles.

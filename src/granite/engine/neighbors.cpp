@@ -14,6 +14,9 @@ struct Grid {
   std::array<bool, 3> periodic{false, false, false};
 };
 
+// The bin along axis k of a coordinate scaled to [0, 1).
+int bin_along(const Grid& g, double coordinate, int k) { return std::clamp(static_cast<int>(coordinate * g.bins[k]), 0, g.bins[k] - 1); }
+
 // Assigns every particle to a bin; returns CSR arrays (start per bin, particles by bin).
 void bin_particles(const std::vector<std::array<double, 3>>& coordinate, const Grid& g, std::vector<std::uint32_t>& start,
                    std::vector<std::uint32_t>& order, std::vector<std::uint32_t>& bin_of) {
@@ -23,7 +26,7 @@ void bin_particles(const std::vector<std::array<double, 3>>& coordinate, const G
   bin_of.resize(n);
   for (std::size_t p = 0; p < n; ++p) {
     std::array<int, 3> b;
-    for (int k = 0; k < 3; ++k) b[k] = std::clamp(static_cast<int>(coordinate[p][k] * g.bins[k]), 0, g.bins[k] - 1);
+    for (int k = 0; k < 3; ++k) b[k] = bin_along(g, coordinate[p][k], k);
     bin_of[p] = static_cast<std::uint32_t>((static_cast<std::size_t>(b[2]) * g.bins[1] + b[1]) * g.bins[0] + b[0]);
     ++start[bin_of[p] + 1];
   }
@@ -118,7 +121,7 @@ std::vector<std::uint32_t> spatial_order(const ParticleStore& ps, const boundary
   for (std::size_t p = 0; p < n; ++p) {
     std::uint64_t c = 0;
     for (int k = 0; k < 3; ++k) {
-      const auto bin = static_cast<std::uint64_t>(std::clamp(static_cast<int>(b.coordinate[p][k] * b.g.bins[k]), 0, b.g.bins[k] - 1));
+      const auto bin = static_cast<std::uint64_t>(bin_along(b.g, b.coordinate[p][k], k));
       c |= spread_bits(bin) << k;
     }
     code[p] = c;

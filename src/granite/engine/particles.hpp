@@ -9,12 +9,19 @@
 // store along a space-filling curve every so often, so neighbours sit near each other in memory;
 // `id` is each particle's index in the case (its name in every output).
 #include <cstdint>
-#include <type_traits>
 #include <vector>
 
 #include "granite/core/vec3.hpp"
 
 namespace granite::engine {
+
+// Reorders one per-particle array: new index k holds the value at old index order[k].
+template <class T>
+void apply_order(std::vector<T>& values, const std::vector<std::uint32_t>& order) {
+  std::vector<T> moved(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) moved[k] = values[order[k]];
+  values.swap(moved);
+}
 
 struct ParticleStore {
   std::vector<Vec3> x;         // position, m
@@ -39,7 +46,8 @@ struct ParticleStore {
 
   // Reorders the store: new index k holds the particle at old index order[k].
   void permute(const std::vector<std::uint32_t>& order) {
-    reorder(order, x, v, w, f, t, radius, mass, material, id);
+    apply_order(x, order), apply_order(v, order), apply_order(w, order), apply_order(f, order), apply_order(t, order);
+    apply_order(radius, order), apply_order(mass, order), apply_order(material, order), apply_order(id, order);
   }
 
   // Checkpoints: every per-particle array in a fixed order.
@@ -68,17 +76,6 @@ struct ParticleStore {
   void set_position(std::size_t i, const Vec3& p) { x[i] = p; }
   void set_velocity(std::size_t i, const Vec3& u) { v[i] = u; }
   void set_spin(std::size_t i, const Vec3& u) { w[i] = u; }
-
- private:
-  template <class... Arrays>
-  static void reorder(const std::vector<std::uint32_t>& order, Arrays&... arrays) {
-    auto one = [&order](auto& a) {
-      std::remove_reference_t<decltype(a)> moved(order.size());
-      for (std::size_t k = 0; k < order.size(); ++k) moved[k] = a[order[k]];
-      a.swap(moved);
-    };
-    (one(arrays), ...);
-  }
 };
 
 }  // namespace granite::engine
