@@ -145,6 +145,7 @@ class Engine {
   };
   struct alignas(64) MotionTotals {
     double local_damping = 0.0, body_work = 0.0;
+    double largest_displacement2 = 0.0, largest_radius = 0.0;  // for the rebuild criterion
   };
   // One batch of pairs in structure-of-arrays form, on the stack of the thread that evaluates it.
   struct Lanes3 {
@@ -187,6 +188,7 @@ class Engine {
   std::vector<MotionTotals> motion_totals_;
   // Reference for the rebuild criterion.
   std::vector<Vec3> displacement_;  // fluctuating displacement since the last rebuild
+  double largest_displacement_ = 0.0, largest_radius_ = 0.0;  // over the particles, after the last step
   Mat3 edges_at_rebuild_;
   std::vector<Vec3> wall_points_at_rebuild_;
   std::int64_t rebuilds_ = 0;
@@ -228,17 +230,6 @@ class Engine {
       // core's caches (a dynamic schedule moved them between cores and cost a third of the speed).
 #pragma omp parallel for schedule(static) if (nb > 1)
       for (std::ptrdiff_t b = 0; b < nb; ++b) evaluate_block(static_cast<std::size_t>(b), fr, stress, nullptr);
-    }
-    ParticleStore& ps = w_.particles;
-#pragma omp parallel for schedule(static) if (nb > 1)
-    for (std::ptrdiff_t b = 0; b < nb; ++b) {
-      const Block& block = blocks_[static_cast<std::size_t>(b)];
-      for (std::size_t k = block.first_import; k < block.end_import; ++k) {
-        const Export& e = exports_[import_slot_[k]];
-        const std::uint32_t p = import_target_[k];
-        ps.f[p] += e.force;
-        ps.t[p] += e.torque;
-      }
     }
     double boundary_power = 0.0;
     for (const BlockTotals& t : totals_) {
@@ -495,16 +486,37 @@ class Engine {
 
   // ---- integration ---------------------------------------------------------------------------
 
+  // Each block first adds its imports (the forces its particles got from other blocks' pairs),
+  // then moves its particles: one parallel pass, one barrier.
   void integrate() {
     const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
 #pragma omp parallel for schedule(static) if (nb > 1)
-    for (std::ptrdiff_t b = 0; b < nb; ++b) integrate_block(static_cast<std::size_t>(b));
+    for (std::ptrdiff_t b = 0; b < nb; ++b) {
+      add_imports(static_cast<std::size_t>(b));
+      integrate_block(static_cast<std::size_t>(b));
+    }
+    double largest = 0.0;
+    largest_radius_ = 0.0;
     for (const MotionTotals& t : motion_totals_) {
       w_.energy.local_damping += t.local_damping;
       w_.energy.body_work += t.body_work;
+      largest = std::max(largest, t.largest_displacement2);
+      largest_radius_ = std::max(largest_radius_, t.largest_radius);
     }
+    largest_displacement_ = std::sqrt(largest);
     if (w_.cell) w_.cell->advance(w_.time_step);
     for (auto& wall : w_.walls) wall.point += wall.velocity * w_.time_step;
+  }
+
+  void add_imports(std::size_t b) {
+    ParticleStore& ps = w_.particles;
+    const Block& block = blocks_[b];
+    for (std::size_t k = block.first_import; k < block.end_import; ++k) {
+      const Export& e = exports_[import_slot_[k]];
+      const std::uint32_t p = import_target_[k];
+      ps.f[p] += e.force;
+      ps.t[p] += e.torque;
+    }
   }
 
   void integrate_block(std::size_t b) {
@@ -514,13 +526,16 @@ class Engine {
     const bool periodic = w_.cell.has_value();
     const Mat3 L = periodic ? w_.cell->velocity_gradient : Mat3{};
     const Vec3 g = w_.gravity;
+    double largest = 0.0, largest_radius = 0.0;
     if (w_.affine) {
       for (std::size_t p = block.first; p < block.end; ++p) {
         ps.set_velocity(p, {});
         ps.set_spin(p, {});
         ps.set_position(p, ps.position(p) + L * ps.position(p) * dt);
+        largest = std::max(largest, dot(displacement_[p], displacement_[p]));
+        largest_radius = std::max(largest_radius, ps.radius[p]);
       }
-      motion_totals_[b] = {};
+      motion_totals_[b] = {0.0, 0.0, largest, largest_radius};
       return;
     }
     double damping = 0.0, body = 0.0;
@@ -543,8 +558,10 @@ class Engine {
       ps.set_spin(p, w);
       ps.set_position(p, x + dx);
       displacement_[p] += v * dt;
+      largest = std::max(largest, dot(displacement_[p], displacement_[p]));
+      largest_radius = std::max(largest_radius, ps.radius[p]);
     }
-    motion_totals_[b] = {damping, body};
+    motion_totals_[b] = {damping, body, largest, largest_radius};
   }
 
   static Vec3 local_damping_force(const Vec3& f, const Vec3& v, double alpha) {
@@ -557,16 +574,14 @@ class Engine {
   // Rebuild when two surfaces may have closed by more than the skin since the last rebuild:
   // twice the largest fluctuating displacement, plus what the cell's deformation does to the
   // longest listed branch, plus the largest wall travel.
+  // The largest displacement and radius come from this step's integration (a re-sort since
+  // only permutes them).
   bool needs_rebuild() const {
-    double largest = 0.0;
-    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(displacement_.size());
-#pragma omp parallel for reduction(max : largest) schedule(static) if (blocks_.size() > 1)
-    for (std::ptrdiff_t p = 0; p < n; ++p) largest = std::max(largest, dot(displacement_[p], displacement_[p]));
-    const double moved = std::sqrt(largest);
+    const double moved = largest_displacement_;
     double pair_closing = 2.0 * moved;
     if (w_.cell) {
       const Mat3 strain = w_.cell->edges * inverse(edges_at_rebuild_) - Mat3::identity();
-      const double longest = 2.0 * *std::max_element(w_.particles.radius.begin(), w_.particles.radius.end()) + w_.skin;
+      const double longest = 2.0 * largest_radius_ + w_.skin;
       pair_closing += frobenius(strain) * longest;
     }
     double wall_travel = 0.0;
@@ -628,10 +643,12 @@ class Engine {
   }
 
   // Blocks of consecutive particles, as many as N allows up to 64 (about 2,000 particles each):
-  // enough to share among the threads, few enough that most pairs stay inside one block.
+  // enough to share among the threads, few enough that most pairs stay inside one block. From 4
+  // on, a multiple of 4, so that 2 or 4 threads get equal shares (15 blocks cost 2 threads 7%).
   void make_blocks() {
     const std::size_t n = w_.particles.size();
-    const std::size_t count = std::clamp<std::size_t>(n / 2048, 1, 64);
+    const std::size_t about = n / 2048;
+    const std::size_t count = about < 4 ? std::max<std::size_t>(about, 1) : std::min<std::size_t>((about + 2) / 4 * 4, 64);
     blocks_.assign(count, Block{});
     totals_.assign(count, BlockTotals{});
     motion_totals_.assign(count, MotionTotals{});
