@@ -53,20 +53,20 @@ class HertzMindlinLaw {
   }
 
   ContactResult evaluate(const ContactKinematics& k, const PairProperties& pair, History& h) const {
-    const double length = norm(h.spring);
+    const double length2 = dot(h.spring, h.spring);
     h.spring = rotate_about(h.spring, k.normal, k.twist);
-    return evaluate_turned(k, pair, h, length);
+    return evaluate_turned(k, pair, h, length2);
   }
 
-  // The law once the stored spring has been turned with the pair's twist (`length`: its length
-  // before the turn). Branch-free, so that the engine's contact pass vectorises it; a pair that
-  // does not touch (overlap <= 0) gets no force and a cleared history.
-  [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h, double length) const {
+  // The law once the stored spring has been turned with the pair's twist (`length2`: its squared
+  // length before the turn). Branch-free, so that the engine's contact pass vectorises it; a pair
+  // that does not touch (overlap <= 0) gets no force and a cleared history.
+  [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h, double length2) const {
     const bool touching = k.overlap > 0.0;
     const HertzNormal n(k, pair, damping_);
     const double kt = tangential_stiffness(pair, n.contact_radius);
     const double limit = pair.friction * n.elastic;
-    const Vec3 restored = restore_in_tangent_plane(h.spring, k.normal, length);
+    const Vec3 restored = restore_in_tangent_plane(h.spring, k.normal, length2);
     // Both updates in one branch-free form (selects, not branches, keep it vectorisable):
     // incremental stores the force S, total-displacement stores U with S = k_t U.
     const bool incremental = p_.update == TangentialUpdate::incremental;
@@ -75,9 +75,10 @@ class HertzMindlinLaw {
     const Vec3 stored = incremental ? restored * shrink + du * kt : restored + du;
     Vec3 force = incremental ? stored : stored * kt;
     ContactResult r;
-    r.friction_work = clamp_to_coulomb(force, limit, kt, r.sliding);
+    const double scale = clamp_to_coulomb(force, limit, kt, r.sliding, r.friction_work);
     r.tangential_force = -force;
-    const Vec3 spring = incremental ? force : r.sliding ? force * (1.0 / kt) : stored;
+    // total-displacement: U = S / k_t = stored x the clamp's scale (no division)
+    const Vec3 spring = incremental ? force : stored * scale;
     h.spring = touching ? spring : Vec3{};
     h.stiffness = touching ? kt : 0.0;
     r.sliding = r.sliding & touching;

@@ -41,25 +41,29 @@ struct ContactResult {
 // twist about the normal, drop its normal component, and restore its length (a rotation, not a
 // projection, so the spring neither gains nor loses energy as the contact rolls). In two parts:
 // the turn (rotate_about), then `restore_in_tangent_plane` with the length before the turn; the
-// engine's vectorised contact pass does the turn for a whole batch first (vec3.hpp).
-[[gnu::always_inline]] inline Vec3 restore_in_tangent_plane(const Vec3& turned, const Vec3& normal, double length) {
+// engine's vectorised contact pass does the turn for a whole batch first (vec3.hpp). Lengths go
+// in squared: one square root instead of two.
+[[gnu::always_inline]] inline Vec3 restore_in_tangent_plane(const Vec3& turned, const Vec3& normal, double length2) {
   const Vec3 t = turned - normal * dot(turned, normal);
-  const double projected = norm(t);
-  return projected > 0.0 ? t * (length / projected) : Vec3{};
+  const double projected2 = dot(t, t);
+  return projected2 > 0.0 ? t * std::sqrt(length2 / projected2) : Vec3{};
 }
 inline Vec3 carry_into_tangent_plane(const Vec3& stored, const Vec3& normal, double twist) {
-  return restore_in_tangent_plane(rotate_about(stored, normal, twist), normal, norm(stored));
+  return restore_in_tangent_plane(rotate_about(stored, normal, twist), normal, dot(stored, stored));
 }
 
-// Coulomb limit on a spring force: returns the work done against friction by the slip it takes
-// to bring `spring` back to `limit`, given the tangent stiffness that built it. Branch-free (the
-// contact pass vectorises it); sliding implies |spring| > limit >= 0, so the division is safe.
-[[gnu::always_inline]] inline double clamp_to_coulomb(Vec3& spring, double limit, double stiffness, bool& sliding) {
+// Coulomb limit on a spring force: brings `spring` back to `limit` and returns the factor it was
+// scaled by (1 when it holds); `work` is the work done against friction by the slip that takes,
+// given the tangent stiffness that built the spring. Branch-free (the contact pass vectorises
+// it); sliding implies |spring| > limit >= 0, so the division is safe.
+[[gnu::always_inline]] inline double clamp_to_coulomb(Vec3& spring, double limit, double stiffness, bool& sliding, double& work) {
   const double magnitude = norm(spring);
   sliding = magnitude > limit;
-  spring *= sliding ? limit / magnitude : 1.0;
+  const double scale = sliding ? limit / magnitude : 1.0;
+  spring *= scale;
   const double slip = stiffness > 0.0 ? (magnitude - limit) / stiffness : 0.0;
-  return sliding ? limit * slip : 0.0;
+  work = sliding ? limit * slip : 0.0;
+  return scale;
 }
 
 }  // namespace granite::contact

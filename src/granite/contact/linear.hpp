@@ -36,14 +36,14 @@ class LinearLaw {
   const Parameters& parameters() const { return p_; }
 
   ContactResult evaluate(const ContactKinematics& k, const PairProperties& pair, History& h) const {
-    const double length = norm(h.spring);
+    const double length2 = dot(h.spring, h.spring);
     h.spring = rotate_about(h.spring, k.normal, k.twist);
-    return evaluate_turned(k, pair, h, length);
+    return evaluate_turned(k, pair, h, length2);
   }
 
-  // The law once the stored spring has been turned with the pair's twist (`length`: its length
-  // before the turn); branch-free for the engine's vectorised contact pass (hertz_mindlin.hpp).
-  [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h, double length) const {
+  // The law once the stored spring has been turned with the pair's twist (`length2`: its squared
+  // length before the turn); branch-free for the engine's vectorised contact pass (hertz_mindlin.hpp).
+  [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h, double length2) const {
     const bool touching = k.overlap > 0.0;
     ContactResult r;
     const double rate = k.normal_speed();
@@ -52,8 +52,8 @@ class LinearLaw {
     r.normal_force = std::max(0.0, r.normal_elastic + dashpot * rate);
     r.damping_work = (r.normal_force - r.normal_elastic) * rate * k.dt;
 
-    Vec3 spring = restore_in_tangent_plane(h.spring, k.normal, length) + k.tangential_displacement() * p_.tangential_stiffness;
-    r.friction_work = clamp_to_coulomb(spring, pair.friction * r.normal_elastic, p_.tangential_stiffness, r.sliding);
+    Vec3 spring = restore_in_tangent_plane(h.spring, k.normal, length2) + k.tangential_displacement() * p_.tangential_stiffness;
+    clamp_to_coulomb(spring, pair.friction * r.normal_elastic, p_.tangential_stiffness, r.sliding, r.friction_work);
     h.spring = touching ? spring : Vec3{};
     if (!touching) return {};
     r.tangential_force = -spring;

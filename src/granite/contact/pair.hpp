@@ -39,9 +39,13 @@ ElasticPair combine(const Body& i, const Body& j);
 inline PairProperties reduce(const ElasticPair& e, double inverse_radius_sum, double inverse_mass_sum) {
   return {1.0 / inverse_radius_sum, 1.0 / inverse_mass_sum, e.young, e.shear, e.friction};
 }
-// The same for two spheres, in the hot loop's form: R* = R_i R_j / (R_i + R_j), two divisions.
+// The same for two spheres, in the hot loop's form: R* = R_i R_j / (R_i + R_j) and
+// m* = m_i m_j / (m_i + m_j) through one division (the vectorised contact pass is bound by its
+// divisions and square roots).
 inline PairProperties reduce_spheres(const ElasticPair& e, double r_i, double r_j, double m_i, double m_j) {
-  return {r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j), e.young, e.shear, e.friction};
+  const double radii = r_i + r_j, masses = m_i + m_j;
+  const double inverse = 1.0 / (radii * masses);
+  return {r_i * r_j * masses * inverse, m_i * m_j * radii * inverse, e.young, e.shear, e.friction};
 }
 
 PairProperties reduce(const Body& i, const Body& j);

@@ -86,7 +86,9 @@ ContactResult projected_mindlin_step(const ContactKinematics& k, const PairPrope
   r.friction_work = limit * slip * limit / k0;
 
   bool sliding = false;
-  r.friction_work += clamp_to_coulomb(s.spring, limit, across_stiffness, sliding);
+  double clamp_work = 0.0;
+  clamp_to_coulomb(s.spring, limit, across_stiffness, sliding, clamp_work);
+  r.friction_work += clamp_work;
   r.sliding = sliding || slip > 0.0;
   if (r.sliding) memory.forget();
 

@@ -35,10 +35,12 @@ inline bool is_small_rotation(double theta) { return theta * theta < small_rotat
 inline Vec3 rotate_about_axis(const Vec3& v, const Vec3& k, double s, double one_minus_c) {
   return v * (1.0 - one_minus_c) + cross(k, v) * s + k * (dot(k, v) * one_minus_c);
 }
-// The series alone, for |theta| below 1e-3 rad: no branch and no call, so it vectorises.
+// The series alone, for |theta| below 1e-3 rad: no branch and no call, so it vectorises
+// (multiplications by 1/6 and 1/24, not divisions: the vectorised contact pass is bound by its
+// divisions and square roots).
 inline Vec3 rotate_about_small(const Vec3& v, const Vec3& k, double theta) {
   const double t2 = theta * theta;
-  return rotate_about_axis(v, k, theta * (1.0 - t2 / 6.0), t2 * (0.5 - t2 / 24.0));
+  return rotate_about_axis(v, k, theta * (1.0 - t2 * (1.0 / 6.0)), t2 * (0.5 - t2 * (1.0 / 24.0)));
 }
 inline Vec3 rotate_about(const Vec3& v, const Vec3& k, double theta) {
   return is_small_rotation(theta) ? rotate_about_small(v, k, theta) : rotate_about_axis(v, k, std::sin(theta), 1.0 - std::cos(theta));

@@ -251,9 +251,15 @@ class Engine {
     RowSum row;
     std::size_t slot = block.first_export;
     Batch batch;
+    const bool one_material = w_.materials.size() == 1;
+    if (one_material) {  // the same elastic constants in every lane: set once, not gathered
+      const contact::ElasticPair& e = w_.material_pairs[0];
+      std::fill_n(batch.young, batch_size, e.young), std::fill_n(batch.shear, batch_size, e.shear);
+      std::fill_n(batch.friction, batch_size, e.friction);
+    }
     for (std::size_t c0 = block.first_pair; c0 < block.end_pair; c0 += batch_size) {
       const std::size_t count = std::min(batch_size, block.end_pair - c0);
-      if (w_.materials.size() == 1)
+      if (one_material)
         gather<true>(batch, c0, count, fr);
       else
         gather<false>(batch, c0, count, fr);
@@ -285,8 +291,10 @@ class Engine {
       s.spin_j.set(l, ps.w[j]);
       s.radius_i[l] = ps.radius[i], s.radius_j[l] = ps.radius[j];
       s.mass_i[l] = ps.mass[i], s.mass_j[l] = ps.mass[j];
-      const contact::ElasticPair& e = w_.material_pairs[one_material ? 0 : ps.material[i] * materials + ps.material[j]];
-      s.young[l] = e.young, s.shear[l] = e.shear, s.friction[l] = e.friction;
+      if constexpr (!one_material) {
+        const contact::ElasticPair& e = w_.material_pairs[ps.material[i] * materials + ps.material[j]];
+        s.young[l] = e.young, s.shear[l] = e.shear, s.friction[l] = e.friction;
+      }
       if constexpr (VectorisableLaw<Law>) set_lane_history(s, l, history_[c0 + l]);
     }
   }
@@ -337,10 +345,10 @@ class Engine {
       for (std::size_t l = 0; l < count; ++l) {
         const LaneKinematics q = kinematics(s, l, L, dt);
         History h = lane_history(s, l);
-        const double length = norm(h.spring);
+        const double length2 = dot(h.spring, h.spring);
         s.large_twist[l] = is_small_rotation(q.k.twist) ? 0.0 : 1.0;
         h.spring = rotate_about_small(h.spring, q.k.normal, q.k.twist);
-        store(s, l, q, law.evaluate_turned(q.k, properties(s, l), h, length));
+        store(s, l, q, law.evaluate_turned(q.k, properties(s, l), h, length2));
         set_lane_history(s, l, h);
       }
       for (std::size_t l = 0; l < count; ++l)
