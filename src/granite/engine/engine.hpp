@@ -29,6 +29,7 @@
 
 #include "granite/core/binary.hpp"
 #include "granite/engine/fault.hpp"
+#include "granite/engine/history_table.hpp"
 #include "granite/engine/neighbors.hpp"
 #include "granite/engine/world.hpp"
 #include "granite/measure/contact_sums.hpp"
@@ -36,15 +37,8 @@
 namespace granite::engine {
 
 // A law whose per-contact work after the twist turn is branch-free (evaluate_turned), so the
-// contact pass vectorises it; other laws are called one contact at a time.
-// Its history is the stored spring, and possibly the stiffness of the previous step, held in
-// lanes by a batch.
-template <class History>
-concept SpringHistory = requires(History& h) {
-  { h.spring } -> std::same_as<Vec3&>;
-} && (sizeof(History) == sizeof(Vec3) || (sizeof(History) == sizeof(Vec3) + sizeof(double) && requires(History& h) {
-                                            { h.stiffness } -> std::same_as<double&>;
-                                          }));
+// contact pass vectorises it; other laws are called one contact at a time. Its history is the
+// stored spring, and possibly the stiffness of the previous step (history_table.hpp).
 template <class Law>
 concept VectorisableLaw = SpringHistory<typename Law::History> &&
                           requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& p,
@@ -101,7 +95,7 @@ class Engine {
   void load(BinaryReader& in) {
     rebuild();
     std::vector<Pair> keys;
-    std::vector<History> kept;
+    std::vector<History> kept;  // the format of the table's rows: an array of structs
     std::vector<WallPair> wall_keys;
     std::vector<History> wall_kept;
     in.get(keys), in.get(kept), in.get(wall_keys), in.get(wall_kept);
@@ -158,8 +152,6 @@ class Engine {
     Lanes3 branch, velocity, spin_i, spin_j;  // velocity: v_i - v_j
     alignas(64) double radius_i[batch_size], radius_j[batch_size], mass_i[batch_size], mass_j[batch_size];
     alignas(64) double young[batch_size], shear[batch_size], friction[batch_size];
-    Lanes3 spring;                             // a VectorisableLaw's history, in lanes
-    alignas(64) double stiffness[batch_size];
     // results
     Lanes3 normal, force, torque_i, torque_j;
     alignas(64) double overlap[batch_size], distance[batch_size], arm_i[batch_size];
@@ -178,9 +170,9 @@ class Engine {
   World& w_;
   std::optional<OverlapFault> overlap_fault_;
   std::vector<Pair> pairs_;
-  std::vector<History> history_;
+  HistoryTable<History> history_;
   std::vector<WallPair> wall_pairs_;
-  std::vector<History> wall_history_;
+  HistoryTable<History> wall_history_;
   std::vector<Block> blocks_;
   std::vector<Export> exports_;
   std::vector<std::uint32_t> import_slot_, import_target_;  // by target block, in slot order
@@ -295,20 +287,7 @@ class Engine {
         const contact::ElasticPair& e = w_.material_pairs[ps.material[i] * materials + ps.material[j]];
         s.young[l] = e.young, s.shear[l] = e.shear, s.friction[l] = e.friction;
       }
-      if constexpr (VectorisableLaw<Law>) set_lane_history(s, l, history_[c0 + l]);
     }
-  }
-
-  static constexpr bool keeps_stiffness = sizeof(History) > sizeof(Vec3);
-  [[gnu::always_inline]] static History lane_history(const Batch& s, std::size_t l) {
-    History h;
-    h.spring = s.spring.get(l);
-    if constexpr (keeps_stiffness) h.stiffness = s.stiffness[l];
-    return h;
-  }
-  [[gnu::always_inline]] static void set_lane_history(Batch& s, std::size_t l, const History& h) {
-    s.spring.set(l, h.spring);
-    if constexpr (keeps_stiffness) s.stiffness[l] = h.stiffness;
   }
 
   struct LaneKinematics {
@@ -333,30 +312,43 @@ class Engine {
     return q;
   }
 
-  // Kinematics and law over a batch, in one loop. For a VectorisableLaw it vectorises: the stored
-  // spring is turned by the series form of the twist rotation, and the rare lane whose twist is
-  // too large for it is evaluated again afterwards by the law's scalar form.
+  // Kinematics and law over a batch, in one loop. For a VectorisableLaw it vectorises, reading and
+  // writing the history columns in place: the stored spring is turned by the series form of the
+  // twist rotation, and the rare lane whose twist is too large for it keeps its history, to be
+  // evaluated again afterwards by the law's scalar form.
   void evaluate_batch(Batch& s, std::size_t c0, std::size_t count, const Frame& fr) {
     const Mat3 L = fr.L;
     const double dt = fr.dt;
     if constexpr (VectorisableLaw<Law>) {
+      constexpr bool keeps_stiffness = HistoryTable<History>::keeps_stiffness;
       const Law law = law_;  // a local copy: the batch's stores cannot alias its parameters
+      double* const hx = history_.x() + c0;
+      double* const hy = history_.y() + c0;
+      double* const hz = history_.z() + c0;
+      double* const hk = keeps_stiffness ? history_.stiffness() + c0 : nullptr;
 #pragma GCC ivdep
       for (std::size_t l = 0; l < count; ++l) {
         const LaneKinematics q = kinematics(s, l, L, dt);
-        History h = lane_history(s, l);
+        History h;
+        h.spring = {hx[l], hy[l], hz[l]};
+        if constexpr (keeps_stiffness) h.stiffness = hk[l];
+        const History before = h;
         const double length2 = dot(h.spring, h.spring);
-        s.large_twist[l] = is_small_rotation(q.k.twist) ? 0.0 : 1.0;
+        const bool large_twist = !is_small_rotation(q.k.twist);
+        s.large_twist[l] = large_twist ? 1.0 : 0.0;
         h.spring = rotate_about_small(h.spring, q.k.normal, q.k.twist);
         store(s, l, q, law.evaluate_turned(q.k, properties(s, l), h, length2));
-        set_lane_history(s, l, h);
+        hx[l] = large_twist ? before.spring.x : h.spring.x;
+        hy[l] = large_twist ? before.spring.y : h.spring.y;
+        hz[l] = large_twist ? before.spring.z : h.spring.z;
+        if constexpr (keeps_stiffness) hk[l] = large_twist ? before.stiffness : h.stiffness;
       }
       for (std::size_t l = 0; l < count; ++l)
         if (s.large_twist[l] != 0.0) {
           const LaneKinematics q = kinematics(s, l, L, dt);
-          History h = history_[c0 + l];
+          History h = history_.get(c0 + l);
           store(s, l, q, law_.evaluate(q.k, properties(s, l), h));
-          set_lane_history(s, l, h);
+          history_.set(c0 + l, h);
         }
     } else {
       for (std::size_t l = 0; l < count; ++l) {
@@ -410,7 +402,6 @@ class Engine {
     for (std::size_t l = 0; l < count; ++l) {
       const std::size_t c = c0 + l;
       pairs_[c].touching = s.touching[l] != 0.0;
-      if constexpr (VectorisableLaw<Law>) history_[c] = lane_history(s, l);
       const std::uint32_t i = pairs_[c].i, j = pairs_[c].j;
       const bool exported = j < block.first || j >= block.end;
       if (s.touching[l] == 0.0) {
@@ -439,7 +430,7 @@ class Engine {
         const Vec3 n = s.normal.get(l);
         full->fabric += outer(n, n);
         ++full->contacts;
-        const auto energy = law_.elastic_energy(s.overlap[l], properties(s, l), history_[c]);
+        const auto energy = law_.elastic_energy(s.overlap[l], properties(s, l), history_.get(c));
         full->add_state(s.sliding[l] != 0.0, s.normal_force[l], energy.normal, energy.tangential);
         ++full->per_particle[i];
         ++full->per_particle[j];
@@ -457,7 +448,7 @@ class Engine {
       boundary::Wall& wall = w_.walls[wall_pairs_[c].wall];
       const double gap = wall.distance(ps.position(i));
       if (gap >= ps.radius[i]) {
-        if (wall_pairs_[c].touching) wall_history_[c] = History{}, wall_pairs_[c].touching = 0;
+        if (wall_pairs_[c].touching) wall_history_.set(c, History{}), wall_pairs_[c].touching = 0;
         continue;
       }
       wall_pairs_[c].touching = 1;
@@ -473,7 +464,9 @@ class Engine {
       k.twist = 0.5 * dot(wi, k.normal) * dt;
       const contact::PairProperties props =
           contact::reduce(w_.elastic_wall(ps.material[i], wall_pairs_[c].wall), 1.0 / ps.radius[i], 1.0 / ps.mass[i]);
-      const contact::ContactResult r = law_.evaluate(k, props, wall_history_[c]);
+      History h = wall_history_.get(c);
+      const contact::ContactResult r = law_.evaluate(k, props, h);
+      wall_history_.set(c, h);
       const Vec3 f = r.force_on_i(k.normal);
       ps.f[i] += f;
       ps.t[i] += cross(k.normal * arm, r.tangential_force);
@@ -483,7 +476,7 @@ class Engine {
       w_.energy.boundary_work += dot(f, wall.velocity) * dt;
       if (sums && sums->full) {
         ++sums->wall_contacts;
-        const auto energy = law_.elastic_energy(k.overlap, props, wall_history_[c]);
+        const auto energy = law_.elastic_energy(k.overlap, props, h);
         sums->add_state(r.sliding, r.normal_force, energy.normal, energy.tangential);
         ++sums->per_particle[i];
         if (sums->keep_records)
@@ -601,36 +594,37 @@ class Engine {
   // Fresh lists; a pair listed before keeps its history and its touching flag (merge of two
   // sorted lists). The old lists are freed before the new histories are filled in.
   template <class Key>
-  static void carry_histories(std::vector<Key>& keys, std::vector<History>& history, std::vector<Key>&& fresh) {
-    std::vector<History> kept(fresh.size());
+  static void carry_histories(std::vector<Key>& keys, HistoryTable<History>& history, std::vector<Key>&& fresh) {
+    HistoryTable<History> kept;
+    kept.assign(fresh.size());
     std::size_t old = 0;
     for (std::size_t c = 0; c < fresh.size(); ++c) {
       while (old < keys.size() && keys[old] < fresh[c]) ++old;
-      if (old < keys.size() && same_contact(keys[old], fresh[c])) kept[c] = history[old], fresh[c].touching = keys[old].touching;
+      if (old < keys.size() && same_contact(keys[old], fresh[c])) kept.set(c, history.get(old)), fresh[c].touching = keys[old].touching;
     }
     std::vector<Key>().swap(keys);
-    std::vector<History>().swap(history);
+    history = HistoryTable<History>{};
     keys = std::move(fresh);
     history = std::move(kept);
   }
 
   template <class Key>
-  static void save_touching(BinaryWriter& out, const std::vector<Key>& keys, const std::vector<History>& history) {
+  static void save_touching(BinaryWriter& out, const std::vector<Key>& keys, const HistoryTable<History>& history) {
     std::vector<Key> touching;
     std::vector<History> kept;
     for (std::size_t c = 0; c < keys.size(); ++c)
-      if (keys[c].touching) touching.push_back(keys[c]), kept.push_back(history[c]);
+      if (keys[c].touching) touching.push_back(keys[c]), kept.push_back(history.get(c));
     out.put(touching), out.put(kept);
   }
 
   template <class Key>
   static void restore(const std::vector<Key>& saved, const std::vector<History>& saved_history, std::vector<Key>& keys,
-                      std::vector<History>& history, const char* error) {
+                      HistoryTable<History>& history, const char* error) {
     std::size_t c = 0;
     for (std::size_t k = 0; k < saved.size(); ++k) {
       while (c < keys.size() && keys[c] < saved[k]) ++c;
       if (c == keys.size() || !same_contact(keys[c], saved[k])) throw CheckpointError(error);
-      history[c] = saved_history[k], keys[c].touching = 1;
+      history.set(c, saved_history[k]), keys[c].touching = 1;
     }
   }
 
@@ -722,22 +716,22 @@ class Engine {
 
   // Sorts keys and histories together by key: sort an index, then follow its cycles.
   template <class Key>
-  static void sort_in_place(std::vector<Key>& keys, std::vector<History>& history) {
+  static void sort_in_place(std::vector<Key>& keys, HistoryTable<History>& history) {
     std::vector<std::uint32_t> from(keys.size());
     std::iota(from.begin(), from.end(), 0u);
     std::sort(from.begin(), from.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
     for (std::size_t c = 0; c < from.size(); ++c) {
       if (from[c] == c) continue;
       const Key key = keys[c];
-      const History h = history[c];
+      const History h = history.get(c);
       std::size_t at = c;
       while (from[at] != c) {
         const std::size_t next = from[at];
-        keys[at] = keys[next], history[at] = history[next];
+        keys[at] = keys[next], history.set(at, history.get(next));
         from[at] = static_cast<std::uint32_t>(at);
         at = next;
       }
-      keys[at] = key, history[at] = h;
+      keys[at] = key, history.set(at, h);
       from[at] = static_cast<std::uint32_t>(at);
     }
   }

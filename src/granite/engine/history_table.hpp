@@ -1,0 +1,65 @@
+#pragma once
+// The contacts' histories, one entry per listed pair, in list order. A law whose history is a
+// stored spring (and possibly the tangential stiffness of the previous step) gets one array per
+// component: the vectorised contact pass loads and stores them as whole vectors, with no scalar
+// copy in and out of its batches. Any other history is kept as an array of structs.
+#include <concepts>
+#include <cstddef>
+#include <vector>
+
+#include "granite/core/vec3.hpp"
+
+namespace granite::engine {
+
+template <class History>
+concept SpringHistory = requires(History& h) {
+  { h.spring } -> std::same_as<Vec3&>;
+} && (sizeof(History) == sizeof(Vec3) || (sizeof(History) == sizeof(Vec3) + sizeof(double) && requires(History& h) {
+                                            { h.stiffness } -> std::same_as<double&>;
+                                          }));
+
+template <class History>
+class HistoryTable {
+ public:
+  std::size_t size() const { return rows_.size(); }
+  void assign(std::size_t n) { rows_.assign(n, History{}); }
+  History get(std::size_t c) const { return rows_[c]; }
+  void set(std::size_t c, const History& h) { rows_[c] = h; }
+  History& operator[](std::size_t c) { return rows_[c]; }
+
+ private:
+  std::vector<History> rows_;
+};
+
+template <SpringHistory History>
+class HistoryTable<History> {
+ public:
+  static constexpr bool keeps_stiffness = sizeof(History) > sizeof(Vec3);
+
+  std::size_t size() const { return x_.size(); }
+  void assign(std::size_t n) {
+    x_.assign(n, 0.0), y_.assign(n, 0.0), z_.assign(n, 0.0);
+    if constexpr (keeps_stiffness) stiffness_.assign(n, 0.0);
+  }
+  History get(std::size_t c) const {
+    History h;
+    h.spring = {x_[c], y_[c], z_[c]};
+    if constexpr (keeps_stiffness) h.stiffness = stiffness_[c];
+    return h;
+  }
+  void set(std::size_t c, const History& h) {
+    x_[c] = h.spring.x, y_[c] = h.spring.y, z_[c] = h.spring.z;
+    if constexpr (keeps_stiffness) stiffness_[c] = h.stiffness;
+  }
+
+  // The columns, for the vectorised pass (stiffness: null when the law keeps none).
+  double* x() { return x_.data(); }
+  double* y() { return y_.data(); }
+  double* z() { return z_.data(); }
+  double* stiffness() { return keeps_stiffness ? stiffness_.data() : nullptr; }
+
+ private:
+  std::vector<double> x_, y_, z_, stiffness_;
+};
+
+}  // namespace granite::engine
