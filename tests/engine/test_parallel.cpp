@@ -1,6 +1,7 @@
-// The parallel engine is deterministic: 1 and 2 threads, any rebuild interval and a spatial
-// re-sort of the store give the same run bit for bit, on a sheared dense packing with sliding
-// contacts; re-sorting changes the order of the store, not the physics.
+// The parallel engine is deterministic: 1 and 2 threads, any rebuild interval, the inner list
+// (on by default, off with a forced rebuild interval) and a spatial re-sort of the store give the
+// same run bit for bit, on a sheared dense packing with sliding contacts; re-sorting changes the
+// order of the store, not the physics.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -48,6 +49,8 @@ struct Outcome {
   std::vector<Vec3> position, spin;  // by particle id
   EnergyLedger energy;
   double sliding_fraction = 0.0, p = 0.0;
+  std::size_t listed = 0, active = 0;
+  std::int64_t rebuilds = 0, activations = 0;
 };
 
 Outcome run(const Setup& s, int threads, std::int64_t rebuild_every, std::int64_t sort_every, int steps) {
@@ -66,6 +69,8 @@ Outcome run(const Setup& s, int threads, std::int64_t rebuild_every, std::int64_
   r.energy = sim.world().energy;
   r.sliding_fraction = m.sliding_fraction;
   r.p = m.p;
+  r.listed = sim.listed_pairs(), r.active = sim.active_pairs();
+  r.rebuilds = sim.rebuilds(), r.activations = sim.activations();
   EXPECT_GT(sim.blocks(), 1u);
   EXPECT_GT(sim.export_slots(), 0u);
   return r;
@@ -87,9 +92,14 @@ TEST(Parallel, OneAndTwoThreadsGiveTheSameBits) {
     const Outcome one = run(s, 1, 0, 50, 200);
     EXPECT_GT(one.sliding_fraction, 0.01) << law;
     EXPECT_GT(one.energy.friction, 0.0) << law;
+    // The inner list skipped pairs and was updated between rebuilds.
+    EXPECT_LT(one.active, one.listed) << law;
+    EXPECT_GT(one.activations, one.rebuilds) << law;
     expect_identical(one, run(s, 2, 0, 50, 200), std::string(law) + ": 2 threads");
-    expect_identical(one, run(s, 2, 7, 50, 200), std::string(law) + ": 2 threads, rebuild every 7 steps");
-    expect_identical(one, run(s, 1, 1, 50, 200), std::string(law) + ": rebuild every step");
+    const Outcome every7 = run(s, 2, 7, 50, 200), every1 = run(s, 1, 1, 50, 200);
+    EXPECT_EQ(every7.active, every7.listed) << law << ": a forced rebuild interval evaluates every listed pair";
+    expect_identical(one, every7, std::string(law) + ": 2 threads, rebuild every 7 steps, no inner list");
+    expect_identical(one, every1, std::string(law) + ": rebuild every step, no inner list");
   }
 }
 

@@ -15,11 +15,20 @@
 // every block is done, each block adds its imports in slot order. So every particle sums the same
 // terms in the same order whatever the number of threads, and energies and stress sums are summed
 // per block, then over the blocks in order: 1 and 2 threads give the same bits.
+//
+// Inner list. Of the listed pairs (surfaces closer than the skin at the last rebuild), only the
+// active ones are evaluated at each step: those closer than the inner skin (a tenth of the skin,
+// more when the lists are rebuilt often) at the last activation. The others cannot touch before
+// two surfaces have closed by that much, which the activation criterion watches as the rebuild
+// criterion watches the skin; they hold no history and add no force, so skipping them changes no
+// bit. In each block the active pairs come first, in list order. In the dense random packing of
+// benchmark B2 a quarter of the listed pairs are inactive.
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <numeric>
 #include <optional>
 #include <type_traits>
@@ -49,6 +58,13 @@ concept VectorisableLaw = SpringHistory<typename Law::History> &&
 // Below this many particles the store is not re-sorted: it fits in the caches anyway.
 inline constexpr std::size_t spatial_sort_threshold = 4096;
 inline constexpr std::int64_t default_spatial_sort_interval = 1000;  // steps
+// The inner skin, as a fraction of the skin: 0.1 (a quarter fewer pairs in a dense random
+// packing) when the lists last well, more when they do not. An activation costs about one step
+// (B2, 32,000 spheres), and the surfaces close at about the same rate from one rebuild to the
+// next, so 50 / (steps between the last two rebuilds) keeps the activations near one per 50
+// steps (2% of the run); from 1 on (lists rebuilt within 50 steps) every listed pair is active.
+inline constexpr double smallest_inner_skin_fraction = 0.1;
+inline constexpr double steps_per_activation = 50.0;
 
 template <class Law>
 class Engine {
@@ -63,12 +79,20 @@ class Engine {
 
   const Law& law() const { return law_; }
   std::int64_t rebuilds() const { return rebuilds_; }
+  std::int64_t activations() const { return activations_; }
   std::size_t listed_pairs() const { return pairs_.size(); }
+  std::size_t active_pairs() const { return pairs_.size() - inactive_pairs_; }
   std::size_t blocks() const { return blocks_.size(); }
   std::size_t export_slots() const { return exports_.size(); }
   // Force the next step to rebuild the lists (tests use it to vary the rebuild interval).
   void rebuild_now() { rebuild(); }
-  void set_rebuild_every(std::int64_t steps) { rebuild_every_ = steps; }
+  // A forced rebuild interval is for runs that change the radii between steps (a packing that
+  // grows its spheres): the activation criterion does not see that, so every listed pair is then
+  // active.
+  void set_rebuild_every(std::int64_t steps) {
+    rebuild_every_ = steps;
+    if (steps > 0 && inactive_pairs_ > 0) activate(false);
+  }
   // Re-sort the store along the space-filling curve at every multiple of `steps` (0: never). The
   // sort steps depend on the step count only, so the run does not depend on the rebuild interval.
   void set_spatial_sort_interval(std::int64_t steps) { sort_interval_ = steps; }
@@ -82,7 +106,10 @@ class Engine {
     ++w_.step;
     w_.time += w_.time_step;
     if (sort_interval_ > 0 && w_.step % sort_interval_ == 0) sort_particles();
-    if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild()) rebuild();
+    if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild())
+      rebuild();
+    else if (inactive_pairs_ > 0 && needs_activation())
+      activate(false);
   }
 
   // Checkpoints: the histories of the touching contacts, keyed by pair and image. The lists are
@@ -100,8 +127,10 @@ class Engine {
     std::vector<History> wall_kept;
     in.get(keys), in.get(kept), in.get(wall_keys), in.get(wall_kept);
     if (keys.size() != kept.size() || wall_keys.size() != wall_kept.size()) throw CheckpointError("checkpoint contact tables are corrupt");
+    list_order();
     restore(keys, kept, pairs_, history_, "checkpoint holds a contact the particles do not make");
     restore(wall_keys, wall_kept, wall_pairs_, wall_history_, "checkpoint holds a wall contact the particles do not make");
+    make_blocks();
   }
 
  private:
@@ -124,6 +153,7 @@ class Engine {
   struct Block {
     std::uint32_t first = 0, end = 0;            // particles [first, end)
     std::size_t first_pair = 0, end_pair = 0;    // pairs whose i it holds
+    std::size_t end_active = 0;                  // [first_pair, end_active): the active ones
     std::size_t first_export = 0;                // its first export slot
     std::size_t first_import = 0, end_import = 0;
   };
@@ -179,11 +209,15 @@ class Engine {
   std::vector<BlockTotals> totals_;
   std::vector<MotionTotals> motion_totals_;
   // Reference for the rebuild criterion.
-  std::vector<Vec3> displacement_;  // fluctuating displacement since the last rebuild
+  std::vector<Vec3> displacement_;  // fluctuating displacement since the last activation
   double largest_displacement_ = 0.0, largest_radius_ = 0.0;  // over the particles, after the last step
-  Mat3 edges_at_rebuild_;
+  Mat3 edges_at_rebuild_, edges_at_activation_;
+  double moved_before_activation_ = 0.0;  // the largest displacements of the activations since the rebuild, summed
   std::vector<Vec3> wall_points_at_rebuild_;
-  std::int64_t rebuilds_ = 0;
+  std::size_t inactive_pairs_ = 0;
+  double inner_fraction_ = smallest_inner_skin_fraction;
+  std::int64_t step_at_rebuild_ = 0;
+  std::int64_t rebuilds_ = 0, activations_ = 0;
   std::int64_t rebuild_every_ = 0;
   std::int64_t sort_interval_ = 0;
 
@@ -249,8 +283,8 @@ class Engine {
       std::fill_n(batch.young, batch_size, e.young), std::fill_n(batch.shear, batch_size, e.shear);
       std::fill_n(batch.friction, batch_size, e.friction);
     }
-    for (std::size_t c0 = block.first_pair; c0 < block.end_pair; c0 += batch_size) {
-      const std::size_t count = std::min(batch_size, block.end_pair - c0);
+    for (std::size_t c0 = block.first_pair; c0 < block.end_active; c0 += batch_size) {
+      const std::size_t count = std::min(batch_size, block.end_active - c0);
       if (one_material)
         gather<true>(batch, c0, count, fr);
       else
@@ -572,23 +606,31 @@ class Engine {
 
   // ---- lists, blocks, sorting ----------------------------------------------------------------
 
-  // Rebuild when two surfaces may have closed by more than the skin since the last rebuild:
-  // twice the largest fluctuating displacement, plus what the cell's deformation does to the
-  // longest listed branch, plus the largest wall travel.
-  // The largest displacement and radius come from this step's integration (a re-sort since
-  // only permutes them).
-  bool needs_rebuild() const {
-    const double moved = largest_displacement_;
-    double pair_closing = 2.0 * moved;
+  // How much two surfaces may have closed since a list was made, when no particle has moved (its
+  // fluctuating part) by more than `moved` since: twice that, plus what the cell's deformation
+  // since then does to the longest listed branch. The largest displacement and radius come from
+  // this step's integration (a re-sort since only permutes them).
+  double pair_closing(double moved, const Mat3& edges_then) const {
+    double closing = 2.0 * moved;
     if (w_.cell) {
-      const Mat3 strain = w_.cell->edges * inverse(edges_at_rebuild_) - Mat3::identity();
-      const double longest = 2.0 * largest_radius_ + w_.skin;
-      pair_closing += frobenius(strain) * longest;
+      const Mat3 strain = w_.cell->edges * inverse(edges_then) - Mat3::identity();
+      closing += frobenius(strain) * (2.0 * largest_radius_ + w_.skin);
     }
+    return closing;
+  }
+  // Rebuild when two surfaces may have closed by more than the skin since the last rebuild, or a
+  // wall travelled that far (the displacement since the rebuild is bounded by the sum of the
+  // largest displacements between activations).
+  bool needs_rebuild() const {
+    const double moved = moved_before_activation_ + largest_displacement_;
     double wall_travel = 0.0;
     for (std::size_t k = 0; k < w_.walls.size(); ++k)
       wall_travel = std::max(wall_travel, norm(w_.walls[k].point - wall_points_at_rebuild_[k]));
-    return std::max(pair_closing, moved + wall_travel) > w_.skin;
+    return std::max(pair_closing(moved, edges_at_rebuild_), moved + wall_travel) > w_.skin;
+  }
+  bool needs_activation() const { return pair_closing(largest_displacement_, edges_at_activation_) > inner_skin(); }
+  double inner_skin() const {
+    return rebuild_every_ > 0 || inner_fraction_ >= 1.0 ? std::numeric_limits<double>::infinity() : inner_fraction_ * w_.skin;
   }
 
   // Fresh lists; a pair listed before keeps its history and its touching flag (merge of two
@@ -608,12 +650,16 @@ class Engine {
     history = std::move(kept);
   }
 
+  // In key order (the list itself is in blocks' active-first order).
   template <class Key>
   static void save_touching(BinaryWriter& out, const std::vector<Key>& keys, const HistoryTable<History>& history) {
+    std::vector<std::uint32_t> at;
+    for (std::size_t c = 0; c < keys.size(); ++c)
+      if (keys[c].touching) at.push_back(static_cast<std::uint32_t>(c));
+    std::sort(at.begin(), at.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
     std::vector<Key> touching;
     std::vector<History> kept;
-    for (std::size_t c = 0; c < keys.size(); ++c)
-      if (keys[c].touching) touching.push_back(keys[c]), kept.push_back(history.get(c));
+    for (const std::uint32_t c : at) touching.push_back(keys[c]), kept.push_back(history.get(c));
     out.put(touching), out.put(kept);
   }
 
@@ -629,24 +675,58 @@ class Engine {
   }
 
   void rebuild() {
-    ++rebuilds_;
+    if (rebuilds_++ > 0 && w_.step > step_at_rebuild_)
+      inner_fraction_ = std::max(smallest_inner_skin_fraction, steps_per_activation / double(w_.step - step_at_rebuild_));
+    step_at_rebuild_ = w_.step;
     const ParticleStore& ps = w_.particles;
+    list_order();
     carry_histories(pairs_, history_, find_pairs(ps, w_.cell ? &*w_.cell : nullptr, w_.skin));
     std::vector<WallPair> fresh_walls;
     for (std::uint32_t p = 0; p < ps.size(); ++p)
       for (std::uint32_t k = 0; k < w_.walls.size(); ++k)
         if (w_.walls[k].distance(ps.position(p)) < ps.radius[p] + w_.skin) fresh_walls.push_back({p, k, 0});
     carry_histories(wall_pairs_, wall_history_, std::move(fresh_walls));
-    make_blocks();
-    displacement_.assign(ps.size(), Vec3{});
     if (w_.cell) edges_at_rebuild_ = w_.cell->edges;
     wall_points_at_rebuild_.clear();
     for (const auto& wall : w_.walls) wall_points_at_rebuild_.push_back(wall.point);
+    moved_before_activation_ = 0.0;
+    largest_displacement_ = 0.0;
+    activate(true);
+  }
+
+  // Marks the pairs whose surfaces are now closer than the inner skin active; an inactive pair is
+  // not touching, so its history is cleared as the law would clear it. Then the blocks (made
+  // afresh for a fresh list, which is in key order).
+  void activate(bool fresh_list) {
+    ++activations_;
+    const ParticleStore& ps = w_.particles;
+    const Mat3 H = w_.cell ? w_.cell->edges : Mat3{};
+    const double inner = inner_skin();
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pairs_.size());
+#pragma omp parallel for schedule(static) if (n > 65536)
+    for (std::ptrdiff_t c = 0; c < n; ++c) {
+      Pair& p = pairs_[static_cast<std::size_t>(c)];
+      const Vec3 image{double(p.image[0]), double(p.image[1]), double(p.image[2])};
+      const double gap = norm(ps.x[p.j] - ps.x[p.i] + H * image) - ps.radius[p.i] - ps.radius[p.j];
+      p.active = gap < inner;
+      if (!p.active) history_.set(static_cast<std::size_t>(c), History{}), p.touching = 0;
+    }
+    if (fresh_list) {
+      make_blocks();
+    } else {
+      put_active_first();
+      make_exports();
+    }
+    moved_before_activation_ += largest_displacement_;
+    largest_displacement_ = 0.0;
+    displacement_.assign(ps.size(), Vec3{});
+    if (w_.cell) edges_at_activation_ = w_.cell->edges;
   }
 
   // Blocks of consecutive particles, as many as N allows up to 64 (about 2,000 particles each):
   // enough to share among the threads, few enough that most pairs stay inside one block. From 4
   // on, a multiple of 4, so that 2 or 4 threads get equal shares (15 blocks cost 2 threads 7%).
+  // The list must be in key order; each block's active pairs are then put first.
   void make_blocks() {
     const std::size_t n = w_.particles.size();
     const std::size_t about = n / 2048;
@@ -654,25 +734,35 @@ class Engine {
     blocks_.assign(count, Block{});
     totals_.assign(count, BlockTotals{});
     motion_totals_.assign(count, MotionTotals{});
-    std::vector<std::uint32_t> firsts(count);
     for (std::size_t b = 0; b < count; ++b) {
       blocks_[b].first = static_cast<std::uint32_t>(b * n / count);
       blocks_[b].end = static_cast<std::uint32_t>((b + 1) * n / count);
-      firsts[b] = blocks_[b].first;
     }
+    // Pairs are grouped by i: each block's pairs are one range.
+    std::size_t c = 0;
+    for (Block& block : blocks_) {
+      block.first_pair = c;
+      while (c < pairs_.size() && pairs_[c].i < block.end) ++c;
+      block.end_pair = block.end_active = c;
+    }
+    put_active_first();
+    make_exports();
+  }
+
+  // Export slots in the evaluation order (the active pairs), and each block's imports.
+  void make_exports() {
+    const std::size_t count = blocks_.size();
+    std::vector<std::uint32_t> firsts(count);
+    for (std::size_t b = 0; b < count; ++b) firsts[b] = blocks_[b].first;
     auto block_of = [&firsts](std::uint32_t p) {
       return static_cast<std::size_t>(std::upper_bound(firsts.begin(), firsts.end(), p) - firsts.begin()) - 1;
     };
-    // Pairs are sorted by i: each block's pairs are one range. Export slots follow list order.
     std::vector<std::size_t> imports(count + 1, 0);
-    std::size_t slots = 0, c = 0;
-    for (std::size_t b = 0; b < count; ++b) {
-      Block& block = blocks_[b];
-      block.first_pair = c;
+    std::size_t slots = 0;
+    for (Block& block : blocks_) {
       block.first_export = slots;
-      for (; c < pairs_.size() && pairs_[c].i < block.end; ++c)
-        if (pairs_[c].j < block.first || pairs_[c].j >= block.end) ++slots, ++imports[block_of(pairs_[c].j) + 1];
-      block.end_pair = c;
+      for (std::size_t k = block.first_pair; k < block.end_active; ++k)
+        if (pairs_[k].j < block.first || pairs_[k].j >= block.end) ++slots, ++imports[block_of(pairs_[k].j) + 1];
     }
     for (std::size_t b = 0; b < count; ++b) imports[b + 1] += imports[b];
     exports_.assign(slots, Export{});
@@ -682,7 +772,7 @@ class Engine {
     slots = 0;
     for (std::size_t b = 0; b < count; ++b) {
       const Block& block = blocks_[b];
-      for (std::size_t k = block.first_pair; k < block.end_pair; ++k) {
+      for (std::size_t k = block.first_pair; k < block.end_active; ++k) {
         const std::uint32_t j = pairs_[k].j;
         if (j >= block.first && j < block.end) continue;
         const std::size_t at = fill[block_of(j)]++;
@@ -691,6 +781,37 @@ class Engine {
       }
     }
     for (std::size_t b = 0; b < count; ++b) blocks_[b].first_import = imports[b], blocks_[b].end_import = imports[b + 1];
+  }
+
+  // Each block's pairs, taken in list order, in a stable partition by the flags: the active ones
+  // first. A block is [first_pair, end_active) and [end_active, end_pair), each in list order
+  // (the second empty after make_blocks), so list order is their merge. One permutation.
+  void put_active_first() { arrange(true); }
+  // Back to list (key) order.
+  void list_order() {
+    if (inactive_pairs_ > 0) arrange(false);
+  }
+  void arrange(bool active_first) {
+    std::vector<std::uint32_t> from(pairs_.size()), active, inactive, in_order;
+    const auto by_key = [this](std::uint32_t a, std::uint32_t b) { return pairs_[a] < pairs_[b]; };
+    bool moved = false;
+    inactive_pairs_ = 0;
+    for (Block& block : blocks_) {
+      active.resize(block.end_active - block.first_pair), inactive.resize(block.end_pair - block.end_active);
+      std::iota(active.begin(), active.end(), static_cast<std::uint32_t>(block.first_pair));
+      std::iota(inactive.begin(), inactive.end(), static_cast<std::uint32_t>(block.end_active));
+      in_order.resize(block.end_pair - block.first_pair);
+      std::merge(active.begin(), active.end(), inactive.begin(), inactive.end(), in_order.begin(), by_key);
+      std::size_t at = block.first_pair;
+      for (const std::uint32_t c : in_order)
+        if (!active_first || pairs_[c].active) moved |= at != c, from[at++] = c;
+      block.end_active = at;
+      if (active_first)
+        for (const std::uint32_t c : in_order)
+          if (!pairs_[c].active) moved |= at != c, from[at++] = c;
+      inactive_pairs_ += block.end_pair - block.end_active;
+    }
+    if (moved) permute_in_place(pairs_, history_, from);
   }
 
   // Re-sorts the store along the space-filling curve. The lists follow the particles: keys are
@@ -708,18 +829,25 @@ class Engine {
     if (!displacement_.empty()) apply_order(displacement_, order);
     for (std::uint32_t& p : w_.tracked) p = index_of[p];
     for (Pair& p : pairs_) p.i = index_of[p.i], p.j = index_of[p.j];
-    sort_in_place(pairs_, history_);
+    sort_in_place(pairs_, history_);  // list order; make_blocks puts the active pairs first again
     for (WallPair& p : wall_pairs_) p.particle = index_of[p.particle];
     sort_in_place(wall_pairs_, wall_history_);
     make_blocks();
   }
 
-  // Sorts keys and histories together by key: sort an index, then follow its cycles.
+  // Sorts keys and histories together by key.
   template <class Key>
   static void sort_in_place(std::vector<Key>& keys, HistoryTable<History>& history) {
     std::vector<std::uint32_t> from(keys.size());
     std::iota(from.begin(), from.end(), 0u);
     std::sort(from.begin(), from.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+    permute_in_place(keys, history, from);
+  }
+
+  // Moves keys and histories together so that position c holds what was at from[c]: follows the
+  // permutation's cycles (no second copy of the list). `from` is used up.
+  template <class Key>
+  static void permute_in_place(std::vector<Key>& keys, HistoryTable<History>& history, std::vector<std::uint32_t>& from) {
     for (std::size_t c = 0; c < from.size(); ++c) {
       if (from[c] == c) continue;
       const Key key = keys[c];

@@ -19,6 +19,7 @@ struct Pair {
                                         // positions this is constant, the contact's key
   std::uint8_t touching = 0;            // in contact at the last force evaluation (not part
                                         // of the key; it fills the key's padding)
+  std::uint8_t active = 0;              // evaluated at every step (engine.hpp, "inner list")
 
   friend bool operator<(const Pair& a, const Pair& b) {
     if (a.i != b.i) return a.i < b.i;

@@ -34,6 +34,12 @@ std::int64_t Simulation::rebuilds() const {
 std::size_t Simulation::listed_pairs() const {
   return std::visit([](const auto& e) { return e.listed_pairs(); }, *engine_);
 }
+std::size_t Simulation::active_pairs() const {
+  return std::visit([](const auto& e) { return e.active_pairs(); }, *engine_);
+}
+std::int64_t Simulation::activations() const {
+  return std::visit([](const auto& e) { return e.activations(); }, *engine_);
+}
 void Simulation::set_spatial_sort_interval(std::int64_t steps) {
   std::visit([steps](auto& e) { e.set_spatial_sort_interval(steps); }, *engine_);
 }

@@ -25,6 +25,8 @@ class Simulation {
   std::string_view law_name() const;
   std::int64_t rebuilds() const;
   std::size_t listed_pairs() const;
+  std::size_t active_pairs() const;     // the listed pairs evaluated at each step (engine.hpp, inner list)
+  std::int64_t activations() const;     // inner-list updates, rebuilds included
   void set_rebuild_every(std::int64_t steps);  // 0: only when the skin requires it
   // Re-sort the particles along the space-filling curve every `steps` (0: never; the default is
   // every 1,000 steps from 4,096 particles on, see engine.hpp).
