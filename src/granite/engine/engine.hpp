@@ -310,6 +310,7 @@ class Engine {
       // The neighbours are scattered in memory: ask for a later pair's j early.
       const std::uint32_t ahead = pairs_[std::min(c0 + l + prefetch_distance, last)].j;
       __builtin_prefetch(&ps.x[ahead]), __builtin_prefetch(&ps.v[ahead]), __builtin_prefetch(&ps.w[ahead]);
+      __builtin_prefetch(&ps.radius[ahead]), __builtin_prefetch(&ps.mass[ahead]);
       const Vec3 image{double(pairs[l].image[0]), double(pairs[l].image[1]), double(pairs[l].image[2])};
       s.branch.set(l, ps.x[j] - ps.x[i] + H * image);
       s.velocity.set(l, ps.v[i] - ps.v[j]);
@@ -435,7 +436,10 @@ class Engine {
     const bool deforming = fr.periodic && !(fr.L == Mat3{});
     for (std::size_t l = 0; l < count; ++l) {
       const std::size_t c = c0 + l;
-      pairs_[c].touching = s.touching[l] != 0.0;
+      // Written only when it changes: the key array then stays clean in the caches, with no
+      // write-back of 16 bytes per pair per step (it seldom changes).
+      const std::uint8_t touching = s.touching[l] != 0.0;
+      if (pairs_[c].touching != touching) pairs_[c].touching = touching;
       const std::uint32_t i = pairs_[c].i, j = pairs_[c].j;
       const bool exported = j < block.first || j >= block.end;
       if (s.touching[l] == 0.0) {
