@@ -303,7 +303,7 @@ class Engine {
     const ParticleStore& ps = w_.particles;
     const Pair* pairs = pairs_.data() + c0;
     const std::size_t last = pairs_.size() - 1;
-    const Mat3 H = fr.H;  // zero without a cell: the image shift then adds exact zeros
+    const Mat3 H = fr.H;
     const std::size_t materials = w_.materials.size();
     for (std::size_t l = 0; l < count; ++l) {
       const std::uint32_t i = pairs[l].i, j = pairs[l].j;
@@ -311,8 +311,7 @@ class Engine {
       const std::uint32_t ahead = pairs_[std::min(c0 + l + prefetch_distance, last)].j;
       __builtin_prefetch(&ps.x[ahead]), __builtin_prefetch(&ps.v[ahead]), __builtin_prefetch(&ps.w[ahead]);
       __builtin_prefetch(&ps.radius[ahead]), __builtin_prefetch(&ps.mass[ahead]);
-      const Vec3 image{double(pairs[l].image[0]), double(pairs[l].image[1]), double(pairs[l].image[2])};
-      s.branch.set(l, ps.x[j] - ps.x[i] + H * image);
+      s.branch.set(l, branch(ps, pairs[l], H));
       s.velocity.set(l, ps.v[i] - ps.v[j]);
       s.spin_i.set(l, ps.w[i]);
       s.spin_j.set(l, ps.w[j]);
@@ -323,6 +322,12 @@ class Engine {
         s.young[l] = e.young, s.shear[l] = e.shear, s.friction[l] = e.friction;
       }
     }
+  }
+
+  // From i's centre to j's: x_j - x_i + H image. H is zero without a cell: the image shift then
+  // adds exact zeros.
+  [[gnu::always_inline]] static Vec3 branch(const ParticleStore& ps, const Pair& p, const Mat3& H) {
+    return ps.x[p.j] - ps.x[p.i] + H * Vec3{double(p.image[0]), double(p.image[1]), double(p.image[2])};
   }
 
   struct LaneKinematics {
@@ -710,8 +715,7 @@ class Engine {
 #pragma omp parallel for schedule(static) if (n > 65536)
     for (std::ptrdiff_t c = 0; c < n; ++c) {
       Pair& p = pairs_[static_cast<std::size_t>(c)];
-      const Vec3 image{double(p.image[0]), double(p.image[1]), double(p.image[2])};
-      const double gap = norm(ps.x[p.j] - ps.x[p.i] + H * image) - ps.radius[p.i] - ps.radius[p.j];
+      const double gap = norm(branch(ps, p, H)) - ps.radius[p.i] - ps.radius[p.j];
       p.active = gap < inner;
       if (!p.active) history_.set(static_cast<std::size_t>(c), History{}), p.touching = 0;
     }
