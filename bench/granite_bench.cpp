@@ -296,13 +296,14 @@ double solid_fraction(const Packing& p) {
   return v / (p.box.x * p.box.y * p.box.z);
 }
 
-engine::Setup make_setup(const Packing& p, const std::string& name) {
+// Takes the packing's particles (one copy of the list fewer at the peak).
+engine::Setup make_setup(Packing&& p, const std::string& name) {
   engine::Setup s;
   s.name = name;
   s.materials = {rock()};
   s.law.name = "hertz-mindlin";
   s.law.restitution = restitution;
-  s.particles = p.particles;
+  s.particles = std::move(p.particles);
   s.cell.periodic = true;
   s.cell.edges = Mat3::diagonal(p.box.x, p.box.y, p.box.z);
   s.integration.time_step = time_step;
@@ -363,8 +364,7 @@ int run(const Options& o) {
 
   // Setup: the world, the neighbour lists, one measuring step (contacts at the start).
   const auto setup_started = std::chrono::steady_clock::now();
-  engine::Simulation sim(make_setup(packing, o.benchmark), nullptr);
-  packing = Packing{};  // the engine owns the particles now
+  engine::Simulation sim(make_setup(std::move(packing), o.benchmark), nullptr);
   const double kinetic_start = sim.step_and_measure().energy.kinetic();
   const double contacts_start = 2.0 * static_cast<double>(sim.last_sums().contacts) / static_cast<double>(n);
   const double setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_started).count();

@@ -169,7 +169,7 @@ void run_case(const RunOptions& o) {
   const std::filesystem::path dir = resuming ? std::filesystem::path(o.resume)
                                     : o.out.empty() ? std::filesystem::path("results") / setup.name
                                                     : std::filesystem::path(o.out);
-  engine::Simulation sim(setup, warn);
+  engine::Simulation sim(std::move(setup), warn);  // takes only the particle list: the world holds it from here on
   engine::RunState state;
   OutputState outputs;
   if (resuming) {

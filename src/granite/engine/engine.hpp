@@ -327,7 +327,7 @@ class Engine {
   // From i's centre to j's: x_j - x_i + H image. H is zero without a cell: the image shift then
   // adds exact zeros.
   [[gnu::always_inline]] static Vec3 branch(const ParticleStore& ps, const Pair& p, const Mat3& H) {
-    return ps.x[p.j] - ps.x[p.i] + H * Vec3{double(p.image[0]), double(p.image[1]), double(p.image[2])};
+    return ps.x[p.j] - ps.x[p.i] + H * Vec3{double(p.image_x), double(p.image_y), double(p.image_z)};
   }
 
   struct LaneKinematics {

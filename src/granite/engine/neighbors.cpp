@@ -2,7 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "granite/engine/fault.hpp"
 
 namespace granite::engine {
 
@@ -34,6 +39,14 @@ void bin_particles(const std::vector<std::array<double, 3>>& coordinate, const G
   order.resize(n);
   std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
   for (std::size_t p = 0; p < n; ++p) order[fill[bin_of[p]]++] = static_cast<std::uint32_t>(p);
+}
+
+[[noreturn]] void throw_image_overflow(const ParticleStore& ps, std::size_t i, std::size_t j, const std::array<int, 3>& image) {
+  throw NumericalFault(fmt::format(
+      "particles {} and {} are neighbours across ({}, {}, {}) periodic images, beyond the {} the contact list holds: "
+      "positions are not wrapped during a run, and these two have drifted that many cells apart (a long dilute flow "
+      "in a small cell); run it in stages from a re-wrapped state, or in a larger cell",
+      ps.id[i], ps.id[j], image[0], image[1], image[2], Pair::image_limit));
 }
 
 bool lexicographically_positive(const std::array<int, 3>& s) {
@@ -141,7 +154,7 @@ std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCe
   std::vector<std::uint32_t> start, order, bin_of;
   bin_particles(binned.coordinate, g, start, order, bin_of);
 
-  // Each row's pairs with j seen from i; `emit` receives them in no particular order.
+  // Each row's pairs, as (j, image of j seen from i); `emit` receives them in no particular order.
   auto search_row = [&](std::size_t i, auto&& emit) {
     const std::uint32_t b = bin_of[i];
     const std::array<int, 3> bi{static_cast<int>(b % g.bins[0]), static_cast<int>((b / g.bins[0]) % g.bins[1]),
@@ -177,32 +190,46 @@ std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCe
             const Vec3 d = ps.position(j) + (cell ? H * Vec3{double(image[0]), double(image[1]), double(image[2])} : Vec3{}) - xi;
             const double reach = ps.radius[i] + ps.radius[j] + skin;
             if (dot(d, d) >= reach * reach) continue;
-            Pair p;
-            p.i = static_cast<std::uint32_t>(i);
-            p.j = j;
-            for (int k = 0; k < 3; ++k) p.image[k] = static_cast<std::int16_t>(image[k]);
-            emit(p);
+            emit(j, image);
           }
         }
   };
 
-  // Two passes over fixed ranges of rows: count, then write each range's pairs in place and sort
-  // them. The list is written once (no per-thread copies to join) and does not depend on the
-  // number of threads.
+  // Two passes over fixed ranges of rows: count (and check that every image fits a key), then
+  // write each range's pairs in place and sort them. The list is written once (no per-thread
+  // copies to join) and does not depend on the number of threads.
+  struct Overflow {
+    std::size_t i;
+    std::uint32_t j;
+    std::array<int, 3> image;
+  };
   const std::size_t ranges = std::clamp<std::size_t>(n / 4096, 1, 256);
   std::vector<std::size_t> offset(ranges + 1, 0);
+  std::vector<std::optional<Overflow>> overflow(ranges);
 #pragma omp parallel for schedule(dynamic, 1) if (ranges > 1)
   for (std::size_t r = 0; r < ranges; ++r) {
     std::size_t count = 0;
-    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i) search_row(i, [&count](const Pair&) { ++count; });
+    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i)
+      search_row(i, [&](std::uint32_t j, const std::array<int, 3>& image) {
+        ++count;
+        for (const int k : image)
+          if (std::abs(k) > Pair::image_limit && !overflow[r]) overflow[r] = Overflow{i, j, image};
+      });
     offset[r + 1] = count;
   }
+  for (const auto& o : overflow)
+    if (o) throw_image_overflow(ps, o->i, o->j, o->image);
   for (std::size_t r = 0; r < ranges; ++r) offset[r + 1] += offset[r];
   std::vector<Pair> pairs(offset[ranges]);
 #pragma omp parallel for schedule(dynamic, 1) if (ranges > 1)
   for (std::size_t r = 0; r < ranges; ++r) {
     std::size_t at = offset[r];
-    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i) search_row(i, [&](const Pair& p) { pairs[at++] = p; });
+    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i)
+      search_row(i, [&](std::uint32_t j, const std::array<int, 3>& image) {
+        Pair& p = pairs[at++];
+        p.i = static_cast<std::uint32_t>(i), p.j = j;
+        p.set_image(image);
+      });
     std::sort(pairs.begin() + static_cast<std::ptrdiff_t>(offset[r]), pairs.begin() + static_cast<std::ptrdiff_t>(offset[r + 1]));
   }
   return pairs;

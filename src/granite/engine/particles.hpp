@@ -35,6 +35,10 @@ struct ParticleStore {
   std::vector<std::uint32_t> id;  // index in the case, fixed for the run
 
   std::size_t size() const { return x.size(); }
+  void reserve(std::size_t n) {
+    x.reserve(n), v.reserve(n), w.reserve(n), f.reserve(n), t.reserve(n);
+    radius.reserve(n), mass.reserve(n), material.reserve(n), id.reserve(n);
+  }
 
   void add(const Vec3& position, const Vec3& velocity, const Vec3& spin, double r, double m, std::uint32_t mat) {
     x.push_back(position), v.push_back(velocity), w.push_back(spin), f.emplace_back(), t.emplace_back();

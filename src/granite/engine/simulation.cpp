@@ -4,6 +4,13 @@
 
 namespace granite::engine {
 
+namespace {
+World release_particles(World&& world, Setup& setup) {
+  std::vector<ParticleSetup>().swap(setup.particles);
+  return std::move(world);
+}
+}  // namespace
+
 contact::ContactLaw make_law(const LawSetup& s) {
   using namespace contact;
   if (s.name == LinearLaw::name) {
@@ -15,8 +22,12 @@ contact::ContactLaw make_law(const LawSetup& s) {
   throw std::invalid_argument("unknown contact law '" + s.name + "'");
 }
 
-Simulation::Simulation(const Setup& setup, Warn warn) : world_(std::make_unique<World>(build_world(setup, warn))) {
-  const contact::ContactLaw law = make_law(setup.law);
+Simulation::Simulation(const Setup& setup, Warn warn) : Simulation(build_world(setup, warn), setup.law) {}
+
+Simulation::Simulation(Setup&& setup, Warn warn) : Simulation(release_particles(build_world(setup, warn), setup), setup.law) {}
+
+Simulation::Simulation(World world, const LawSetup& law_setup) : world_(std::make_unique<World>(std::move(world))) {
+  const contact::ContactLaw law = make_law(law_setup);
   engine_ = std::visit(
       [this](const auto& l) {
         using Law = std::decay_t<decltype(l)>;

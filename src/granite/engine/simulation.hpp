@@ -19,6 +19,9 @@ class Simulation {
  public:
   using Warn = void (*)(const std::string&);
   explicit Simulation(const Setup& setup, Warn warn = nullptr);
+  // The same, but the setup's particle list is freed as soon as the world holds the particles,
+  // before the engine makes its lists: a smaller peak memory. The rest of the setup is kept.
+  explicit Simulation(Setup&& setup, Warn warn = nullptr);
 
   World& world() { return *world_; }
   const World& world() const { return *world_; }
@@ -47,6 +50,7 @@ class Simulation {
   void load(BinaryReader& in);
 
  private:
+  Simulation(World world, const LawSetup& law);
   using AnyEngine = std::variant<Engine<contact::LinearLaw>, Engine<contact::HertzMindlinLaw>, Engine<contact::MindlinLaw>,
                                  Engine<contact::MindlinDeresiewiczLaw>>;
   std::unique_ptr<World> world_;  // the engine keeps a reference: the world must not move

@@ -41,6 +41,7 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
   w.gravity = s.integration.gravity;
 
   double diameter_sum = 0.0;
+  w.particles.reserve(s.particles.size());  // exact sizes: a growing vector would hold up to twice its data
   for (std::size_t p = 0; p < s.particles.size(); ++p) {
     const ParticleSetup& q = s.particles[p];
     if (q.material >= w.materials.size()) throw std::invalid_argument(fmt::format("particle {}: no material {}", p, q.material));
@@ -51,7 +52,7 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
     diameter_sum += 2.0 * q.radius;
   }
   if (w.particles.size() == 0) throw std::invalid_argument("no particles");
-  for (std::size_t p = 0; p < w.particles.size(); ++p) w.initial_positions.push_back(w.particles.position(p));
+  w.initial_positions = w.particles.x;
   w.skin = s.integration.skin > 0.0 ? s.integration.skin : 0.1 * diameter_sum / static_cast<double>(w.particles.size());
 
   if (s.cell.periodic) {

@@ -118,7 +118,7 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   setup.cell.edges = Mat3::diagonal(edge, edge, edge);
   setup.integration.local_damping = 0.3;
   setup.integration.time_step_fraction = 0.2;
-  engine::Simulation sim(setup);
+  engine::Simulation sim(std::move(setup));  // takes only the particle list (a copy of ps)
   engine::World& w = sim.world();
   std::vector<double> drawn = w.particles.radius;  // by particle id (the engine re-sorts the store)
   const double cell_volume = edge * edge * edge;
