@@ -410,6 +410,8 @@ int run(const Options& o) {
     j["mean_stress_end"] = end.p;
     j["listed_pairs"] = sim.listed_pairs();
     j["active_pairs"] = sim.active_pairs();
+    j["blocks"] = sim.blocks();
+    j["export_slots"] = sim.export_slots();
     j["rebuilds"] = rebuilds;
     j["solid_fraction"] = phi;
     j["source"] = source;
@@ -425,8 +427,9 @@ int run(const Options& o) {
     fmt::print("  memory: peak RSS {:.1f} MiB = {:.0f} bytes/particle (RSS before setup {:.1f} MiB; increase {:.0f} "
                "bytes/particle; RSS after the loop {:.1f} MiB)\n",
                peak / 1024.0, bytes_total, std::max(peak_start, rss_start) / 1024.0, bytes_increase, rss_loop / 1024.0);
-    fmt::print("  mean contacts per sphere: {:.3f} at the start, {:.3f} at the end ({} listed pairs, {} active)\n",
-               contacts_start, contacts_end, sim.listed_pairs(), sim.active_pairs());
+    fmt::print("  mean contacts per sphere: {:.3f} at the start, {:.3f} at the end ({} listed pairs, {} active; {} blocks, "
+               "{} pairs across blocks)\n",
+               contacts_start, contacts_end, sim.listed_pairs(), sim.active_pairs(), sim.blocks(), sim.export_slots());
     fmt::print("  kinetic energy {:.4g} J at the start, {:.4g} J at the end; mean stress {:.4g} Pa at the end\n",
                kinetic_start, end.energy.kinetic(), end.p);
     if (!finite) fmt::print("  WARNING: the state is not finite at the end\n");
