@@ -386,7 +386,7 @@ int run(const Options& o) {
   const double bytes_increase = 1024.0 * static_cast<double>(peak - std::max(peak_start, rss_start)) / static_cast<double>(n);
   bool finite = true;
   for (std::size_t p = 0; p < sim.world().particles.size(); ++p)
-    finite = finite && std::isfinite(sim.world().particles.x[p].x) && std::isfinite(sim.world().particles.v[p].x);
+    finite = finite && std::isfinite(sim.world().particles.body[p].x.x) && std::isfinite(sim.world().particles.body[p].v.x);
 
   if (o.json) {
     nlohmann::json j;

@@ -43,7 +43,7 @@ void run_until_free(Simulation& sim, int max_steps = 200000) {
     sim.advance(1);
     const bool touching = sim.step_and_measure().contacts + sim.last_sums().wall_contacts > 0;
     touched |= touching;
-    if (touched && !touching && ps.v[0].z >= 0.0) return;
+    if (touched && !touching && ps.body[0].v.z >= 0.0) return;
   }
   FAIL() << "the impact did not end";
 }
@@ -52,7 +52,7 @@ double kinetic(const World& w) {
   const ParticleStore& ps = w.particles;
   double e = 0.0;
   for (std::size_t p = 0; p < ps.size(); ++p)
-    e += 0.5 * (ps.mass[p] * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
+    e += 0.5 * (ps.mass(p) * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
   return e;
 }
 }  // namespace
@@ -61,7 +61,7 @@ TEST(WallImpact, NormalReboundHasTheAskedRestitution) {
   for (double e : {0.5, 0.8}) {
     Simulation sim(sphere_on_wall("hertz-mindlin", {0, 0, -0.1}, e));
     run_until_free(sim);
-    EXPECT_NEAR(sim.world().particles.v[0].z / 0.1, e, 0.005) << e;
+    EXPECT_NEAR(sim.world().particles.body[0].v.z / 0.1, e, 0.005) << e;
   }
 }
 
@@ -76,9 +76,9 @@ TEST(WallImpact, ObliqueSlidingImpactFollowsCoulomb) {
     ASSERT_GT(vt / vn, 3.5 * mu * 2.0);
     run_until_free(sim);
     const ParticleStore& ps = sim.world().particles;
-    EXPECT_NEAR(ps.v[0].z / vn, 1.0, 1e-3) << law;
-    EXPECT_NEAR((vt - ps.v[0].x) / (2.0 * mu * vn), 1.0, 0.005) << law;
-    EXPECT_NEAR(ps.w[0].y * radius / (2.5 * 2.0 * mu * vn), 1.0, 0.005) << law;
+    EXPECT_NEAR(ps.body[0].v.z / vn, 1.0, 1e-3) << law;
+    EXPECT_NEAR((vt - ps.body[0].v.x) / (2.0 * mu * vn), 1.0, 0.005) << law;
+    EXPECT_NEAR(ps.body[0].w.y * radius / (2.5 * 2.0 * mu * vn), 1.0, 0.005) << law;
   }
 }
 
@@ -148,8 +148,9 @@ TEST(NeighbourLists, ResultDoesNotDependOnTheRebuildInterval) {
     const measure::Measurement m = sim.step_and_measure();
     EXPECT_GT(m.sliding_fraction, 0.0);
     const ParticleStore& ps = sim.world().particles;
-    finals.push_back(ps.x);
-    finals.back().insert(finals.back().end(), ps.w.begin(), ps.w.end());
+    finals.emplace_back();
+    for (const Body& b : ps.body) finals.back().push_back(b.x);
+    for (const Body& b : ps.body) finals.back().push_back(b.w);
     if (every == 1) {
       EXPECT_GT(sim.rebuilds(), 3000);
     }

@@ -48,7 +48,7 @@ Observed run(Setup s, double dt) {
   s.integration.time_step = dt;
   Simulation sim(s);
   const ParticleStore& ps = sim.world().particles;
-  auto gap = [&] { return ps.x[1].x - ps.x[0].x - 2.0 * radius; };
+  auto gap = [&] { return ps.body[1].x.x - ps.body[0].x.x - 2.0 * radius; };
   Observed o;
   double previous = gap(), start = -1.0;
   for (int step = 0; step < 100000; ++step) {
@@ -56,11 +56,11 @@ Observed run(Setup s, double dt) {
     sim.advance(1);
     const double now = gap();
     o.peak_overlap = std::max(o.peak_overlap, -gap());
-    o.peak_force = std::max(o.peak_force, std::abs(ps.f[0].x));
+    o.peak_force = std::max(o.peak_force, std::abs(ps.load[0].f.x));
     if (start < 0 && now < 0 && previous >= 0) start = t0 + dt * previous / (previous - now);
     if (start >= 0 && now >= 0 && previous < 0) {
       o.contact_time = t0 + dt * previous / (previous - now) - start;
-      o.rebound_speed = ps.v[1].x - ps.v[0].x;
+      o.rebound_speed = ps.body[1].v.x - ps.body[0].v.x;
       o.energy_error = sim.step_and_measure().energy.balance_error;  // both in free flight again
       break;
     }

@@ -38,7 +38,7 @@ TEST(Neighbors, PeriodicImagesMatchABruteForceSearch) {
         for (int b = -8; b <= 8; ++b)
           for (int c = -8; c <= 8; ++c) {
             if (i == j && !(a > 0 || (a == 0 && (b > 0 || (b == 0 && c > 0))))) continue;
-            const Vec3 d = ps.x[j] + cell.edges * Vec3{double(a), double(b), double(c)} - ps.x[i];
+            const Vec3 d = ps.body[j].x + cell.edges * Vec3{double(a), double(b), double(c)} - ps.body[i].x;
             if (norm(d) >= 2.0 * radius + skin) continue;
             Pair p;
             p.i = i, p.j = j;
@@ -63,7 +63,7 @@ TEST(Neighbors, ImageBeyondTheKeyIsANumericalFault) {
   ps.add({0.5e-3, 0.5e-3, 0.5e-3}, {}, {}, radius, 1.0, 0);
   ps.add({0.5e-3 + Pair::image_limit * edge + 0.15e-3, 0.5e-3, 0.5e-3}, {}, {}, radius, 1.0, 0);
   EXPECT_EQ(find_pairs(ps, &cell, 1e-5).at(0).image()[0], -Pair::image_limit);
-  ps.x[1].x += edge;  // one cell further: 512 images apart
+  ps.body[1].x.x += edge;  // one cell further: 512 images apart
   try {
     find_pairs(ps, &cell, 1e-5);
     FAIL() << "expected a NumericalFault";

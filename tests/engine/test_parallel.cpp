@@ -65,7 +65,7 @@ Outcome run(const Setup& s, int threads, std::int64_t rebuild_every, std::int64_
   Outcome r;
   r.position.resize(ps.size());
   r.spin.resize(ps.size());
-  for (std::size_t p = 0; p < ps.size(); ++p) r.position[ps.id[p]] = ps.x[p], r.spin[ps.id[p]] = ps.w[p];
+  for (std::size_t p = 0; p < ps.size(); ++p) r.position[ps.id(p)] = ps.body[p].x, r.spin[ps.id(p)] = ps.body[p].w;
   r.energy = sim.world().energy;
   r.sliding_fraction = m.sliding_fraction;
   r.p = m.p;

@@ -223,9 +223,9 @@ class Engine {
 
   [[noreturn]] void report_overlap_fault() const {
     const OverlapFault& f = *overlap_fault_;
-    const auto& id = w_.particles.id;
-    const std::string what = f.j == UINT32_MAX ? fmt::format("particle {} and wall '{}'", id[f.i], w_.walls[f.wall].name)
-                                               : fmt::format("particles {} and {}", id[f.i], id[f.j]);
+    const ParticleStore& ps = w_.particles;
+    const std::string what = f.j == UINT32_MAX ? fmt::format("particle {} and wall '{}'", ps.id(f.i), w_.walls[f.wall].name)
+                                               : fmt::format("particles {} and {}", ps.id(f.i), ps.id(f.j));
     if (w_.step == 0)
       throw NumericalFault(fmt::format("{} start overlapping by {:.3g}% of the smaller radius (limit {:.3g}%): move them apart, "
                                        "or raise integration.max_overlap if the overlap is intended",
@@ -272,8 +272,7 @@ class Engine {
     const Block& block = blocks_[b];
     BlockTotals t;
     ParticleStore& ps = w_.particles;
-    std::fill(ps.f.begin() + block.first, ps.f.begin() + block.end, Vec3{});
-    std::fill(ps.t.begin() + block.first, ps.t.begin() + block.end, Vec3{});
+    std::fill(ps.load.begin() + block.first, ps.load.begin() + block.end, Load{});
     RowSum row;
     std::size_t slot = block.first_export;
     Batch batch;
@@ -306,19 +305,20 @@ class Engine {
     const Mat3 H = fr.H;
     const std::size_t materials = w_.materials.size();
     for (std::size_t l = 0; l < count; ++l) {
-      const std::uint32_t i = pairs[l].i, j = pairs[l].j;
-      // The neighbours are scattered in memory: ask for a later pair's j early.
-      const std::uint32_t ahead = pairs_[std::min(c0 + l + prefetch_distance, last)].j;
-      __builtin_prefetch(&ps.x[ahead]), __builtin_prefetch(&ps.v[ahead]), __builtin_prefetch(&ps.w[ahead]);
-      __builtin_prefetch(&ps.radius[ahead]), __builtin_prefetch(&ps.mass[ahead]);
-      s.branch.set(l, branch(ps, pairs[l], H));
-      s.velocity.set(l, ps.v[i] - ps.v[j]);
-      s.spin_i.set(l, ps.w[i]);
-      s.spin_j.set(l, ps.w[j]);
-      s.radius_i[l] = ps.radius[i], s.radius_j[l] = ps.radius[j];
-      s.mass_i[l] = ps.mass[i], s.mass_j[l] = ps.mass[j];
+      // The neighbours are scattered in memory: ask for a later pair's j early (its record's two
+      // cache lines).
+      const char* ahead = reinterpret_cast<const char*>(&ps.body[pairs_[std::min(c0 + l + prefetch_distance, last)].j]);
+      __builtin_prefetch(ahead), __builtin_prefetch(ahead + 64);
+      const Body& bi = ps.body[pairs[l].i];
+      const Body& bj = ps.body[pairs[l].j];
+      s.branch.set(l, branch(bi, bj, pairs[l], H));
+      s.velocity.set(l, bi.v - bj.v);
+      s.spin_i.set(l, bi.w);
+      s.spin_j.set(l, bj.w);
+      s.radius_i[l] = bi.radius, s.radius_j[l] = bj.radius;
+      s.mass_i[l] = bi.mass, s.mass_j[l] = bj.mass;
       if constexpr (!one_material) {
-        const contact::ElasticPair& e = w_.material_pairs[ps.material[i] * materials + ps.material[j]];
+        const contact::ElasticPair& e = w_.material_pairs[bi.material * materials + bj.material];
         s.young[l] = e.young, s.shear[l] = e.shear, s.friction[l] = e.friction;
       }
     }
@@ -326,8 +326,8 @@ class Engine {
 
   // From i's centre to j's: x_j - x_i + H image. H is zero without a cell: the image shift then
   // adds exact zeros.
-  [[gnu::always_inline]] static Vec3 branch(const ParticleStore& ps, const Pair& p, const Mat3& H) {
-    return ps.x[p.j] - ps.x[p.i] + H * Vec3{double(p.image_x), double(p.image_y), double(p.image_z)};
+  [[gnu::always_inline]] static Vec3 branch(const Body& i, const Body& j, const Pair& p, const Mat3& H) {
+    return j.x - i.x + H * Vec3{double(p.image_x), double(p.image_y), double(p.image_z)};
   }
 
   struct LaneKinematics {
@@ -422,8 +422,8 @@ class Engine {
     Vec3 force, torque;
     void flush(ParticleStore& ps) {
       if (particle == UINT32_MAX) return;
-      ps.f[particle] += force;
-      ps.t[particle] += torque;
+      ps.load[particle].f += force;
+      ps.load[particle].t += torque;
     }
     void add(ParticleStore& ps, std::uint32_t i, const Vec3& f, const Vec3& t) {
       if (i != particle) {
@@ -456,8 +456,8 @@ class Engine {
       if (exported) {
         exports_[slot++] = {-f, tj};
       } else {
-        ps.f[j] -= f;
-        ps.t[j] += tj;
+        ps.load[j].f -= f;
+        ps.load[j].t += tj;
       }
       t.friction += s.friction_work[l];
       t.contact_damping += s.damping_work[l];
@@ -490,29 +490,29 @@ class Engine {
       const std::uint32_t i = wall_pairs_[c].particle;
       boundary::Wall& wall = w_.walls[wall_pairs_[c].wall];
       const double gap = wall.distance(ps.position(i));
-      if (gap >= ps.radius[i]) {
+      if (gap >= ps.radius(i)) {
         if (wall_pairs_[c].touching) wall_history_.set(c, History{}), wall_pairs_[c].touching = 0;
         continue;
       }
       wall_pairs_[c].touching = 1;
       contact::ContactKinematics k;
       k.normal = -wall.normal;
-      k.overlap = ps.radius[i] - gap;
-      if (k.overlap > w_.overlap_limit * ps.radius[i] && !overlap_fault_)
-        overlap_fault_ = OverlapFault{i, UINT32_MAX, wall_pairs_[c].wall, k.overlap / ps.radius[i]};
+      k.overlap = ps.radius(i) - gap;
+      if (k.overlap > w_.overlap_limit * ps.radius(i) && !overlap_fault_)
+        overlap_fault_ = OverlapFault{i, UINT32_MAX, wall_pairs_[c].wall, k.overlap / ps.radius(i)};
       k.dt = dt;
       const double arm = gap;  // centre to the contact point on the plane
       const Vec3 wi = ps.spin(i);
       k.velocity = ps.velocity(i) - wall.velocity + cross(wi * arm, k.normal);
       k.twist = 0.5 * dot(wi, k.normal) * dt;
       const contact::PairProperties props =
-          contact::reduce(w_.elastic_wall(ps.material[i], wall_pairs_[c].wall), 1.0 / ps.radius[i], 1.0 / ps.mass[i]);
+          contact::reduce(w_.elastic_wall(ps.material(i), wall_pairs_[c].wall), 1.0 / ps.radius(i), 1.0 / ps.mass(i));
       History h = wall_history_.get(c);
       const contact::ContactResult r = law_.evaluate(k, props, h);
       wall_history_.set(c, h);
       const Vec3 f = r.force_on_i(k.normal);
-      ps.f[i] += f;
-      ps.t[i] += cross(k.normal * arm, r.tangential_force);
+      ps.load[i].f += f;
+      ps.load[i].t += cross(k.normal * arm, r.tangential_force);
       wall.force -= f;
       w_.energy.friction += r.friction_work;
       w_.energy.contact_damping += r.damping_work;
@@ -558,8 +558,8 @@ class Engine {
     for (std::size_t k = block.first_import; k < block.end_import; ++k) {
       const Export& e = exports_[import_slot_[k]];
       const std::uint32_t p = import_target_[k];
-      ps.f[p] += e.force;
-      ps.t[p] += e.torque;
+      ps.load[p].f += e.force;
+      ps.load[p].t += e.torque;
     }
   }
 
@@ -577,7 +577,7 @@ class Engine {
         ps.set_spin(p, {});
         ps.set_position(p, ps.position(p) + L * ps.position(p) * dt);
         largest = std::max(largest, dot(displacement_[p], displacement_[p]));
-        largest_radius = std::max(largest_radius, ps.radius[p]);
+        largest_radius = std::max(largest_radius, ps.radius(p));
       }
       motion_totals_[b] = {0.0, 0.0, largest, largest_radius};
       return;
@@ -585,7 +585,7 @@ class Engine {
     double damping = 0.0, body = 0.0;
     for (std::size_t p = block.first; p < block.end; ++p) {
       const Vec3 x = ps.position(p);
-      Vec3 f = ps.force(p) + g * ps.mass[p];
+      Vec3 f = ps.force(p) + g * ps.mass(p);
       Vec3 t = ps.torque(p);
       Vec3 v = ps.velocity(p), w = ps.spin(p);
       if (alpha > 0.0) {  // Cundall's local damping: -alpha |F| sign(v), per component
@@ -594,16 +594,16 @@ class Engine {
         f += fd;
         t += td;
       }
-      v += f * (dt / ps.mass[p]);
+      v += f * (dt / ps.mass(p));
       w += t * (dt / ps.inertia(p));
       const Vec3 dx = (v + L * x) * dt;
-      body += ps.mass[p] * dot(g, dx);
+      body += ps.mass(p) * dot(g, dx);
       ps.set_velocity(p, v);
       ps.set_spin(p, w);
       ps.set_position(p, x + dx);
       displacement_[p] += v * dt;
       largest = std::max(largest, dot(displacement_[p], displacement_[p]));
-      largest_radius = std::max(largest_radius, ps.radius[p]);
+      largest_radius = std::max(largest_radius, ps.radius(p));
     }
     motion_totals_[b] = {damping, body, largest, largest_radius};
   }
@@ -693,7 +693,7 @@ class Engine {
     std::vector<WallPair> fresh_walls;
     for (std::uint32_t p = 0; p < ps.size(); ++p)
       for (std::uint32_t k = 0; k < w_.walls.size(); ++k)
-        if (w_.walls[k].distance(ps.position(p)) < ps.radius[p] + w_.skin) fresh_walls.push_back({p, k, 0});
+        if (w_.walls[k].distance(ps.position(p)) < ps.radius(p) + w_.skin) fresh_walls.push_back({p, k, 0});
     carry_histories(wall_pairs_, wall_history_, std::move(fresh_walls));
     if (w_.cell) edges_at_rebuild_ = w_.cell->edges;
     wall_points_at_rebuild_.clear();
@@ -715,7 +715,9 @@ class Engine {
 #pragma omp parallel for schedule(static) if (n > 65536)
     for (std::ptrdiff_t c = 0; c < n; ++c) {
       Pair& p = pairs_[static_cast<std::size_t>(c)];
-      const double gap = norm(branch(ps, p, H)) - ps.radius[p.i] - ps.radius[p.j];
+      const Body& bi = ps.body[p.i];
+      const Body& bj = ps.body[p.j];
+      const double gap = norm(branch(bi, bj, p, H)) - bi.radius - bj.radius;
       p.active = gap < inner;
       if (!p.active) history_.set(static_cast<std::size_t>(c), History{}), p.touching = 0;
     }

@@ -46,7 +46,7 @@ void bin_particles(const std::vector<std::array<double, 3>>& coordinate, const G
       "particles {} and {} are neighbours across ({}, {}, {}) periodic images, beyond the {} the contact list holds: "
       "positions are not wrapped during a run, and these two have drifted that many cells apart (a long dilute flow "
       "in a small cell); run it in stages from a re-wrapped state, or in a larger cell",
-      ps.id[i], ps.id[j], image[0], image[1], image[2], Pair::image_limit));
+      ps.id(i), ps.id(j), image[0], image[1], image[2], Pair::image_limit));
 }
 
 bool lexicographically_positive(const std::array<int, 3>& s) {
@@ -92,14 +92,14 @@ Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell
   } else {
     std::array<double, 3> low{1e300, 1e300, 1e300}, high{-1e300, -1e300, -1e300};
     for (std::size_t p = 0; p < n; ++p) {
-      const double c[3] = {ps.x[p].x, ps.x[p].y, ps.x[p].z};
+      const double c[3] = {ps.body[p].x.x, ps.body[p].x.y, ps.body[p].x.z};
       for (int k = 0; k < 3; ++k) low[k] = std::min(low[k], c[k]), high[k] = std::max(high[k], c[k]);
     }
     for (int k = 0; k < 3; ++k) {
       const double extent = std::max(high[k] - low[k], cutoff);
       g.bins[k] = std::clamp(static_cast<int>(extent / cutoff), 1, 1 << 10);
       for (std::size_t p = 0; p < n; ++p) {
-        const double c = k == 0 ? ps.x[p].x : k == 1 ? ps.x[p].y : ps.x[p].z;
+        const double c = k == 0 ? ps.body[p].x.x : k == 1 ? ps.body[p].x.y : ps.body[p].x.z;
         b.coordinate[p][k] = (c - low[k]) / (extent * (1.0 + 1e-12));
       }
     }
@@ -108,7 +108,9 @@ Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell
 }
 
 double contact_range(const ParticleStore& ps, double skin) {
-  return 2.0 * *std::max_element(ps.radius.begin(), ps.radius.end()) + skin;
+  double largest = 0.0;
+  for (const Body& b : ps.body) largest = std::max(largest, b.radius);
+  return 2.0 * largest + skin;
 }
 
 // Spreads the low 21 bits of v three apart (Morton interleaving).
@@ -182,13 +184,13 @@ std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCe
           const std::size_t bin = (static_cast<std::size_t>(nb[2]) * g.bins[1] + nb[1]) * g.bins[0] + nb[0];
           for (std::uint32_t q = start[bin]; q < start[bin + 1]; ++q) {
             const std::uint32_t j = order[q];
-            if (ps.id[j] < ps.id[i]) continue;
+            if (ps.id(j) < ps.id(i)) continue;
             // The bins hold the wrapped copies x - H whole; the image between the real positions:
             std::array<int, 3> image;
             for (int k = 0; k < 3; ++k) image[k] = shift[k] - whole[j][k] + whole[i][k];
             if (j == i && !lexicographically_positive(image)) continue;
             const Vec3 d = ps.position(j) + (cell ? H * Vec3{double(image[0]), double(image[1]), double(image[2])} : Vec3{}) - xi;
-            const double reach = ps.radius[i] + ps.radius[j] + skin;
+            const double reach = ps.radius(i) + ps.radius(j) + skin;
             if (dot(d, d) >= reach * reach) continue;
             emit(j, image);
           }

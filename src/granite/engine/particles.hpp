@@ -1,13 +1,17 @@
 #pragma once
-// The particle store: one contiguous array per quantity (structure of arrays), so the hot loops
-// stream only what they use. Vector quantities are arrays of 3-vectors (as LAMMPS' x[i][3]): the
-// contact pass reads a neighbour's position, velocity and spin from three cache lines, not nine. Velocities are measured relative to the periodic
-// cell's homogeneous flow (v' = v - L x); without a cell L = 0 and they are plain velocities.
-// Positions are never wrapped into the periodic cell during a run (the neighbour search and the
-// output do it on the fly), so a contact's periodic image is a constant of the contact and the
-// run is bit-identical whatever the neighbour-list rebuild interval. The engine re-sorts the
-// store along a space-filling curve every so often, so neighbours sit near each other in memory;
-// `id` is each particle's index in the case (its name in every output).
+// The particle store: two arrays of records, one record per particle. `Body` holds what the
+// contact pass reads of a particle, `Load` what it writes. The pass reaches a neighbour j at a
+// scattered index: its position, velocity, spin, radius and mass then come from the two cache
+// lines of one 96-byte record instead of five arrays' lines (+3-6% at 256,000 spheres, measured
+// with a mirror of these records beside the arrays, before the store itself was changed), and
+// its force and torque from one or two. The hot loops still compute on structure-of-arrays data:
+// the engine gathers a batch of pairs into lanes (engine.hpp). Velocities are measured relative
+// to the periodic cell's homogeneous flow (v' = v - L x); without a cell L = 0 and they are plain
+// velocities. Positions are never wrapped into the periodic cell during a run (the neighbour
+// search and the output do it on the fly), so a contact's periodic image is a constant of the
+// contact and the run is bit-identical whatever the neighbour-list rebuild interval. The engine
+// re-sorts the store along a space-filling curve every so often, so neighbours sit near each
+// other in memory; `id` is each particle's index in the case (its name in every output).
 #include <cstdint>
 #include <vector>
 
@@ -23,63 +27,64 @@ void apply_order(std::vector<T>& values, const std::vector<std::uint32_t>& order
   values.swap(moved);
 }
 
-struct ParticleStore {
-  std::vector<Vec3> x;         // position, m
-  std::vector<Vec3> v;         // velocity relative to the cell's homogeneous flow, m/s
-  std::vector<Vec3> w;         // angular velocity, rad/s
-  std::vector<Vec3> f;         // force, N
-  std::vector<Vec3> t;         // torque, N m
-  std::vector<double> radius;  // m
-  std::vector<double> mass;    // kg (after mass scaling)
-  std::vector<std::uint32_t> material;
-  std::vector<std::uint32_t> id;  // index in the case, fixed for the run
+// 32-byte aligned, so that a record always spans exactly two cache lines.
+struct alignas(32) Body {
+  Vec3 x;                        // position, m
+  double radius = 0.0;           // m
+  Vec3 v;                        // velocity relative to the cell's homogeneous flow, m/s
+  double mass = 0.0;             // kg (after mass scaling)
+  Vec3 w;                        // angular velocity, rad/s
+  std::uint32_t material = 0;
+  std::uint32_t id = 0;          // index in the case, fixed for the run
+};
+static_assert(sizeof(Body) == 96);
 
-  std::size_t size() const { return x.size(); }
-  void reserve(std::size_t n) {
-    x.reserve(n), v.reserve(n), w.reserve(n), f.reserve(n), t.reserve(n);
-    radius.reserve(n), mass.reserve(n), material.reserve(n), id.reserve(n);
-  }
+struct Load {
+  Vec3 f;  // force, N
+  Vec3 t;  // torque, N m
+};
+
+struct ParticleStore {
+  std::vector<Body> body;
+  std::vector<Load> load;
+
+  std::size_t size() const { return body.size(); }
+  void reserve(std::size_t n) { body.reserve(n), load.reserve(n); }
 
   void add(const Vec3& position, const Vec3& velocity, const Vec3& spin, double r, double m, std::uint32_t mat) {
-    x.push_back(position), v.push_back(velocity), w.push_back(spin), f.emplace_back(), t.emplace_back();
-    radius.push_back(r);
-    mass.push_back(m);
-    material.push_back(mat);
-    id.push_back(static_cast<std::uint32_t>(id.size()));
+    body.push_back({position, r, velocity, m, spin, mat, static_cast<std::uint32_t>(body.size())});
+    load.emplace_back();
   }
 
   // Reorders the store: new index k holds the particle at old index order[k].
-  void permute(const std::vector<std::uint32_t>& order) {
-    apply_order(x, order), apply_order(v, order), apply_order(w, order), apply_order(f, order), apply_order(t, order);
-    apply_order(radius, order), apply_order(mass, order), apply_order(material, order), apply_order(id, order);
-  }
+  void permute(const std::vector<std::uint32_t>& order) { apply_order(body, order), apply_order(load, order); }
 
-  // Checkpoints: every per-particle array in a fixed order.
+  // Checkpoints: the records as they are (no padding inside them).
   template <class Writer>
   void save(Writer& out) const {
-    out.put(x), out.put(v), out.put(w), out.put(f), out.put(t), out.put(radius), out.put(mass), out.put(material), out.put(id);
+    out.put(body), out.put(load);
   }
   template <class Reader>
-  void load(Reader& in) {
-    in.get(x), in.get(v), in.get(w), in.get(f), in.get(t), in.get(radius), in.get(mass), in.get(material), in.get(id);
+  void restore(Reader& in) {
+    in.get(body), in.get(load);
   }
-  bool consistent() const {
-    const std::size_t n = x.size();
-    return v.size() == n && w.size() == n && f.size() == n && t.size() == n && radius.size() == n && mass.size() == n &&
-           material.size() == n && id.size() == n;
-  }
+  bool consistent() const { return load.size() == body.size(); }
 
   // kg m2: a solid sphere's 2/5 m r^2, from the mass after scaling (computed, not stored: it
   // follows the radius when a packing grows the spheres).
-  double inertia(std::size_t i) const { return 0.4 * mass[i] * radius[i] * radius[i]; }
-  Vec3 position(std::size_t i) const { return x[i]; }
-  Vec3 velocity(std::size_t i) const { return v[i]; }
-  Vec3 spin(std::size_t i) const { return w[i]; }
-  Vec3 force(std::size_t i) const { return f[i]; }
-  Vec3 torque(std::size_t i) const { return t[i]; }
-  void set_position(std::size_t i, const Vec3& p) { x[i] = p; }
-  void set_velocity(std::size_t i, const Vec3& u) { v[i] = u; }
-  void set_spin(std::size_t i, const Vec3& u) { w[i] = u; }
+  double inertia(std::size_t i) const { return 0.4 * body[i].mass * body[i].radius * body[i].radius; }
+  double radius(std::size_t i) const { return body[i].radius; }
+  double mass(std::size_t i) const { return body[i].mass; }
+  std::uint32_t id(std::size_t i) const { return body[i].id; }
+  std::uint32_t material(std::size_t i) const { return body[i].material; }
+  const Vec3& position(std::size_t i) const { return body[i].x; }
+  const Vec3& velocity(std::size_t i) const { return body[i].v; }
+  const Vec3& spin(std::size_t i) const { return body[i].w; }
+  const Vec3& force(std::size_t i) const { return load[i].f; }
+  const Vec3& torque(std::size_t i) const { return load[i].t; }
+  void set_position(std::size_t i, const Vec3& p) { body[i].x = p; }
+  void set_velocity(std::size_t i, const Vec3& u) { body[i].v = u; }
+  void set_spin(std::size_t i, const Vec3& u) { body[i].w = u; }
 };
 
 }  // namespace granite::engine

@@ -28,9 +28,9 @@ double inertial_number(const World& w, const control::StressPath& path) {
   const ParticleStore& ps = w.particles;
   double diameter = 0.0, mass = 0.0, volume = 0.0;
   for (std::size_t p = 0; p < ps.size(); ++p) {
-    diameter += 2.0 * ps.radius[p];
-    mass += ps.mass[p];
-    volume += 4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius[p], 3);
+    diameter += 2.0 * ps.radius(p);
+    mass += ps.mass(p);
+    volume += 4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius(p), 3);
   }
   const double rate = path.kind == control::StressPath::Kind::lode_shear ? path.axial_strain_rate : path.max_strain_rate;
   return path.mean_stress > 0.0 ? std::abs(rate) * diameter / static_cast<double>(ps.size()) * std::sqrt(mass / volume / path.mean_stress) : 0.0;
@@ -61,7 +61,7 @@ void check_state(const World& w, const StageSetup& stage, const measure::Measure
       if (w.walls[k].distance(w.particles.position(p)) < 0.0)
         throw NumericalFault(fmt::format("particle {} left the domain through wall '{}' at step {} (t = {:.6g} s) in stage '{}': "
                                          "the time step ({:.4g} s, critical estimate {:.4g} s) is too large for its speed",
-                                         w.particles.id[p], w.walls[k].name, m.step, m.time, stage.name, w.time_step, w.critical_time_step));
+                                         w.particles.id(p), w.walls[k].name, m.step, m.time, stage.name, w.time_step, w.critical_time_step));
 }
 }  // namespace
 

@@ -108,7 +108,7 @@ measure::Measurement Simulation::step_and_measure(bool keep_contact_records) {
     const ParticleStore& ps = world_->particles;
     double kinetic = 0.0;
     for (std::size_t p = 0; p < ps.size(); ++p)
-      kinetic += 0.5 * (ps.mass[p] * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
+      kinetic += 0.5 * (ps.mass(p) * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
     std::visit([this](auto& e) { e.step(&sums_); }, *engine_);
     world_->initial_energy = kinetic + sums_.elastic_normal + sums_.elastic_tangential;
     initial_energy_set_ = true;

@@ -13,16 +13,16 @@ double critical_time_step(const World& w, const LawSetup& law) {
   const ParticleStore& ps = w.particles;
   double smallest = 1e300;
   for (std::size_t p = 0; p < ps.size(); ++p) {
-    const contact::Material& m = w.materials[ps.material[p]];
+    const contact::Material& m = w.materials[ps.material(p)];
     if (law.name == "linear") {
       // The period of the stiffest spring k on the lightest pair (m* = m/2), with the 12 contacts
       // an equal sphere has at most: 2 pi sqrt(m* / (12 k)). A single-spring period would put
       // 0.2 of it above the leapfrog's stability limit in a dense packing.
       const double k = std::max(law.normal_stiffness, law.tangential_stiffness);
-      smallest = std::min(smallest, 2.0 * std::numbers::pi * std::sqrt(0.5 * ps.mass[p] / (12.0 * k)));
+      smallest = std::min(smallest, 2.0 * std::numbers::pi * std::sqrt(0.5 * ps.mass(p) / (12.0 * k)));
     } else {
-      const double density = ps.mass[p] / (4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius[p], 3));
-      smallest = std::min(smallest, std::numbers::pi * ps.radius[p] * std::sqrt(density / m.shear_modulus()) /
+      const double density = ps.mass(p) / (4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius(p), 3));
+      smallest = std::min(smallest, std::numbers::pi * ps.radius(p) * std::sqrt(density / m.shear_modulus()) /
                                         (0.1631 * m.poisson + 0.8766));
     }
   }
@@ -52,7 +52,7 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
     diameter_sum += 2.0 * q.radius;
   }
   if (w.particles.size() == 0) throw std::invalid_argument("no particles");
-  w.initial_positions = w.particles.x;
+  for (const Body& b : w.particles.body) w.initial_positions.push_back(b.x);
   w.skin = s.integration.skin > 0.0 ? s.integration.skin : 0.1 * diameter_sum / static_cast<double>(w.particles.size());
 
   if (s.cell.periodic) {
@@ -112,12 +112,12 @@ void load_state(World& w, BinaryReader& in) {
   ParticleStore& ps = w.particles;
   const std::size_t n = ps.size();
   const auto tracked = w.tracked.size();
-  ps.load(in);
+  ps.restore(in);
   if (!ps.consistent() || ps.size() != n) throw CheckpointError("checkpoint holds another number of particles than the case");
   in.get(w.initial_positions), in.get(w.tracked);
   if (w.initial_positions.size() != n || w.tracked.size() != tracked) throw CheckpointError("checkpoint particle tables are corrupt");
   for (std::size_t p = 0; p < n; ++p)
-    if (ps.id[p] >= n || ps.material[p] >= w.materials.size()) throw CheckpointError("checkpoint particle tables are corrupt");
+    if (ps.id(p) >= n || ps.material(p) >= w.materials.size()) throw CheckpointError("checkpoint particle tables are corrupt");
   for (std::uint32_t p : w.tracked)
     if (p >= n) throw CheckpointError("checkpoint particle tables are corrupt");
   if (in.get<bool>() != w.cell.has_value()) throw CheckpointError("checkpoint and case disagree on the periodic cell");

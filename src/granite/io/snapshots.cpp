@@ -25,7 +25,7 @@ void ParticlesCsv::write(const engine::World& w) {
   for (std::uint32_t p : w.tracked) {
     const Vec3 x = w.particles.position(p), v = total_velocity(w, p), s = w.particles.spin(p), f = w.particles.force(p);
     rows += fmt::format("{},{:.10g},{},{:.12g},{:.12g},{:.12g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g}\n",
-                        w.step, w.time, w.particles.id[p], x.x, x.y, x.z, v.x, v.y, v.z, s.x, s.y, s.z, f.x, f.y, f.z);
+                        w.step, w.time, w.particles.id(p), x.x, x.y, x.z, v.x, v.y, v.z, s.x, s.y, s.z, f.x, f.y, f.z);
   }
   file_.write(rows);
 }
@@ -51,7 +51,7 @@ void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) 
   }
   s += "</DataArray></Points>\n<PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
   s += "<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";
-  for (std::size_t p = 0; p < n; ++p) s += fmt::format("{:.9g}\n", ps.radius[p]);
+  for (std::size_t p = 0; p < n; ++p) s += fmt::format("{:.9g}\n", ps.radius(p));
   s += "</DataArray>\n";
   auto vectors = [&](const char* label, auto get) {
     s += fmt::format("<DataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"3\" format=\"ascii\">\n", label);
@@ -65,9 +65,9 @@ void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) 
   vectors("angular_velocity", [&](std::size_t p) { return ps.spin(p); });
   vectors("force", [&](std::size_t p) { return ps.force(p); });
   s += "<DataArray type=\"UInt32\" Name=\"material\" format=\"ascii\">\n";
-  for (std::size_t p = 0; p < n; ++p) s += fmt::format("{}\n", ps.material[p]);
+  for (std::size_t p = 0; p < n; ++p) s += fmt::format("{}\n", ps.material(p));
   s += "</DataArray>\n<DataArray type=\"UInt32\" Name=\"id\" format=\"ascii\">\n";
-  for (std::size_t p = 0; p < n; ++p) s += fmt::format("{}\n", ps.id[p]);
+  for (std::size_t p = 0; p < n; ++p) s += fmt::format("{}\n", ps.id(p));
   s += "</DataArray>\n</PointData>\n<Verts>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   for (std::size_t p = 0; p < n; ++p) s += fmt::format("{}\n", p);
   s += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";

@@ -46,10 +46,10 @@ Measurement measure(const engine::World& w, const ContactSums& sums) {
     m.fluctuation = std::max(m.fluctuation, norm(ps.position(p) - F * w.initial_positions[p]));
     m.max_spin = std::max(m.max_spin, norm(ps.spin(p)));
     const Vec3 v = ps.velocity(p), s = ps.spin(p);
-    m.energy.kinetic_translational += 0.5 * ps.mass[p] * dot(v, v);
+    m.energy.kinetic_translational += 0.5 * ps.mass(p) * dot(v, v);
     m.energy.kinetic_rotational += 0.5 * ps.inertia(p) * dot(s, s);
-    if (m.volume > 0.0) m.kinetic_stress += outer(v, v) * (ps.mass[p] / m.volume);
-    resultant += norm(ps.force(p) + w.gravity * ps.mass[p]);
+    if (m.volume > 0.0) m.kinetic_stress += outer(v, v) * (ps.mass(p) / m.volume);
+    resultant += norm(ps.force(p) + w.gravity * ps.mass(p));
   }
   const Invariants inv = invariants(m.stress);
   m.principal = inv.principal;

@@ -120,7 +120,8 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   setup.integration.time_step_fraction = 0.2;
   engine::Simulation sim(std::move(setup));  // takes only the particle list (a copy of ps)
   engine::World& w = sim.world();
-  std::vector<double> drawn = w.particles.radius;  // by particle id (the engine re-sorts the store)
+  std::vector<double> drawn;  // by particle id (the engine re-sorts the store)
+  for (const engine::Body& b : w.particles.body) drawn.push_back(b.radius);
   const double cell_volume = edge * edge * edge;
   const double target_growth =
       spec.solid_fraction > 0.0 ? std::cbrt(spec.solid_fraction * cell_volume / solid_volume(ps, 1.0)) : 1e9;
@@ -142,7 +143,7 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
       rate = rate_slow * std::clamp((spec.pressure - m.p) / spec.pressure, -1.0, 1.0);
     growth = std::min(growth * (1.0 + rate), target_growth);
     if (growth <= 0.0) throw std::runtime_error("random packing: radii collapsed");
-    for (std::size_t p = 0; p < drawn.size(); ++p) w.particles.radius[p] = drawn[w.particles.id[p]] * growth;
+    for (std::size_t p = 0; p < drawn.size(); ++p) w.particles.body[p].radius = drawn[w.particles.id(p)] * growth;
     // The skin must cover the growth between rebuilds.
     sim.set_rebuild_every(std::max<std::int64_t>(1, static_cast<std::int64_t>(0.25 * w.skin / (largest * growth * std::max(std::abs(rate), 1e-12)))));
     if (step % check == 0) {
@@ -163,9 +164,9 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   out.cell.edges = out.cell.edges * back;
   out.particles.resize(drawn.size());
   for (std::size_t p = 0; p < drawn.size(); ++p) {
-    engine::ParticleSetup& q = out.particles[w.particles.id[p]];
+    engine::ParticleSetup& q = out.particles[w.particles.id(p)];
     q.position = w.particles.position(p) * back;
-    q.radius = drawn[w.particles.id[p]];
+    q.radius = drawn[w.particles.id(p)];
   }
   out.growth = growth;
   out.solid_fraction = solid_volume(ps, growth) / cell_volume;
