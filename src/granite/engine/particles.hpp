@@ -19,12 +19,24 @@
 
 namespace granite::engine {
 
-// Reorders one per-particle array: new index k holds the value at old index order[k].
+// Reorders one per-particle array in place: new index k holds the value at old index order[k].
+// Follows the permutation's cycles (the copy of `order` marks what is done), so a re-sort needs
+// no second copy of the store's largest array.
 template <class T>
-void apply_order(std::vector<T>& values, const std::vector<std::uint32_t>& order) {
-  std::vector<T> moved(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) moved[k] = values[order[k]];
-  values.swap(moved);
+void apply_order(std::vector<T>& values, std::vector<std::uint32_t> order) {
+  for (std::size_t c = 0; c < order.size(); ++c) {
+    if (order[c] == c) continue;
+    const T first = values[c];
+    std::size_t at = c;
+    while (order[at] != c) {
+      const std::size_t next = order[at];
+      values[at] = values[next];
+      order[at] = static_cast<std::uint32_t>(at);
+      at = next;
+    }
+    values[at] = first;
+    order[at] = static_cast<std::uint32_t>(at);
+  }
 }
 
 // 32-byte aligned, so that a record always spans exactly two cache lines.
