@@ -135,7 +135,9 @@ class Engine {
 
  private:
   static constexpr std::size_t batch_size = 64;
-  static constexpr std::size_t prefetch_distance = 16;  // pairs
+  // Pairs ahead: with one record (two lines) per neighbour, 32 beats 16 by 4-6% at 256,000
+  // spheres and equals it at 32,000 (16 was best when a neighbour was five arrays' lines).
+  static constexpr std::size_t prefetch_distance = 32;
 
   struct WallPair {
     std::uint32_t particle, wall;
