@@ -3,7 +3,7 @@
 // and the two measuring steps around it excluded), peak resident set size per particle, and the
 // mean number of contacts per sphere.
 //
-//   granite_bench B1|B2 [--particles N] [--steps S] [--threads T] [--json]
+//   granite_bench B1|B2 [--particles N] [--steps S] [--threads T] [--rebuild-every K] [--json]
 //                       [--packing FILE] [--write-particles FILE] [--write-liggghts FILE]
 //
 // B2 starts from a packing stored in a text file (by default <build>/bench/b2-<N>.particles),
@@ -319,6 +319,7 @@ struct Options {
   std::size_t particles = 32000;
   std::int64_t steps = 2000;
   int threads = 1;
+  std::int64_t rebuild_every = 0;  // 0: when the skin requires it
   bool json = false;
   std::string packing_file;
   std::string write_particles_file;
@@ -368,6 +369,7 @@ int run(const Options& o) {
   const double kinetic_start = sim.step_and_measure().energy.kinetic();
   const double contacts_start = 2.0 * static_cast<double>(sim.last_sums().contacts) / static_cast<double>(n);
   const double setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_started).count();
+  sim.set_rebuild_every(o.rebuild_every);
   const std::int64_t rebuilds_before = sim.rebuilds();
 
   // The timed loop.
@@ -446,6 +448,10 @@ int main(int argc, char** argv) {
   app.add_option("--particles,-n", o.particles, "number of spheres (B1: rounded to 4 n^3)")->capture_default_str();
   app.add_option("--steps,-s", o.steps, "time steps in the timed loop")->capture_default_str();
   app.add_option("--threads,-t", o.threads, "threads (sets OMP_NUM_THREADS)")->capture_default_str();
+  app.add_option("--rebuild-every", o.rebuild_every,
+                 "rebuild the neighbour lists every K steps of the loop (their cost and memory peak; 0: when the skin requires)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_flag("--json", o.json, "one line of JSON instead of the text report");
   app.add_option("--packing", o.packing_file, "B2: the particle file to start from, generated there when missing (default <build>/bench/b2-N.particles)");
   app.add_option("--write-particles", o.write_particles_file, "write the starting particle list as a particle file and exit");

@@ -18,11 +18,19 @@ concept SpringHistory = requires(History& h) {
                                             { h.stiffness } -> std::same_as<double&>;
                                           }));
 
+// Resizes to n rows, new ones value-initialised; a growing vector takes exactly n (std::vector
+// would take up to twice its size), a shrinking one keeps its memory for the next rebuild.
+template <class T>
+void exact_resize(std::vector<T>& rows, std::size_t n) {
+  if (n > rows.capacity()) rows.reserve(n);
+  rows.resize(n);
+}
+
 template <class History>
 class HistoryTable {
  public:
   std::size_t size() const { return rows_.size(); }
-  void assign(std::size_t n) { rows_.assign(n, History{}); }
+  void resize(std::size_t n) { exact_resize(rows_, n); }
   History get(std::size_t c) const { return rows_[c]; }
   void set(std::size_t c, const History& h) { rows_[c] = h; }
   History& operator[](std::size_t c) { return rows_[c]; }
@@ -37,9 +45,10 @@ class HistoryTable<History> {
   static constexpr bool keeps_stiffness = sizeof(History) > sizeof(Vec3);
 
   std::size_t size() const { return x_.size(); }
-  void assign(std::size_t n) {
-    x_.assign(n, 0.0), y_.assign(n, 0.0), z_.assign(n, 0.0);
-    if constexpr (keeps_stiffness) stiffness_.assign(n, 0.0);
+  // One column at a time: a growing table holds at most one column twice.
+  void resize(std::size_t n) {
+    exact_resize(x_, n), exact_resize(y_, n), exact_resize(z_, n);
+    if constexpr (keeps_stiffness) exact_resize(stiffness_, n);
   }
   History get(std::size_t c) const {
     History h;

@@ -148,13 +148,14 @@ std::vector<std::uint32_t> spatial_order(const ParticleStore& ps, const boundary
 std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin) {
   const std::size_t n = ps.size();
   if (n == 0) return {};
-  const Binned binned = scale_to_grid(ps, cell, contact_range(ps, skin));
+  Binned binned = scale_to_grid(ps, cell, contact_range(ps, skin));
   const Grid& g = binned.g;
   const Mat3& H = binned.H;
   const auto& whole = binned.whole;
 
   std::vector<std::uint32_t> start, order, bin_of;
   bin_particles(binned.coordinate, g, start, order, bin_of);
+  std::vector<std::array<double, 3>>().swap(binned.coordinate);  // binned: not needed at the list's allocation
 
   // Each row's pairs, as (j, image of j seen from i); `emit` receives them in no particular order.
   auto search_row = [&](std::size_t i, auto&& emit) {
