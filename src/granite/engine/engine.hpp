@@ -32,6 +32,7 @@
 #include <numeric>
 #include <optional>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -444,7 +445,7 @@ class Engine {
     for (std::size_t l = 0; l < count; ++l) {
       const std::size_t c = c0 + l;
       // Written only when it changes: the key array then stays clean in the caches, with no
-      // write-back of 16 bytes per pair per step (it seldom changes).
+      // write-back of 12 bytes per pair per step (it seldom changes).
       const std::uint8_t touching = s.touching[l] != 0.0;
       if (pairs_[c].touching != touching) pairs_[c].touching = touching;
       const std::uint32_t i = pairs_[c].i, j = pairs_[c].j;
@@ -839,24 +840,12 @@ class Engine {
     permute_in_place(keys, history, from);
   }
 
-  // Moves keys and histories together so that position c holds what was at from[c]: follows the
-  // permutation's cycles (no second copy of the list). `from` is used up.
+  // Moves keys and histories together so that position c holds what was at from[c], in place.
   template <class Key>
   static void permute_in_place(std::vector<Key>& keys, HistoryTable<History>& history, std::vector<std::uint32_t>& from) {
-    for (std::size_t c = 0; c < from.size(); ++c) {
-      if (from[c] == c) continue;
-      const Key key = keys[c];
-      const History h = history.get(c);
-      std::size_t at = c;
-      while (from[at] != c) {
-        const std::size_t next = from[at];
-        keys[at] = keys[next], history.set(at, history.get(next));
-        from[at] = static_cast<std::uint32_t>(at);
-        at = next;
-      }
-      keys[at] = key, history.set(at, h);
-      from[at] = static_cast<std::uint32_t>(at);
-    }
+    permute_by_cycles(
+        from, [&](std::size_t c) { return std::pair{keys[c], history.get(c)}; },
+        [&](std::size_t c, const std::pair<Key, History>& row) { keys[c] = row.first, history.set(c, row.second); });
   }
 };
 

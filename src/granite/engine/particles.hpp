@@ -15,28 +15,16 @@
 #include <cstdint>
 #include <vector>
 
+#include "granite/core/permute.hpp"
 #include "granite/core/vec3.hpp"
 
 namespace granite::engine {
 
-// Reorders one per-particle array in place: new index k holds the value at old index order[k].
-// Follows the permutation's cycles (the copy of `order` marks what is done), so a re-sort needs
-// no second copy of the store's largest array.
+// Reorders one per-particle array in place: new index k holds the value at old index order[k]
+// (no second copy of the store's largest array at a re-sort).
 template <class T>
 void apply_order(std::vector<T>& values, std::vector<std::uint32_t> order) {
-  for (std::size_t c = 0; c < order.size(); ++c) {
-    if (order[c] == c) continue;
-    const T first = values[c];
-    std::size_t at = c;
-    while (order[at] != c) {
-      const std::size_t next = order[at];
-      values[at] = values[next];
-      order[at] = static_cast<std::uint32_t>(at);
-      at = next;
-    }
-    values[at] = first;
-    order[at] = static_cast<std::uint32_t>(at);
-  }
+  permute_by_cycles(order, [&values](std::size_t c) { return values[c]; }, [&values](std::size_t c, const T& v) { values[c] = v; });
 }
 
 // 32-byte aligned, so that a record always spans exactly two cache lines.
