@@ -12,7 +12,7 @@
 
 namespace granite::io {
 
-inline constexpr std::uint32_t checkpoint_version = 3;  // 2: particle order, ids and materials (spatial sort); 3: 12-byte pair keys
+inline constexpr std::uint32_t checkpoint_version = 3;  // 2: particle order, ids and materials (spatial sort); 3: 12-byte pair keys, particle records
 
 void write_checkpoint(const std::filesystem::path& file, std::uint64_t case_fingerprint, const std::string& payload);
 // The payload, after checking magic, version, fingerprint, size and checksum; CheckpointError
