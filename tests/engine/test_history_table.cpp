@@ -1,7 +1,7 @@
 // A rebuild's carry of the histories, in place, against a plain map from key to history: random
-// old and fresh lists that share part of their pairs, so that rows move both up and down (many
-// pairs gone early in the list, many new ones late, and the reverse), for a table in columns
-// (a stored spring and stiffness) and one as an array of structs.
+// old and fresh lists that share part of their pairs, dense and sparse in alternate stretches,
+// so that kept rows move up, then down, then up, for a table in columns (a stored spring and
+// stiffness) and one as an array of structs.
 #include <gtest/gtest.h>
 
 #include <map>
@@ -73,21 +73,21 @@ void check_carry(std::uint64_t seed) {
   std::vector<Pair> fresh = random_list(rng, rows, [&](std::uint32_t i) { return middle(i) ? 0.2 : 0.9; });
   HistoryTable<History> table;
   table.resize(keys.size());
-  std::map<Key, std::pair<History, bool>> before;
+  struct Old {
+    History history;
+    bool touching;
+    std::size_t row;
+  };
+  std::map<Key, Old> before;
   for (std::size_t c = 0; c < keys.size(); ++c) {
     const History h = random_history<History>(rng);
     keys[c].touching = rng() % 2;
     table.set(c, h);
-    before[key_of(keys[c])] = {h, keys[c].touching != 0};
+    before[key_of(keys[c])] = {h, keys[c].touching != 0, c};
   }
   std::size_t kept = 0, up = 0, down = 0;
-  {
-    std::size_t old = 0;
-    for (std::size_t c = 0; c < fresh.size(); ++c) {
-      while (old < keys.size() && keys[old] < fresh[c]) ++old;
-      if (old < keys.size() && same_contact(keys[old], fresh[c])) ++kept, up += old < c, down += old > c;
-    }
-  }
+  for (std::size_t c = 0; c < fresh.size(); ++c)
+    if (const auto was = before.find(key_of(fresh[c])); was != before.end()) ++kept, up += was->second.row < c, down += was->second.row > c;
   ASSERT_GT(up, 50u);
   ASSERT_GT(down, 50u);
 
@@ -103,7 +103,7 @@ void check_carry(std::uint64_t seed) {
       continue;
     }
     ++carried;
-    const History& expected = was->second.first;
+    const History& expected = was->second.history;
     EXPECT_EQ(h.spring, expected.spring) << c;
     if constexpr (std::is_same_v<History, ColumnHistory>) {
       EXPECT_EQ(h.stiffness, expected.stiffness) << c;
@@ -111,7 +111,7 @@ void check_carry(std::uint64_t seed) {
       EXPECT_EQ(h.peak, expected.peak) << c;
       EXPECT_EQ(h.branch, expected.branch) << c;
     }
-    EXPECT_EQ(keys[c].touching != 0, was->second.second) << c;
+    EXPECT_EQ(keys[c].touching != 0, was->second.touching) << c;
   }
   EXPECT_EQ(carried, kept);
 }
