@@ -387,8 +387,7 @@ int run(const Options& o) {
   const double bytes_total = 1024.0 * static_cast<double>(peak) / static_cast<double>(n);
   const double bytes_increase = 1024.0 * static_cast<double>(peak - std::max(peak_start, rss_start)) / static_cast<double>(n);
   bool finite = true;
-  for (std::size_t p = 0; p < sim.world().particles.size(); ++p)
-    finite = finite && std::isfinite(sim.world().particles.body[p].x.x) && std::isfinite(sim.world().particles.body[p].v.x);
+  for (const engine::Body& b : sim.world().particles.body) finite = finite && std::isfinite(b.x.x) && std::isfinite(b.v.x);
 
   if (o.json) {
     nlohmann::json j;

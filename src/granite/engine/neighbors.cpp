@@ -92,14 +92,16 @@ Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell
   } else {
     std::array<double, 3> low{1e300, 1e300, 1e300}, high{-1e300, -1e300, -1e300};
     for (std::size_t p = 0; p < n; ++p) {
-      const double c[3] = {ps.body[p].x.x, ps.body[p].x.y, ps.body[p].x.z};
+      const Vec3& x = ps.position(p);
+      const double c[3] = {x.x, x.y, x.z};
       for (int k = 0; k < 3; ++k) low[k] = std::min(low[k], c[k]), high[k] = std::max(high[k], c[k]);
     }
     for (int k = 0; k < 3; ++k) {
       const double extent = std::max(high[k] - low[k], cutoff);
       g.bins[k] = std::clamp(static_cast<int>(extent / cutoff), 1, 1 << 10);
       for (std::size_t p = 0; p < n; ++p) {
-        const double c = k == 0 ? ps.body[p].x.x : k == 1 ? ps.body[p].x.y : ps.body[p].x.z;
+        const Vec3& x = ps.position(p);
+        const double c = k == 0 ? x.x : k == 1 ? x.y : x.z;
         b.coordinate[p][k] = (c - low[k]) / (extent * (1.0 + 1e-12));
       }
     }
