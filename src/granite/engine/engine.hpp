@@ -31,6 +31,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -139,6 +140,7 @@ class Engine {
   // Pairs ahead: with one record (two lines) per neighbour, 32 beats 16 by 4-6% at 256,000
   // spheres and equals it at 32,000 (16 was best when a neighbour was five arrays' lines).
   static constexpr std::size_t prefetch_distance = 32;
+  static constexpr std::size_t import_prefetch_distance = 16;
 
   struct WallPair {
     std::uint32_t particle, wall;
@@ -208,7 +210,7 @@ class Engine {
   HistoryTable<History> wall_history_;
   std::vector<Block> blocks_;
   std::vector<Export> exports_;
-  std::vector<std::uint32_t> import_slot_, import_target_;  // by target block, in slot order
+  std::vector<std::uint32_t> import_slot_, import_target_;  // by target block, then target, then slot
   std::vector<BlockTotals> totals_;
   std::vector<MotionTotals> motion_totals_;
   // Reference for the rebuild criterion.
@@ -533,15 +535,12 @@ class Engine {
 
   // ---- integration ---------------------------------------------------------------------------
 
-  // Each block first adds its imports (the forces its particles got from other blocks' pairs),
-  // then moves its particles: one parallel pass, one barrier.
+  // Each block adds its imports (the forces its particles got from other blocks' pairs) as it
+  // moves its particles: one parallel pass, one barrier.
   void integrate() {
     const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
 #pragma omp parallel for schedule(static) if (nb > 1)
-    for (std::ptrdiff_t b = 0; b < nb; ++b) {
-      add_imports(static_cast<std::size_t>(b));
-      integrate_block(static_cast<std::size_t>(b));
-    }
+    for (std::ptrdiff_t b = 0; b < nb; ++b) integrate_block(static_cast<std::size_t>(b));
     double largest = 0.0;
     largest_radius_ = 0.0;
     for (const MotionTotals& t : motion_totals_) {
@@ -555,14 +554,15 @@ class Engine {
     for (auto& wall : w_.walls) wall.point += wall.velocity * w_.time_step;
   }
 
-  void add_imports(std::size_t b) {
-    ParticleStore& ps = w_.particles;
-    const Block& block = blocks_[b];
-    for (std::size_t k = block.first_import; k < block.end_import; ++k) {
+  // Adds particle p's imports, which start at import k, in slot order. The imports are in the order
+  // of their targets, so the loads are read in sequence; their export slots are scattered over
+  // the neighbouring blocks' ranges (a cache miss each beyond the caches): asked for early.
+  [[gnu::always_inline]] void add_imports(Load& load, std::uint32_t p, std::size_t& k, std::size_t end) const {
+    for (; k < end && import_target_[k] == p; ++k) {
+      __builtin_prefetch(&exports_[import_slot_[std::min(k + import_prefetch_distance, end - 1)]]);
       const Export& e = exports_[import_slot_[k]];
-      const std::uint32_t p = import_target_[k];
-      ps.load[p].f += e.force;
-      ps.load[p].t += e.torque;
+      load.f += e.force;
+      load.t += e.torque;
     }
   }
 
@@ -574,8 +574,10 @@ class Engine {
     const Mat3 L = periodic ? w_.cell->velocity_gradient : Mat3{};
     const Vec3 g = w_.gravity;
     double largest = 0.0, largest_radius = 0.0;
+    std::size_t import = block.first_import;
     if (w_.affine) {
-      for (std::size_t p = block.first; p < block.end; ++p) {
+      for (std::uint32_t p = block.first; p < block.end; ++p) {
+        add_imports(ps.load[p], p, import, block.end_import);
         ps.set_velocity(p, {});
         ps.set_spin(p, {});
         ps.set_position(p, ps.position(p) + L * ps.position(p) * dt);
@@ -586,7 +588,8 @@ class Engine {
       return;
     }
     double damping = 0.0, body = 0.0;
-    for (std::size_t p = block.first; p < block.end; ++p) {
+    for (std::uint32_t p = block.first; p < block.end; ++p) {
+      add_imports(ps.load[p], p, import, block.end_import);
       const Vec3 x = ps.position(p);
       Vec3 f = ps.force(p) + g * ps.mass(p);
       Vec3 t = ps.torque(p);
@@ -775,6 +778,15 @@ class Engine {
         import_slot_[at] = static_cast<std::uint32_t>(slots++);
         import_target_[at] = j;
       }
+    }
+    // Within a block, by target (stable: a particle still adds its imports in slot order).
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> by_target;
+    for (std::size_t b = 0; b < count; ++b) {
+      by_target.clear();
+      for (std::size_t k = imports[b]; k < imports[b + 1]; ++k) by_target.emplace_back(import_target_[k], import_slot_[k]);
+      std::sort(by_target.begin(), by_target.end());
+      for (std::size_t k = imports[b]; k < imports[b + 1]; ++k)
+        std::tie(import_target_[k], import_slot_[k]) = by_target[k - imports[b]];
     }
     for (std::size_t b = 0; b < count; ++b) blocks_[b].first_import = imports[b], blocks_[b].end_import = imports[b + 1];
   }
