@@ -1,7 +1,7 @@
 // The parallel engine is deterministic: 1 and 2 threads, any rebuild interval, the inner list
 // (on by default, off with a forced rebuild interval) and a spatial re-sort of the store give the
 // same run bit for bit, on a sheared dense packing with sliding contacts; re-sorting changes the
-// order of the store, not the physics.
+// order of the store, not the physics; forces balance across blocks.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -112,4 +112,23 @@ TEST(Parallel, SortingTheStoreChangesOrderNotPhysics) {
   EXPECT_LT(largest, 1e-9 * radius);
   EXPECT_NEAR(sorted.p / unsorted.p, 1.0, 1e-9);
   EXPECT_NEAR(sorted.energy.friction / unsorted.energy.friction, 1.0, 1e-6);
+}
+
+// Every pair force acts on both particles, also when they lie in different blocks (the second
+// one gets it through an export slot and its block's imports): the forces sum to zero, and with
+// them the momentum change of a step, to round-off.
+TEST(Parallel, ForcesAcrossBlocksBalance) {
+  const engine::Setup s = sheared_packing("hertz-mindlin");
+  Simulation sim(s);
+  ASSERT_GT(sim.blocks(), 1u);
+  ASSERT_GT(sim.export_slots(), 0u);
+  for (int step = 0; step < 20; ++step) {
+    sim.advance(1);
+    const ParticleStore& ps = sim.world().particles;
+    Vec3 total;
+    double magnitudes = 0.0;
+    for (std::size_t p = 0; p < ps.size(); ++p) total += ps.force(p), magnitudes += norm(ps.force(p));
+    ASSERT_GT(magnitudes, 0.0);
+    EXPECT_LT(norm(total), 1e-12 * magnitudes) << "step " << step;
+  }
 }
