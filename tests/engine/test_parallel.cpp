@@ -115,8 +115,8 @@ TEST(Parallel, SortingTheStoreChangesOrderNotPhysics) {
 }
 
 // Every pair force acts on both particles, also when they lie in different blocks (the second
-// one gets it through an export slot and its block's imports): the forces sum to zero, and with
-// them the momentum change of a step, to round-off.
+// one gets it through an export slot and its block's imports): the forces sum to zero, to
+// round-off.
 TEST(Parallel, ForcesAcrossBlocksBalance) {
   const engine::Setup s = sheared_packing("hertz-mindlin");
   Simulation sim(s);

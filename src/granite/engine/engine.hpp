@@ -140,6 +140,7 @@ class Engine {
   // Pairs ahead: with one record (two lines) per neighbour, 32 beats 16 by 4-6% at 256,000
   // spheres and equals it at 32,000 (16 was best when a neighbour was five arrays' lines).
   static constexpr std::size_t prefetch_distance = 32;
+  // Imports ahead (about 20 particles' worth: 0.8 imports a particle at 256,000 spheres).
   static constexpr std::size_t import_prefetch_distance = 16;
 
   struct WallPair {
