@@ -162,6 +162,7 @@ class Engine {
     std::size_t end_active = 0;                  // [first_pair, end_active): the active ones
     std::size_t first_export = 0;                // its first export slot
     std::size_t first_import = 0, end_import = 0;
+    bool holds(std::uint32_t p) const { return p >= first && p < end; }
   };
   struct Export {
     Vec3 force, torque;  // on the pair's j
@@ -452,7 +453,7 @@ class Engine {
       const std::uint8_t touching = s.touching[l] != 0.0;
       if (pairs_[c].touching != touching) pairs_[c].touching = touching;
       const std::uint32_t i = pairs_[c].i, j = pairs_[c].j;
-      const bool exported = j < block.first || j >= block.end;
+      const bool exported = !block.holds(j);
       if (s.touching[l] == 0.0) {
         if (exported) exports_[slot++] = {};
         continue;
@@ -762,7 +763,7 @@ class Engine {
     for (Block& block : blocks_) {
       block.first_export = slots;
       for (std::size_t k = block.first_pair; k < block.end_active; ++k)
-        if (pairs_[k].j < block.first || pairs_[k].j >= block.end) ++slots, ++imports[block_of(pairs_[k].j) + 1];
+        if (!block.holds(pairs_[k].j)) ++slots, ++imports[block_of(pairs_[k].j) + 1];
     }
     for (std::size_t b = 0; b < count; ++b) imports[b + 1] += imports[b];
     exports_.assign(slots, Export{});
@@ -774,13 +775,17 @@ class Engine {
       const Block& block = blocks_[b];
       for (std::size_t k = block.first_pair; k < block.end_active; ++k) {
         const std::uint32_t j = pairs_[k].j;
-        if (j >= block.first && j < block.end) continue;
+        if (block.holds(j)) continue;
         const std::size_t at = fill[block_of(j)]++;
         import_slot_[at] = static_cast<std::uint32_t>(slots++);
         import_target_[at] = j;
       }
     }
-    // Within a block, by target (stable: a particle still adds its imports in slot order).
+    // Within a block, by target (stable: a particle still adds its imports in slot order). One
+    // array of (target, slot) sorted at once gives the same order in fewer lines, but raised the
+    // peak RSS of B1 256,000 with rebuilds every 50 steps from 643 to 646-714 bytes per sphere,
+    // and without rebuilds from 527 to 530-537 (by where glibc then placed the lists, depending
+    // on the order of allocation), so the two arrays and this order stay.
     std::vector<std::pair<std::uint32_t, std::uint32_t>> by_target;
     for (std::size_t b = 0; b < count; ++b) {
       by_target.clear();

@@ -76,9 +76,10 @@ class HistoryTable<History> {
 // its history and its touching flag, a new one starts from none. The histories move within
 // their own table, so a rebuild holds no second table: old row match[c] goes to row c, and
 // since both lists are sorted the matches increase with c. Rows moving to a lower index go in
-// increasing order, those moving to a higher index in decreasing order: neither overwrites a row that either still has to read (a row moving
-// down reads above itself, beyond every row written before it; one moving up reads below
-// every row written before it, and below every source of a row moving down).
+// increasing order, those moving to a higher index in decreasing order: neither overwrites a
+// row that either still has to read (a row moving down reads above itself, beyond every row
+// written before it; one moving up reads below every row written before it, and below every
+// source of a row moving down).
 template <class Key, class History>
 void carry_histories(std::vector<Key>& keys, HistoryTable<History>& history, std::vector<Key>&& fresh) {
   constexpr std::uint32_t unmatched = UINT32_MAX;
