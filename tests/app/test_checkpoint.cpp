@@ -167,7 +167,7 @@ TEST(Checkpoint, DamagedTruncatedOrForeignCheckpointsAreRefused) {
 TEST(NumericalFaults, RunawayOverlapStopsWithADiagnosis) {
   const fs::path d = scratch("overlap");
   std::string t = sheared_box(2000);
-  t.replace(t.find("time_step_fraction = 0.2"), 24, "time_step = \"2e-6s\"");  // 17 x the critical estimate
+  t.replace(t.find("time_step_fraction = 0.2"), 24, "time_step = \"2e-6s\"\nallow_unstable_time_step = true");  // 17 x the critical estimate
   std::ofstream(d / "case.toml") << t;
   const pid_t pid = fork();
   if (pid == 0) {
@@ -222,7 +222,7 @@ TEST(NumericalFaults, ControllerThatCannotReachItsTargetStops) {
 TEST(NumericalFaults, ParticleThroughAWallStops) {
   // 200 m/s with a 1e-6 s step: 2 radii a step, straight through the floor.
   const auto [rc, message] = run_variant("sphere-wall-restitution", {{"velocity = [0, 0, -0.1]", "velocity = [0, 0, -200]"},
-                                                                      {"time_step_fraction = 0.05", "time_step = \"1e-6s\""}});
+                                                                      {"time_step_fraction = 0.05", "time_step = \"1e-6s\"\nallow_unstable_time_step = true"}});
   EXPECT_EQ(rc, granite::app::exit_numerical_fault);
   EXPECT_NE(message.find("wall 'floor'"), std::string::npos) << message;
   EXPECT_NE(message.find("time step"), std::string::npos) << message;

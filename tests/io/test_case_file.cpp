@@ -252,6 +252,7 @@ damping_ratio = 0.05
 
 [cell]
 edges = [["2mm", 0, 0], ["1mm", "2mm", 0], [0, 0, "3mm"]]
+velocity_gradient = [[0, -2, 0], [0, 0, 0], [0, 0, 0]]
 
 [[particle]]
 position = ["1mm", "1mm", "1mm"]

@@ -53,6 +53,18 @@ double positive_flag(std::string_view flag, const std::string& text, Quantity q)
   return value;
 }
 
+// Moduli, stresses and radii within 1e-30..1e30 in SI keep every product of the calibration
+// (p r^2 up to 1e90, the contact radius up to 1e50) far inside double range, with margins no real
+// material or grain needs.
+constexpr double smallest_input = 1e-30, largest_input = 1e30;
+
+double dimensional_flag(std::string_view flag, const std::string& text, Quantity q, std::string_view si_unit) {
+  const double value = positive_flag(flag, text, q);
+  if (value < smallest_input || value > largest_input)
+    out_of_range(flag, fmt::format("in [{:g}, {:g}] {}", smallest_input, largest_input, si_unit), text, q);
+  return value;
+}
+
 void require(const CLI::Option* option, std::string_view meaning, Quantity q) {
   if (option->count() == 0)
     throw InputError(fmt::format("missing {} {}: {} (units: {})", option->get_name(), option->get_type_name(), meaning,
@@ -120,11 +132,11 @@ void run_calibrate(const CalibrateOptions& o) {
   require(o.pressure_option, "mean stress, > 0", Quantity::pressure);
 
   contact::CalibrationInput in;
-  in.young = positive_flag("--young", o.young, Quantity::pressure);
+  in.young = dimensional_flag("--young", o.young, Quantity::pressure, "Pa");
   in.poisson = parse_flag("--poisson", o.poisson, Quantity::dimensionless);
   if (!(in.poisson > -1.0 && in.poisson < 0.5)) out_of_range("--poisson", "in (-1, 0.5)", o.poisson, Quantity::dimensionless);
-  in.radius = positive_flag("--radius", o.radius, Quantity::length);
-  in.pressure = positive_flag("--pressure", o.pressure, Quantity::pressure);
+  in.radius = dimensional_flag("--radius", o.radius, Quantity::length, "m");
+  in.pressure = dimensional_flag("--pressure", o.pressure, Quantity::pressure, "Pa");
   in.packing = parse_packing(o);
   const bool friction = o.friction_option->count() > 0;
   const double friction_angle = friction ? parse_friction_angle(o.friction_angle) : 0.0;
@@ -134,8 +146,14 @@ void run_calibrate(const CalibrateOptions& o) {
   try {
     cal = contact::calibrate(in);
   } catch (const std::invalid_argument& e) {
-    throw InputError(fmt::format("calibrate: {}", e.what()));
+    throw InputError(fmt::format("calibrate: {} (--pressure / --young = {:.3g})", e.what(), in.pressure / in.young));
   }
+  for (const double x : {cal.normal_force, cal.overlap, cal.hertz_overlap, cal.branch_length, cal.contact_radius,
+                         cal.normal_stiffness, cal.tangential_stiffness, cal.kt_over_kn})
+    if (!std::isfinite(x) || !(x > 0.0))
+      throw InputError(fmt::format("calibrate: no finite result for --young {} --radius {} --pressure {} (--pressure / --young "
+                                   "= {:.3g}): bring them nearer to real grains",
+                                   o.young, o.radius, o.pressure, in.pressure / in.young));
 
   const auto* fcc = std::get_if<contact::FccPacking>(&in.packing);
   if (o.json) {

@@ -3,11 +3,21 @@
 #include <omp.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <new>
 
 #include "granite/app/commands.hpp"
+#include "granite/core/clip.hpp"
+#include "granite/core/memory.hpp"
 #include "granite/engine/runner.hpp"
+#include "granite/io/files.hpp"
 
 namespace granite::app {
+
+namespace {
+// The longest message printed: values quoted in it are clipped already; this bounds the rest.
+constexpr std::size_t max_message = 2000;
+}  // namespace
 
 int run_cli(int argc, const char* const* argv) {
   CLI::App app{"Granite: discrete element simulation of granular materials", "granite"};
@@ -29,19 +39,38 @@ int run_cli(int argc, const char* const* argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "granite: {}\n", e.what());
+    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
     return exit_bad_input;
   } catch (const InputError& e) {
-    fmt::print(stderr, "granite: {}\n", e.what());
+    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
     return exit_bad_input;
   } catch (const engine::NumericalFault& e) {
-    fmt::print(stderr, "granite: numerical fault: {}\n", e.what());
+    fmt::print(stderr, "granite: numerical fault: {}\n", clipped(e.what(), max_message));
     return exit_numerical_fault;
   } catch (const engine::Interrupted& e) {
-    fmt::print(stderr, "granite: {}\n", e.what());
+    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
     return exit_interrupted;
   } catch (const std::invalid_argument& e) {
-    fmt::print(stderr, "granite: {}\n", e.what());
+    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
+    return exit_bad_input;
+  } catch (const io::OutputError& e) {
+    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
+    return exit_bad_input;
+  } catch (const std::filesystem::filesystem_error& e) {
+    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
+    return exit_bad_input;
+  } catch (const OutOfMemory& e) {
+    fmt::print(stderr, "granite: out of memory: {}\n", clipped(e.what(), max_message));
+    return exit_bad_input;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "granite: out of memory: an allocation failed (the case needs more memory than this machine "
+                       "gives it; make it smaller)\n");
+    return exit_bad_input;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "granite: error: {}\n", clipped(e.what(), max_message));
+    return exit_bad_input;
+  } catch (...) {
+    fmt::print(stderr, "granite: error: an unknown exception ended the command\n");
     return exit_bad_input;
   }
   return exit_ok;

@@ -2,7 +2,6 @@
 // Each `granite` sub-command registers itself on the CLI11 application; main() only dispatches.
 #include <CLI/CLI.hpp>
 
-#include <filesystem>
 #include <stdexcept>
 
 namespace granite::app {
@@ -21,9 +20,6 @@ struct InputError : std::runtime_error {
 void add_calibrate_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_study_command(CLI::App& app);
-
-// Makes DIR ready for a run's outputs: refuses a non-empty one unless `force` (InputError).
-void prepare_output_directory(const std::filesystem::path& dir, bool force);
 
 // Runs the full command line (main() and tests share it); returns the exit code.
 int run_cli(int argc, const char* const* argv);

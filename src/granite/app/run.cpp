@@ -2,6 +2,7 @@
 // checks the whole case file, then runs its stages and writes history.csv, particles.csv, VTK
 // snapshots and summary.json to DIR, with checkpoints to continue a run that was stopped.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -16,7 +17,9 @@
 #include "granite/engine/runner.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/checkpoint.hpp"
+#include "granite/io/files.hpp"
 #include "granite/io/history_csv.hpp"
+#include "granite/io/output_directory.hpp"
 #include "granite/io/snapshots.hpp"
 #include "granite/io/summary.hpp"
 
@@ -30,9 +33,17 @@ extern "C" void request_interrupt(int) { engine::interrupt_requested = 1; }
 
 // What the output files held at a checkpoint, so a resumed run continues them exactly.
 struct OutputState {
-  std::uint64_t history_bytes = 0, particles_bytes = 0;
+  io::FileExtent history, particles;
   std::vector<std::pair<double, std::string>> snapshots;
 };
+
+void put_extent(BinaryWriter& w, const io::FileExtent& e) { w.put(e.bytes), w.put(e.hash); }
+io::FileExtent get_extent(BinaryReader& in) {
+  io::FileExtent e;
+  e.bytes = in.get<std::uint64_t>();
+  e.hash = in.get<std::uint64_t>();
+  return e;
+}
 
 void put_report(BinaryWriter& w, const engine::StageReport& r) {
   w.put(r.name), w.put(r.steps), w.put(r.time), w.put(r.ended_by);
@@ -53,10 +64,10 @@ class OutputWriter : public engine::RunObserver {
  public:
   OutputWriter(const std::filesystem::path& dir, const engine::World& w, bool vtk, bool progress, std::uint64_t fingerprint,
                const OutputState* resume)
-      : dir_(dir), world_(w), history_(resume ? io::HistoryCsv(dir / "history.csv", resume->history_bytes) : io::HistoryCsv(dir / "history.csv")),
+      : dir_(dir), world_(w), history_(resume ? io::HistoryCsv(dir / "history.csv", resume->history) : io::HistoryCsv(dir / "history.csv")),
         progress_(progress && isatty(fileno(stderr))), fingerprint_(fingerprint) {
     if (!w.tracked.empty())
-      particles_ = resume ? std::make_unique<io::ParticlesCsv>(dir / "particles.csv", resume->particles_bytes)
+      particles_ = resume ? std::make_unique<io::ParticlesCsv>(dir / "particles.csv", resume->particles)
                           : std::make_unique<io::ParticlesCsv>(dir / "particles.csv");
     if (vtk) {
       vtk_ = std::make_unique<io::VtkSeries>(dir / "vtk");
@@ -95,8 +106,8 @@ class OutputWriter : public engine::RunObserver {
     put_report(w, state.current);
     w.put<std::uint64_t>(state.finished.size());
     for (const auto& r : state.finished) put_report(w, r);
-    w.put(history_.bytes());
-    w.put<std::uint64_t>(particles_ ? particles_->bytes() : 0);
+    put_extent(w, history_.extent());
+    put_extent(w, particles_ ? particles_->extent() : io::FileExtent{});
     const auto snapshots = vtk_ ? vtk_->entries() : std::vector<std::pair<double, std::string>>{};
     w.put<std::uint64_t>(snapshots.size());
     for (const auto& [time, name] : snapshots) w.put(time), w.put(name);
@@ -131,8 +142,8 @@ std::pair<engine::RunState, OutputState> load_checkpoint(const std::string& payl
   if (finished > 10000) throw CheckpointError("checkpoint is corrupt");
   for (std::uint64_t k = 0; k < finished; ++k) s.finished.push_back(get_report(in));
   OutputState o;
-  o.history_bytes = in.get<std::uint64_t>();
-  o.particles_bytes = in.get<std::uint64_t>();
+  o.history = get_extent(in);
+  o.particles = get_extent(in);
   const auto snapshots = in.get<std::uint64_t>();
   if (snapshots > 100000000) throw CheckpointError("checkpoint is corrupt");
   for (std::uint64_t k = 0; k < snapshots; ++k) {
@@ -152,7 +163,21 @@ struct RunOptions {
   std::int64_t checkpoint_every = -1;
 };
 
+// A resumed run appends to history.csv and particles.csv and lists the VTK snapshots: each must
+// be the file the checkpoint was written beside, or the resume is refused before anything changes.
+void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs, bool particles) {
+  io::verify_extent(dir / "history.csv", outputs.history);
+  if (particles) io::verify_extent(dir / "particles.csv", outputs.particles);
+  for (const auto& [time, name] : outputs.snapshots)
+    if (!std::filesystem::is_regular_file(dir / "vtk" / name))
+      throw CheckpointError(fmt::format("{}: missing; vtk/snapshots.pvd lists it (restore it, or start the run afresh)",
+                                        (dir / "vtk" / name).string()));
+}
+
 void run_case(const RunOptions& o) {
+  // From here on SIGINT/SIGTERM stop the run cleanly, packing generation included.
+  std::signal(SIGINT, request_interrupt);
+  std::signal(SIGTERM, request_interrupt);
   engine::Setup setup;
   std::string case_bytes;
   try {
@@ -175,15 +200,17 @@ void run_case(const RunOptions& o) {
   if (resuming) {
     try {
       std::tie(state, outputs) = load_checkpoint(io::read_checkpoint(dir / "checkpoint.bin", fingerprint), sim);
+      verify_outputs(dir, outputs, !sim.world().tracked.empty());
     } catch (const CheckpointError& e) {
       throw InputError(fmt::format("--resume: {}", e.what()));
     }
   } else {
-    prepare_output_directory(dir, o.force);
+    const std::vector<std::string> kept = io::prepare_output_directory(dir, io::OutputKind::run, o.force, {o.case_file});
+    if (!kept.empty())
+      warn(fmt::format("{}: kept {} entr{} that an earlier run did not write: {}", dir.string(), kept.size(),
+                       kept.size() == 1 ? "y" : "ies", fmt::join(kept.begin(), kept.begin() + std::min<std::size_t>(kept.size(), 5), ", ")));
   }
   OutputWriter writer(dir, sim.world(), setup.output.vtk, setup.output.progress, fingerprint, resuming ? &outputs : nullptr);
-  std::signal(SIGINT, request_interrupt);
-  std::signal(SIGTERM, request_interrupt);
   engine::RunReport report;
   const std::int64_t first_step = sim.world().step;
   try {
@@ -192,8 +219,14 @@ void run_case(const RunOptions& o) {
     throw engine::Interrupted(fmt::format("{}; checkpoint written to {}; continue with: granite run {} --resume {}", e.what(),
                                           (dir / "checkpoint.bin").string(), o.case_file, dir.string()));
   } catch (const engine::NumericalFault& e) {
-    throw engine::NumericalFault(fmt::format("{}. The last good checkpoint is {} (if any); the state at the fault is in {}",
-                                             e.what(), (dir / "checkpoint.bin").string(), (dir / "fault.bin").string()));
+    const std::filesystem::path checkpoint = dir / "checkpoint.bin", state_at_fault = dir / "fault.bin";
+    throw engine::NumericalFault(fmt::format("{}. {}; {}", e.what(),
+                                             std::filesystem::is_regular_file(checkpoint)
+                                                 ? fmt::format("The last good checkpoint is {}", checkpoint.string())
+                                                 : std::string("No checkpoint was written before the fault"),
+                                             std::filesystem::is_regular_file(state_at_fault)
+                                                 ? fmt::format("the state at the fault is in {}", state_at_fault.string())
+                                                 : std::string("the state at the fault could not be written")));
   }
   io::write_json(dir / "summary.json", io::run_summary(setup, sim, report));
   fmt::print("{}: {} particles, {} steps in {:.3g} s ({:.3g} particle-steps/s); results in {}\n", setup.name,
@@ -204,16 +237,6 @@ void run_case(const RunOptions& o) {
 }
 
 }  // namespace
-
-void prepare_output_directory(const std::filesystem::path& dir, bool force) {
-  if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
-    throw InputError(fmt::format("--out {}: exists and is not a directory", dir.string()));
-  if (std::filesystem::exists(dir) && !std::filesystem::is_empty(dir)) {
-    if (!force) throw InputError(fmt::format("--out {}: exists and is not empty; pass --force to overwrite it", dir.string()));
-    std::filesystem::remove_all(dir);
-  }
-  std::filesystem::create_directories(dir);
-}
 
 void add_run_command(CLI::App& app) {
   auto options = std::make_shared<RunOptions>();

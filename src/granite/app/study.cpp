@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "granite/app/commands.hpp"
+#include "granite/io/output_directory.hpp"
 #include "granite/study/study_outputs.hpp"
 
 namespace granite::app {
@@ -39,7 +40,8 @@ void run_study(const StudyOptions& o) {
     throw InputError(fmt::format("--packing {}: expected fcc or random", o.packing));
   if (o.particles < 50) throw InputError("--particles: expected at least 50");
   if (!(o.final_strain > 0.0 && o.final_strain < 0.2)) throw InputError("--strain: expected an axial strain in (0, 0.2)");
-  prepare_output_directory(o.out, o.force);
+  for (const std::string& kept : io::prepare_output_directory(o.out, io::OutputKind::study, o.force))
+    fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", o.out, kept);
   study::PaperStudyOptions options;
   options.random_packing = o.packing == "random";
   options.particles = o.particles;

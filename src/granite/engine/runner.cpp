@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -13,6 +14,19 @@ namespace granite::engine {
 double strain_component(const Mat3& e, int c) {
   static constexpr int row[6] = {0, 1, 2, 0, 1, 0}, column[6] = {0, 1, 2, 1, 2, 2};
   return e(row[c], column[c]);
+}
+
+double driven_strain_rate(const StageSetup& stage, const Mat3& L, const Mat3& F) {
+  const int c = stage.end.strain->component;
+  if (stage.control) {
+    const control::StressPath& path = *stage.control;
+    if (path.kind == control::StressPath::Kind::lode_shear && c == 0) return path.axial_strain_rate;
+    if (path.kind == control::StressPath::Kind::mixed && path.components[c].kind == control::ComponentTarget::strain_rate)
+      return path.components[c].value;
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  // d/dt (I - sym F) = -sym(L F).
+  return 0.0 - strain_component(symmetric_part(L * F), c);  // 0 - x: no "-0" in messages
 }
 
 namespace {
@@ -50,7 +64,8 @@ double current_strain(const World& w, int component) {
 }  // namespace
 
 namespace {
-// Non-finite stress or motion, or a particle whose centre went through a wall.
+// Non-finite stress or motion, a particle whose centre went through a wall, or energy created
+// from nothing (an unstable integration).
 void check_state(const World& w, const StageSetup& stage, const measure::Measurement& m) {
   if (!std::isfinite(m.p) || !std::isfinite(m.energy.kinetic()) || !std::isfinite(m.fluctuation))
     throw NumericalFault(fmt::format("non-finite state at step {} (t = {:.6g} s) in stage '{}': the integration diverged; lower "
@@ -62,7 +77,59 @@ void check_state(const World& w, const StageSetup& stage, const measure::Measure
         throw NumericalFault(fmt::format("particle {} left the domain through wall '{}' at step {} (t = {:.6g} s) in stage '{}': "
                                          "the time step ({:.4g} s, critical estimate {:.4g} s) is too large for its speed",
                                          w.particles.id(p), w.walls[k].name, m.step, m.time, stage.name, w.time_step, w.critical_time_step));
+  if (m.energy.balance_error > w.energy_error_limit)
+    throw NumericalFault(fmt::format(
+        "energy created from nothing at step {} (t = {:.6g} s) in stage '{}': the energy balance is off by {:+.3g} of its "
+        "scale (integration.energy_error_limit = {:.3g}), the mark of an unstable integration; the time step {:.4g} s is "
+        "{:.3g} x the critical estimate {:.4g} s: lower integration.time_step_fraction or time_step",
+        m.step, m.time, stage.name, m.energy.balance_error, w.energy_error_limit, w.time_step, w.time_step / w.critical_time_step,
+        w.critical_time_step));
 }
+// Whether anything can set still particles in motion: gravity, a moving wall or cell.
+bool driven(const World& w) {
+  if (norm(w.gravity) > 0.0) return true;
+  for (const auto& wall : w.walls)
+    if (norm(wall.velocity) > 0.0) return true;
+  return w.cell && !(w.cell->velocity_gradient == Mat3{});
+}
+
+// The stage's step cap, checked for overflow: its steps, or its duration in steps, or the
+// default cap when it gives neither; and the duration's steps alone.
+struct StepLimit {
+  std::int64_t steps = 0, duration_steps = max_stage_steps;
+};
+StepLimit step_limit(const World& w, const StageSetup& stage) {
+  StepLimit limit;
+  if (stage.end.duration) {
+    const double steps = std::ceil(*stage.end.duration / w.time_step - 1e-9);
+    if (!(steps <= static_cast<double>(max_stage_steps)))
+      throw std::invalid_argument(fmt::format("stage '{}': a duration of {:.6g} s is {:.3g} time steps of {:.4g} s, more than "
+                                              "the {:.0e} a stage may take: shorten it or raise the time step",
+                                              stage.name, *stage.end.duration, steps, w.time_step, double(max_stage_steps)));
+    limit.duration_steps = static_cast<std::int64_t>(steps);
+  }
+  limit.steps = stage.end.steps || stage.end.duration ? std::min(stage.end.steps.value_or(max_stage_steps), limit.duration_steps)
+                                                      : default_stage_step_cap;
+  return limit;
+}
+
+// A strain target the stage cannot reach from where it starts: behind the loading direction, or
+// with nothing driving that component. Servo-driven components are not known in advance.
+void check_strain_target(const World& w, const StageSetup& stage, double start) {
+  if (!stage.end.strain) return;
+  if (!w.cell) throw std::invalid_argument(fmt::format("stage '{}': a strain end condition needs a periodic cell", stage.name));
+  const double rate = driven_strain_rate(stage, w.cell->velocity_gradient, w.cell->deformation());
+  if (std::isnan(rate)) return;
+  static constexpr const char* names[6] = {"xx", "yy", "zz", "xy", "yz", "xz"};
+  const double target = stage.end.strain->value, ahead = target - start;
+  if (rate == 0.0 || (ahead > 0.0) != (rate > 0.0))
+    throw std::invalid_argument(fmt::format(
+        "stage '{}': strain.value = {:.6g} ({}, compression positive) can never be reached: the strain is {:.6g} at the stage's "
+        "start and the stage drives it at {:.3g} /s{}; the stage would not end",
+        stage.name, target, names[stage.end.strain->component], start, rate,
+        rate == 0.0 ? "" : ", away from the target: flip the sign of the target or of the rate"));
+}
+
 }  // namespace
 
 namespace {
@@ -97,10 +164,11 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       state.unbalanced = 1e300;
       r = StageReport{};
       r.name = stage.name;
+      check_strain_target(w, stage, state.strain_start);
     }
-    const std::int64_t step_limit =
-        stage.end.duration ? static_cast<std::int64_t>(std::ceil(*stage.end.duration / w.time_step - 1e-9)) : INT64_MAX;
-    const std::int64_t steps_wanted = std::min(stage.end.steps.value_or(INT64_MAX), step_limit);
+    const StepLimit limit = step_limit(w, stage);
+    const std::int64_t steps_wanted = limit.steps;
+    const bool capped = !stage.end.steps && !stage.end.duration;  // the default cap, not the user's
     const bool last_stage = state.stage + 1 == stages.size();
     std::optional<control::CellServo> servo;
     if (stage.control) {
@@ -116,7 +184,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       if (out.checkpoint_interval > 0 && w.step % out.checkpoint_interval == 0 && w.step > 0) observer.checkpoint(sim, state);
       const std::int64_t done = w.step - state.first_step;
       if (done + 1 >= steps_wanted) {  // the stage's closing measurement is its last step
-        r.ended_by = done + 1 >= step_limit ? "duration" : "steps";
+        r.ended_by = capped ? "step_cap" : done + 1 >= limit.duration_steps ? "duration" : "steps";
         break;
       }
       if (stage.end.strain) {
@@ -136,6 +204,11 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
           r.ended_by = "unbalanced_force";
           break;
         }
+        if (stage.end.unbalanced_force && m.contacts == 0 && m.energy.kinetic() == 0.0 && !driven(w))
+          throw std::invalid_argument(fmt::format(
+              "stage '{}': unbalanced_force can never be reached: at step {} no particle touches another or a wall, none "
+              "moves and nothing drives them (no gravity, no moving wall or cell)",
+              stage.name, w.step));
         double fraction = steps_wanted < INT64_MAX ? double(done) / double(steps_wanted) : 0.0;
         if (stage.end.strain && stage.end.strain->value != state.strain_start)
           fraction = std::max(fraction, (current_strain(w, stage.end.strain->component) - state.strain_start) /
@@ -159,6 +232,11 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     }
     report.final = measure_and_report(stage, last_stage);
     if (servo) track_drift(r, *servo, report.final);
+    if (r.ended_by == "step_cap" && !stage.end.stress_reached)
+      throw NumericalFault(fmt::format(
+          "stage '{}': its end condition ({}) was not met within {} steps, the cap of a stage that gives neither steps nor "
+          "duration (docs/case-file.md): give the stage steps or duration to let it run longer",
+          stage.name, stage.end.strain ? "strain" : "unbalanced_force", default_stage_step_cap));
     if (stage.end.stress_reached && r.ended_by != "stress_reached" && r.ended_by != "strain")
       throw NumericalFault(fmt::format(
           "stage '{}': the controller did not reach its stress target within {} steps (off by {:.3g}% of the target, "
@@ -183,7 +261,11 @@ RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, con
   try {
     return run_from(sim, stages, out, observer, state);
   } catch (const NumericalFault&) {
-    observer.fault(sim, state);
+    try {
+      observer.fault(sim, state);
+    } catch (const std::exception&) {
+      // The fault is the news; a record of it that cannot be written (disk full) must not hide it.
+    }
     throw;
   }
 }

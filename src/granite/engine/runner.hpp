@@ -18,7 +18,7 @@ struct StageReport {
   std::string name;
   std::int64_t steps = 0;
   double time = 0.0;      // s simulated in the stage
-  std::string ended_by;   // duration | steps | strain | unbalanced_force | stress_reached
+  std::string ended_by;   // duration | steps | strain | unbalanced_force | stress_reached | step_cap
   // Under a stress-path control: the largest drift of the mean stress (relative) and of the Lode
   // parameter (where q > 0.05 p: below that the Lode parameter is ill-conditioned) seen at the
   // outputs, and the inertial number of the driven strain rate.
@@ -74,5 +74,10 @@ RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, con
 
 // The strain component 0..5 (xx yy zz xy yz xz) of a measurement's engineering strain.
 double strain_component(const Mat3& strain, int component);
+
+// The rate (1/s, compression positive) at which a stage drives the strain component its strain
+// end condition watches, for a cell of deformation F moving with velocity gradient L (the stage's
+// control's prescribed rate where it has one); NaN where a servo sets it (not known in advance).
+double driven_strain_rate(const StageSetup& stage, const Mat3& velocity_gradient, const Mat3& deformation);
 
 }  // namespace granite::engine

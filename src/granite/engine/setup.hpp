@@ -54,6 +54,12 @@ struct CellSetup {
   Mat3 velocity_gradient;         // L, 1/s: dH/dt = L H
 };
 
+// A stage that sets neither steps nor duration stops with a fault after this many steps when its
+// condition (strain, unbalanced force, stress) is still not met: no run goes on for ever.
+inline constexpr std::int64_t default_stage_step_cap = 10'000'000;
+// The most steps a stage may be given or take from its duration (far from int64 overflow).
+inline constexpr std::int64_t max_stage_steps = 1'000'000'000'000'000;
+
 // How a stage ends; the first condition met ends it. At least one is set.
 struct StageEnd {
   std::optional<double> duration;       // s of simulated time
@@ -88,6 +94,10 @@ struct IntegrationSetup {
   bool affine = false;           // particles follow the cell's homogeneous deformation, no rotation
   double max_overlap = 0.05;     // a contact overlapping more than this x the smaller radius is a fault
   bool allow_initial_overlap = false;  // explicit particles may start overlapping each other or a wall
+  bool allow_unstable_time_step = false;  // a given time_step may exceed 2 x the critical estimate
+  // The run stops (fault) once the energy balance shows more than this fraction of its scale
+  // created from nothing (measure/measurement.cpp): the mark of an unstable integration.
+  double energy_error_limit = 0.2;
 };
 
 struct OutputSetup {

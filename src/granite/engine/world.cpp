@@ -9,24 +9,46 @@
 
 namespace granite::engine {
 
-double critical_time_step(const World& w, const LawSetup& law) {
-  const ParticleStore& ps = w.particles;
+namespace {
+double sphere_volume(double r) { return 4.0 / 3.0 * std::numbers::pi * r * r * r; }
+
+template <class Radius, class Mass, class MaterialOf>
+double smallest_critical_time_step(const LawSetup& law, const std::vector<contact::Material>& materials, std::size_t n,
+                                   Radius radius, Mass mass, MaterialOf material) {
   double smallest = 1e300;
-  for (std::size_t p = 0; p < ps.size(); ++p) {
-    const contact::Material& m = w.materials[ps.material(p)];
+  for (std::size_t p = 0; p < n; ++p) {
+    const contact::Material& m = materials[material(p)];
     if (law.name == "linear") {
       // The period of the stiffest spring k on the lightest pair (m* = m/2), with the 12 contacts
       // an equal sphere has at most: 2 pi sqrt(m* / (12 k)). A single-spring period would put
       // 0.2 of it above the leapfrog's stability limit in a dense packing.
       const double k = std::max(law.normal_stiffness, law.tangential_stiffness);
-      smallest = std::min(smallest, 2.0 * std::numbers::pi * std::sqrt(0.5 * ps.mass(p) / (12.0 * k)));
+      smallest = std::min(smallest, 2.0 * std::numbers::pi * std::sqrt(0.5 * mass(p) / (12.0 * k)));
     } else {
-      const double density = ps.mass(p) / (4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius(p), 3));
-      smallest = std::min(smallest, std::numbers::pi * ps.radius(p) * std::sqrt(density / m.shear_modulus()) /
+      const double density = mass(p) / (4.0 / 3.0 * std::numbers::pi * std::pow(radius(p), 3));
+      smallest = std::min(smallest, std::numbers::pi * radius(p) * std::sqrt(density / m.shear_modulus()) /
                                         (0.1631 * m.poisson + 0.8766));
     }
   }
   return smallest;
+}
+}  // namespace
+
+double critical_time_step(const World& w, const LawSetup& law) {
+  const ParticleStore& ps = w.particles;
+  return smallest_critical_time_step(
+      law, w.materials, ps.size(), [&](std::size_t p) { return ps.radius(p); }, [&](std::size_t p) { return ps.mass(p); },
+      [&](std::size_t p) { return ps.material(p); });
+}
+
+double critical_time_step(const Setup& s) {
+  return smallest_critical_time_step(
+      s.law, s.materials, s.particles.size(), [&](std::size_t p) { return s.particles[p].radius; },
+      [&](std::size_t p) {
+        const ParticleSetup& q = s.particles[p];
+        return s.materials[q.material].density * sphere_volume(q.radius) * s.integration.mass_scaling;
+      },
+      [&](std::size_t p) { return s.particles[p].material; });
 }
 
 World build_world(const Setup& s, void (*warn)(const std::string&)) {
@@ -38,6 +60,7 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
   w.mass_scaling = s.integration.mass_scaling;
   w.affine = s.integration.affine;
   w.overlap_limit = s.integration.max_overlap;
+  w.energy_error_limit = s.integration.energy_error_limit;
   w.gravity = s.integration.gravity;
 
   double diameter_sum = 0.0;
@@ -45,8 +68,7 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
   for (std::size_t p = 0; p < s.particles.size(); ++p) {
     const ParticleSetup& q = s.particles[p];
     if (q.material >= w.materials.size()) throw std::invalid_argument(fmt::format("particle {}: no material {}", p, q.material));
-    const double volume = 4.0 / 3.0 * std::numbers::pi * q.radius * q.radius * q.radius;
-    const double mass = w.materials[q.material].density * volume * w.mass_scaling;
+    const double mass = w.materials[q.material].density * sphere_volume(q.radius) * w.mass_scaling;
     w.particles.add(q.position, q.velocity, q.angular_velocity, q.radius, mass, q.material);
     if (q.tracked) w.tracked.push_back(static_cast<std::uint32_t>(p));
     diameter_sum += 2.0 * q.radius;

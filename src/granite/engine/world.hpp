@@ -39,6 +39,7 @@ struct World {
   double skin = 0.0;              // m
   bool affine = false;
   double overlap_limit = 0.05;    // fault above this overlap / smaller radius
+  double energy_error_limit = 0.2;  // fault above this energy created / the balance's scale
   Vec3 gravity;                   // m/s2
 
   double time = 0.0;              // s
@@ -69,7 +70,13 @@ World build_world(const Setup& setup, void (*warn)(const std::string&));
 // The critical time step estimate for this law over every particle: the Rayleigh time
 // t_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766) for Hertz-based laws, the period of the stiffest
 // linear spring on a sphere with 12 contacts, 2 pi sqrt(m*/(12 k)), for the linear law
-// (physics-notes.md, "Time step").
+// (the seed paper's companion notes on the time step). The Setup form estimates it before the
+// world is built, from the masses build_world would give (the case file's time-step check).
 double critical_time_step(const World& world, const LawSetup& law);
+double critical_time_step(const Setup& setup);
+
+// A given time step above this multiple of the critical estimate is refused (unless the case
+// allows it): the leapfrog is unstable there.
+inline constexpr double unstable_time_step_factor = 2.0;
 
 }  // namespace granite::engine

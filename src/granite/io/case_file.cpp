@@ -21,6 +21,10 @@
 
 #include "granite/contact/laws.hpp"
 #include "granite/control/stress_path.hpp"
+#include "granite/core/clip.hpp"
+#include "granite/core/memory.hpp"
+#include "granite/engine/runner.hpp"
+#include "granite/engine/world.hpp"
 #include "granite/io/units.hpp"
 #include "granite/packing/fcc.hpp"
 #include "granite/packing/random.hpp"
@@ -53,9 +57,12 @@ constexpr std::array<std::string_view, 6> particle_keys{"position", "velocity", 
                                                         "radius",   "material", "track"};
 constexpr std::array<std::string_view, 6> wall_keys{"name", "point", "normal", "velocity", "material", "rigid"};
 constexpr std::array<std::string_view, 4> cell_keys{"periodic", "size", "edges", "velocity_gradient"};
-constexpr std::array<std::string_view, 9> integration_keys{"time_step", "time_step_fraction", "local_damping",
-                                                           "mass_scaling", "gravity", "skin", "affine",
-                                                           "allow_initial_overlap", "max_overlap"};
+constexpr std::array<std::string_view, 11> integration_keys{"time_step",          "time_step_fraction",
+                                                            "local_damping",      "mass_scaling",
+                                                            "gravity",            "skin",
+                                                            "affine",             "allow_initial_overlap",
+                                                            "max_overlap",        "allow_unstable_time_step",
+                                                            "energy_error_limit"};
 constexpr std::array<std::string_view, 10> stage_keys{"name",          "duration",          "steps",
                                                       "unbalanced_force", "strain",          "stress_reached",
                                                       "velocity_gradient", "gravity",        "wall_velocity",
@@ -212,7 +219,7 @@ std::string format_double(double x) {
 // What a node is, for "got ...".
 std::string describe(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::string: return fmt::format("\"{}\"", n.as_string()->get());
+    case toml::node_type::string: return fmt::format("\"{}\"", clipped(n.as_string()->get()));
     case toml::node_type::integer: return fmt::format("{}", n.as_integer()->get());
     case toml::node_type::floating_point: return format_double(n.as_floating_point()->get());
     case toml::node_type::boolean: return n.as_boolean()->get() ? "true" : "false";
@@ -230,6 +237,28 @@ std::string describe(const toml::node& n) {
 }
 
 Line line_of(const toml::node& n) { return n.source().begin.line; }
+
+// Where a name ends up: a label in messages and summaries, a CSV field (stage names in
+// history.csv), or a directory name (the case's, results/<name>).
+enum class NameUse { label, csv_field, directory };
+constexpr std::size_t max_name_length = 128;
+
+// What is wrong with a name for its use ("" when nothing): no control characters anywhere; no
+// ',' or '"' in a CSV field; no separators, and not "." or "..", in a directory name (which
+// would put the outputs, and what --force replaces, somewhere else).
+std::string name_problem(std::string_view name, NameUse use) {
+  if (name.size() > max_name_length)
+    return fmt::format("expected a name of at most {} characters (it may name a file), got one of {}", max_name_length, name.size());
+  for (const char c : name)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return "expected a name without control characters (tab, newline, NUL, ...)";
+  if (use == NameUse::csv_field && name.find_first_of(",\"") != std::string_view::npos)
+    return "expected a name without ',' or '\"' (it is written in CSV rows)";
+  if (use == NameUse::directory) {
+    if (name.find_first_of("/\\") != std::string_view::npos) return "expected a name without '/' or '\\' (it names the output directory)";
+    if (name == "." || name == "..") return "expected a name other than '.' or '..' (it names the output directory)";
+  }
+  return "";
+}
 
 // ---------------------------------------------------------------------------------------------
 // Units and bounds.
@@ -299,6 +328,12 @@ constexpr IntBounds positive_int{1, "> 0"};
 constexpr IntBounds non_negative_int{0, ">= 0"};
 constexpr IntBounds at_least_two_int{2, ">= 2"};
 
+// Bounds on the tables a case may list, so that no case can ask for unbounded time or memory.
+// A strain target's largest magnitude (a shear strain of 100 is far past any element test).
+constexpr double max_strain = 100.0;
+constexpr std::size_t max_materials = 256, max_walls = 1000, max_listed_particles = 10'000'000, max_stages = 10'000;
+// Largest case file read (a listed particle takes about 100 bytes).
+constexpr std::uintmax_t max_case_file_bytes = 1ull << 30;
 // Largest sphere count a generator may be asked for (a guard against a typo's allocation).
 constexpr std::int64_t max_generated = 100'000'000;
 // How far the fractions of a size distribution may sum away from 1.
@@ -459,11 +494,12 @@ class Table {
     if (s == nullptr) fail(key, fmt::format("expected a string, got {}", describe(*n)));
     return s->get();
   }
-  // A required, non-empty name.
-  std::string name(std::string_view key) {
+  // A required, non-empty name, checked for where it is used (name_problem).
+  std::string name(std::string_view key, NameUse use = NameUse::label) {
     const std::optional<std::string> s = string(key);
     if (!s) fail_missing(key);
     if (s->empty()) fail(key, "expected a non-empty name, got \"\"");
+    if (const std::string why = name_problem(*s, use); !why.empty()) fail(key, fmt::format("{}, got {}", why, describe(*get(key))));
     return *s;
   }
 
@@ -493,13 +529,17 @@ class Table {
   }
 
   // An array of tables ([[key]] or key = [{...}, ...]); empty when absent.
-  std::vector<Table> tables(std::string_view key) {
+  // The array of tables at key; at most `most` of them (`why` says what the bound protects).
+  std::vector<Table> tables(std::string_view key, std::size_t most, std::string_view why) {
     const toml::node* n = get(key);
     std::vector<Table> out;
     if (n == nullptr) return out;
     if (n->is_table()) fail(key, fmt::format("expected an array of tables: write [[{0}]], not [{0}]", key));
     const auto* a = n->as_array();
     if (a == nullptr) fail(key, fmt::format("expected an array of tables ([[{}]]), got {}", key, describe(*n)));
+    if (a->size() > most)
+      cx_->fail_key(line_of(*a->get(most)), fmt::format("{}[{}]", key_path(key), most),
+                    fmt::format("expected at most {} [[{}]] tables ({}), got {}", most, key, why, a->size()));
     for (std::size_t i = 0; i < a->size(); ++i) {
       const toml::node& element = *a->get(i);
       const std::string element_path = fmt::format("{}[{}]", key_path(key), i);
@@ -664,22 +704,22 @@ class Reader {
     root_.finish();
     check_particles();
     if (generate_packings) generate();  // last: a random packing runs the engine, so every key is checked before it
+    check_time_step();
     return std::move(s_);
   }
 
  private:
   void read_name() {
     if (root_.has("name")) {
-      s_.name = root_.name("name");
+      s_.name = root_.name("name", NameUse::directory);
     } else {
-      s_.name = default_name_.empty() ? "case" : default_name_;
+      // The case file's stem, where it makes a good directory name.
+      s_.name = default_name_.empty() || !name_problem(default_name_, NameUse::directory).empty() ? "case" : default_name_;
     }
-    if (s_.name.find_first_of("/\\") != std::string::npos)
-      root_.fail("name", fmt::format("expected a name without '/' or '\\', got \"{}\"", s_.name));
   }
 
   void read_materials() {
-    std::vector<Table> tables = root_.tables("material");
+    std::vector<Table> tables = root_.tables("material", max_materials, "the material pair table grows as their square");
     if (tables.empty()) {
       if (root_.has("material")) root_.fail("material", "expected at least one material");
       cx_.fail(1, "key 'material': missing: add at least one [[material]] table");
@@ -821,6 +861,17 @@ class Reader {
     packing->finish();
   }
 
+  // A generator asked for more spheres than this machine's memory holds fails here, at its key,
+  // rather than in an allocation halfway through.
+  static void check_memory(Table& t, std::string_view key, std::int64_t spheres, std::string_view what) {
+    const double needed = static_cast<double>(spheres) * static_cast<double>(peak_bytes_per_sphere);
+    const double available = static_cast<double>(physical_memory_bytes());
+    if (needed > available)
+      t.fail(key, fmt::format("{} of {} spheres needs about {:.3g} GB ({} bytes a sphere), more than this machine's {:.3g} GB "
+                              "of memory",
+                              what, spheres, needed / 1e9, peak_bytes_per_sphere, available / 1e9));
+  }
+
   void read_fcc(Table& t) {
     packing::FccLattice f;
     const toml::node* n = t.get("cubes");
@@ -840,6 +891,7 @@ class Reader {
       spheres *= v->get();
       f.cubes[i] = static_cast<int>(v->get());
     }
+    check_memory(t, "cubes", spheres, "the lattice");
     f.radius = t.required_number("radius", length_unit, positive);
     f.overlap = t.number_or("overlap", length_unit, non_negative, 0.0);
     if (!(f.overlap < f.radius))
@@ -855,6 +907,7 @@ class Reader {
     if (!count) t.fail_missing("count", "the number of spheres, >= 2");
     if (*count > max_generated) t.fail("count", fmt::format("expected at most {} spheres, got {}", max_generated, *count));
     r.count = static_cast<std::size_t>(*count);
+    check_memory(t, "count", *count, "the packing");
 
     const bool uniform = t.has("min_radius") || t.has("max_radius");
     const bool listed = t.has("radii") || t.has("fractions");
@@ -953,7 +1006,7 @@ class Reader {
   }
 
   void read_walls() {
-    std::vector<Table> tables = root_.tables("wall");
+    std::vector<Table> tables = root_.tables("wall", max_walls, "every wall is checked against every particle");
     if (!tables.empty() && packing_line_ != 0)
       fail_together(packing_line_, "[packing]", tables.front().line(), "[[wall]]",
                     "the packing fills the whole periodic cell, so a wall would cut through it");
@@ -968,9 +1021,11 @@ class Reader {
       wall.point = *point;
       const auto normal = w.vector("normal", number_unit);
       if (!normal) w.fail_missing("normal");
-      const double length = norm(*normal);
-      if (!(length > 0.0)) w.fail("normal", "expected a non-zero vector, got [0, 0, 0]");
-      wall.normal = *normal / length;
+      // Scaled by its largest component first: a normal of 1e200s has no representable length.
+      const double largest = std::max({std::abs(normal->x), std::abs(normal->y), std::abs(normal->z)});
+      if (!(largest > 0.0)) w.fail("normal", "expected a non-zero vector, got [0, 0, 0]");
+      const Vec3 scaled = *normal / largest;
+      wall.normal = scaled / norm(scaled);
       wall.velocity = w.vector("velocity", velocity_unit).value_or(Vec3{});
       wall.material = material_of(w);
       wall.rigid = w.boolean("rigid").value_or(true);
@@ -980,7 +1035,7 @@ class Reader {
   }
 
   void read_particles() {
-    std::vector<Table> tables = root_.tables("particle");
+    std::vector<Table> tables = root_.tables("particle", max_listed_particles, "use a [packing] for more");
     if (!tables.empty() && packing_line_ != 0)
       fail_together(packing_line_, "[packing]", tables.front().line(), "[[particle]]",
                     "the packing generates the particles; remove one of them");
@@ -1014,11 +1069,14 @@ class Reader {
     i.affine = integration->boolean("affine").value_or(false);
     i.allow_initial_overlap = integration->boolean("allow_initial_overlap").value_or(false);
     i.max_overlap = integration->number_or("max_overlap", number_unit, unit_interval_open_closed, i.max_overlap);
+    i.allow_unstable_time_step = integration->boolean("allow_unstable_time_step").value_or(false);
+    i.energy_error_limit = integration->number_or("energy_error_limit", number_unit, positive, i.energy_error_limit);
+    time_step_line_ = integration->has("time_step") ? integration->line("time_step") : 0;
     integration->finish();
   }
 
   void read_stages() {
-    std::vector<Table> tables = root_.tables("stage");
+    std::vector<Table> tables = root_.tables("stage", max_stages, "a checkpoint records each");
     if (tables.empty()) {
       if (root_.has("stage")) root_.fail("stage", "expected at least one stage");
       cx_.fail(1, "key 'stage': missing: add at least one [[stage]] table");
@@ -1026,7 +1084,7 @@ class Reader {
     for (std::size_t index = 0; index < tables.size(); ++index) {
       Table& t = tables[index];
       engine::StageSetup stage;
-      stage.name = t.has("name") ? t.name("name") : fmt::format("stage-{}", index + 1);
+      stage.name = t.has("name") ? t.name("name", NameUse::csv_field) : fmt::format("stage-{}", index + 1);
       for (std::size_t i = 0; i < s_.stages.size(); ++i)
         if (s_.stages[i].name == stage.name) {
           const std::string message = fmt::format("duplicate stage name \"{}\" (stage[{}] has it)", stage.name, i);
@@ -1035,6 +1093,7 @@ class Reader {
         }
 
       engine::StageEnd& end = stage.end;
+      Line strain_value_line = 0;
       end.duration = t.number("duration", time_unit, positive);
       end.steps = t.integer("steps", positive_int);
       end.unbalanced_force = t.number("unbalanced_force", number_unit, unit_interval_open);
@@ -1050,9 +1109,24 @@ class Reader {
         st.component = static_cast<int>(it - strain_components.begin());
         st.value = strain->required_number("value", number_unit, any_value);
         if (st.value == 0.0) strain->fail("value", "expected a non-zero strain, got 0");
+        if (std::abs(st.value) > max_strain)
+          strain->fail("value", fmt::format("expected a strain within +-{}, got {}", max_strain, format_double(st.value)));
+        if (st.component < 3 && st.value >= 1.0)
+          strain->fail("value", fmt::format("expected a normal strain below 1 (compression positive: 1 shrinks the cell's "
+                                            "edge to nothing, so it is never reached), got {}",
+                                            format_double(st.value)));
+        if (!s_.cell.periodic) t.fail("strain", "needs a periodic cell: the strain is the cell's deformation");
+        strain_value_line = strain->line("value");
         strain->finish();
         end.strain = st;
       }
+      if (end.steps && *end.steps > engine::max_stage_steps)
+        t.fail("steps", fmt::format("expected at most {} steps, got {}", engine::max_stage_steps, *end.steps));
+      if (end.duration && s_.integration.time_step > 0.0 &&
+          !(*end.duration / s_.integration.time_step <= static_cast<double>(engine::max_stage_steps)))
+        t.fail("duration", fmt::format("{} s is {:.3g} time steps of {} s, more than the {} a stage may take",
+                                       format_double(*end.duration), *end.duration / s_.integration.time_step,
+                                       format_double(s_.integration.time_step), engine::max_stage_steps));
 
       if (const auto gradient = t.matrix("velocity_gradient", rate_unit)) {
         if (!s_.cell.periodic) t.fail("velocity_gradient", "needs a periodic cell: add [cell] with periodic = true");
@@ -1081,6 +1155,18 @@ class Reader {
         cx_.fail(t.line(), fmt::format("key '{}': no end condition: give at least one of duration, steps, "
                                        "unbalanced_force, strain, stress_reached",
                                        t.path()));
+      // The first stage starts from the undeformed cell, so a target behind its loading is known now
+      // (later stages are checked as they start, engine/runner.cpp).
+      if (index == 0 && end.strain) {
+        const Mat3 gradient = stage.velocity_gradient.value_or(s_.cell.velocity_gradient);
+        const double rate = engine::driven_strain_rate(stage, gradient, Mat3::identity());
+        if (!std::isnan(rate) && (rate == 0.0 || (rate > 0.0) != (end.strain->value > 0.0)))
+          cx_.fail_key(strain_value_line, t.key_path("strain") + ".value",
+                       fmt::format("{} can never be reached: the stage drives strain {} at {:.3g} /s (compression "
+                                   "positive) from 0{}",
+                                   format_double(end.strain->value), strain_components[end.strain->component], rate,
+                                   rate == 0.0 ? "" : ", away from the target: flip the sign of the target or of the rate"));
+      }
       stage.gravity = t.vector("gravity", acceleration_unit);
       if (std::optional<Table> walls = t.table("wall_velocity")) read_wall_velocities(*walls, stage);
       t.finish();
@@ -1204,6 +1290,20 @@ class Reader {
   }
 
   // The packing's particles and cell, once every key has been checked.
+  // A given time step far above the critical estimate makes the leapfrog unstable: refused here,
+  // before any output, unless the case says it knows.
+  void check_time_step() {
+    const engine::IntegrationSetup& i = s_.integration;
+    if (i.time_step <= 0.0 || i.allow_unstable_time_step || s_.particles.empty()) return;
+    const double critical = engine::critical_time_step(s_);
+    if (i.time_step > engine::unstable_time_step_factor * critical)
+      cx_.fail_key(time_step_line_, "integration.time_step",
+                   fmt::format("{} s is {:.3g} x the critical estimate {:.4g} s (more than {} x: the integration would be "
+                               "unstable); use time_step_fraction, a smaller time_step, or set "
+                               "integration.allow_unstable_time_step = true",
+                               format_double(i.time_step), i.time_step / critical, critical, engine::unstable_time_step_factor));
+  }
+
   void generate() {
     const Mat3 gradient = s_.cell.velocity_gradient;  // from [cell], if any
     if (fcc_) {
@@ -1213,6 +1313,8 @@ class Reader {
       packing::RandomPacking pk;
       try {
         pk = packing::random_packing(*random_);
+      } catch (const engine::Interrupted&) {
+        throw;
       } catch (const std::exception& e) {
         cx_.fail(packing_line_, fmt::format("key 'packing': the random packing failed: {}", e.what()));
       }
@@ -1231,6 +1333,7 @@ class Reader {
   engine::Setup s_;
   std::vector<Line> position_lines_;
   Line packing_line_ = 0;  // the [packing] table's line; 0 without one
+  Line time_step_line_ = 0;
   std::optional<packing::FccLattice> fcc_;
   std::optional<packing::RandomPackingSpec> random_;
   std::uint32_t random_material_ = 0;
@@ -1257,6 +1360,10 @@ engine::Setup read_case_file(const std::filesystem::path& file) {
   std::ifstream in;
   if (std::filesystem::is_regular_file(file, ec)) in.open(file, std::ios::binary);
   if (!in.is_open() || !in) throw CaseError(one_line(fmt::format("{}: cannot read the case file", name)));
+  if (const std::uintmax_t size = std::filesystem::file_size(file, ec); !ec && size > max_case_file_bytes)
+    throw CaseError(one_line(fmt::format("{}: the case file holds {} bytes, more than the {} read (list particles through "
+                                         "a [packing], or fewer)",
+                                         name, size, max_case_file_bytes)));
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw CaseError(one_line(fmt::format("{}: cannot read the case file", name)));

@@ -1,25 +1,19 @@
 #include "granite/io/checkpoint.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <unistd.h>
+#include <sys/stat.h>
 
-#include <cstdio>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <iterator>
+#include <string>
+
+#include "granite/io/files.hpp"
 
 namespace granite::io {
 
 namespace {
 constexpr char magic[8] = {'G', 'R', 'N', 'T', 'C', 'K', 'P', 'T'};
-
-void fsync_path(const std::filesystem::path& path, int flags) {
-  const int fd = ::open(path.c_str(), flags);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
-}
 }  // namespace
 
 void write_checkpoint(const std::filesystem::path& file, std::uint64_t fingerprint, const std::string& payload) {
@@ -32,23 +26,20 @@ void write_checkpoint(const std::filesystem::path& file, std::uint64_t fingerpri
   BinaryWriter tail;
   tail.put(fnv1a(payload));
   bytes += tail.bytes();
-
-  const std::filesystem::path temporary = file.string() + ".tmp";
-  std::FILE* f = std::fopen(temporary.c_str(), "wb");
-  if (!f) throw CheckpointError(fmt::format("{}: cannot write a checkpoint: {}", temporary.string(), std::strerror(errno)));
-  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 && ::fsync(fileno(f)) == 0;
-  std::fclose(f);
-  if (!written) throw CheckpointError(fmt::format("{}: writing the checkpoint failed: {}", temporary.string(), std::strerror(errno)));
-  std::filesystem::rename(temporary, file);
-  fsync_path(file.parent_path().empty() ? "." : file.parent_path(), O_RDONLY | O_DIRECTORY);
+  write_file_atomically(file, bytes, "write the checkpoint", true);
 }
 
 std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t fingerprint) {
+  // Only a regular file, read no further than its header says (not a device, a directory or a
+  // link to /dev/zero read without bound).
+  struct stat st{};
+  if (::stat(file.c_str(), &st) != 0) throw CheckpointError(fmt::format("{}: no checkpoint to resume from ({})", file.string(), std::strerror(errno)));
+  if (!S_ISREG(st.st_mode)) throw CheckpointError(fmt::format("{}: not a regular file, so not a checkpoint", file.string()));
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw CheckpointError(fmt::format("{}: no checkpoint to resume from", file.string()));
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in) throw CheckpointError(fmt::format("{}: cannot read the checkpoint", file.string()));
   const std::size_t header = sizeof magic + sizeof(std::uint32_t) + 2 * sizeof(std::uint64_t);
-  if (bytes.size() < header || std::memcmp(bytes.data(), magic, sizeof magic) != 0)
+  std::string bytes(header, '\0');
+  if (!in.read(bytes.data(), static_cast<std::streamsize>(header)) || std::memcmp(bytes.data(), magic, sizeof magic) != 0)
     throw CheckpointError(fmt::format("{}: not a Granite checkpoint", file.string()));
   BinaryReader r(std::string_view(bytes).substr(sizeof magic));
   const auto version = r.get<std::uint32_t>();
@@ -60,12 +51,14 @@ std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t fin
                                       "started from)",
                                       file.string()));
   const auto size = r.get<std::uint64_t>();
-  if (bytes.size() != header + size + sizeof(std::uint64_t))
-    throw CheckpointError(fmt::format("{}: the checkpoint is truncated ({} bytes, expected {})", file.string(), bytes.size(),
-                                      header + size + sizeof(std::uint64_t)));
-  std::string payload = bytes.substr(header, size);
-  std::uint64_t checksum;
-  std::memcpy(&checksum, bytes.data() + header + size, sizeof checksum);
+  const auto on_disk = static_cast<std::uint64_t>(st.st_size);
+  if (size > on_disk || on_disk != header + size + sizeof(std::uint64_t))
+    throw CheckpointError(fmt::format("{}: the checkpoint is truncated or padded ({} bytes, its header says {})", file.string(),
+                                      on_disk, size > on_disk ? std::string("more") : std::to_string(header + size + sizeof(std::uint64_t))));
+  std::string payload(size, '\0');
+  std::uint64_t checksum = 0;
+  if (!in.read(payload.data(), static_cast<std::streamsize>(size)) || !in.read(reinterpret_cast<char*>(&checksum), sizeof checksum))
+    throw CheckpointError(fmt::format("{}: the checkpoint could not be read whole", file.string()));
   if (checksum != fnv1a(payload)) throw CheckpointError(fmt::format("{}: the checkpoint is corrupt (checksum mismatch)", file.string()));
   return payload;
 }

@@ -1,5 +1,5 @@
 #pragma once
-// Checkpoint files: versioned, checksummed, written atomically (temporary file, flush and
+// Checkpoint files: versioned, checksummed, written atomically (io/files.hpp: temporary file,
 // fsync, rename, fsync of the directory), so a checkpoint on disk is always a complete one.
 // Layout: "GRNTCKPT" | u32 format version | u64 case fingerprint | u64 payload size | payload |
 // u64 FNV-1a checksum of the payload. The fingerprint (FNV-1a of the case file's bytes) ties a
@@ -12,7 +12,9 @@
 
 namespace granite::io {
 
-inline constexpr std::uint32_t checkpoint_version = 3;  // 2: particle order, ids and materials (spatial sort); 3: 12-byte pair keys, particle records
+// 2: particle order, ids and materials (spatial sort); 3: 12-byte pair keys, particle records;
+// 4: the output files' extents (bytes and hash) instead of their sizes.
+inline constexpr std::uint32_t checkpoint_version = 4;
 
 void write_checkpoint(const std::filesystem::path& file, std::uint64_t case_fingerprint, const std::string& payload);
 // The payload, after checking magic, version, fingerprint, size and checksum; CheckpointError

@@ -14,9 +14,9 @@ namespace granite::io {
 class HistoryCsv {
  public:
   explicit HistoryCsv(const std::filesystem::path& file) : file_(file, header()) {}
-  // Continues a file after a checkpoint: cut it back to `bytes` (the rows written by then), append.
-  HistoryCsv(const std::filesystem::path& file, std::uint64_t bytes) : file_(file, bytes) {}
-  std::uint64_t bytes() const { return file_.bytes(); }  // written so far, whole rows
+  // Continues a file after a checkpoint: cut it back to the rows written by then, append.
+  HistoryCsv(const std::filesystem::path& file, const FileExtent& extent) : file_(file, extent) {}
+  const FileExtent& extent() const { return file_.extent(); }  // written so far, whole rows
 
   // Writes one complete row and flushes it, so a killed run leaves whole rows only.
   void write(const std::string& stage, const measure::Measurement& m);

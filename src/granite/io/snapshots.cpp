@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
-#include <stdexcept>
+
+#include "granite/io/files.hpp"
 
 namespace granite::io {
 
@@ -31,14 +31,12 @@ void ParticlesCsv::write(const engine::World& w) {
 }
 
 VtkSeries::VtkSeries(const std::filesystem::path& directory) : directory_(directory) {
-  std::filesystem::create_directories(directory_);
+  create_output_directories(directory_);
 }
 
 void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) {
   const engine::ParticleStore& ps = w.particles;
   const std::string name = fmt::format("snapshot_{:09d}.vtp", w.step);
-  std::ofstream out(directory_ / name);
-  if (!out) throw std::runtime_error(fmt::format("{}: cannot open for writing", (directory_ / name).string()));
   // Piece 1: particles as vertices. Piece 2: contacts as lines between the two centres (the
   // second centre is j's periodic image, so a line never spans the cell).
   const std::size_t n = ps.size(), c = sums.records.size();
@@ -93,17 +91,16 @@ void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) 
   s += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
   for (std::size_t k = 0; k < c; ++k) s += fmt::format("{}\n", 2 * k + 2);
   s += "</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
-  out << s;
-  if (!out) throw std::runtime_error(fmt::format("{}: write failed", (directory_ / name).string()));
+  write_file_atomically(directory_ / name, s, "write the VTK snapshot");
   entries_.emplace_back(w.time, name);
   write_collection();
 }
 
 void VtkSeries::write_collection() const {
-  std::ofstream out(directory_ / "snapshots.pvd");
-  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
-  for (const auto& [time, file] : entries_) out << fmt::format("<DataSet timestep=\"{:.10g}\" file=\"{}\"/>\n", time, file);
-  out << "</Collection>\n</VTKFile>\n";
+  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n";
+  for (const auto& [time, file] : entries_) s += fmt::format("<DataSet timestep=\"{:.10g}\" file=\"{}\"/>\n", time, file);
+  s += "</Collection>\n</VTKFile>\n";
+  write_file_atomically(directory_ / "snapshots.pvd", s, "write the VTK collection");
 }
 
 }  // namespace granite::io

@@ -16,8 +16,8 @@ namespace granite::io {
 class ParticlesCsv {
  public:
   explicit ParticlesCsv(const std::filesystem::path& file) : file_(file, "step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz") {}
-  ParticlesCsv(const std::filesystem::path& file, std::uint64_t bytes) : file_(file, bytes) {}  // continue after a checkpoint
-  std::uint64_t bytes() const { return file_.bytes(); }
+  ParticlesCsv(const std::filesystem::path& file, const FileExtent& extent) : file_(file, extent) {}  // continue after a checkpoint
+  const FileExtent& extent() const { return file_.extent(); }
   void write(const engine::World& world);  // velocities are total velocities, v' + L x
 
  private:

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "granite/io/files.hpp"
+
 namespace granite::io {
 
 namespace {
@@ -93,13 +95,7 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
 }
 
 void write_json(const std::filesystem::path& file, const nlohmann::json& j) {
-  const std::filesystem::path temporary = file.string() + ".tmp";
-  {
-    std::ofstream out(temporary);
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error(fmt::format("{}: write failed", temporary.string()));
-  }
-  std::filesystem::rename(temporary, file);
+  write_file_atomically(file, j.dump(2) + "\n", "write the summary");
 }
 
 }  // namespace granite::io

@@ -9,6 +9,8 @@
 #include <numbers>
 #include <optional>
 
+#include "granite/core/clip.hpp"
+
 namespace granite::io {
 
 namespace {
@@ -105,6 +107,15 @@ std::string describe(const Dimension& d) {
 
 bool is_space(char c) { return c == ' ' || c == '\t'; }
 
+constexpr std::string_view middle_dot = "\u00B7";
+
+// The first character of s, whole when it is a multi-byte UTF-8 one (not its lead byte alone).
+std::string_view first_character(std::string_view s) {
+  const auto lead = static_cast<unsigned char>(s.front());
+  const std::size_t length = lead < 0x80 ? 1 : lead >= 0xF0 ? 4 : lead >= 0xE0 ? 3 : lead >= 0xC0 ? 2 : 1;
+  return s.substr(0, std::min(length, s.size()));
+}
+
 std::string_view trim(std::string_view s) {
   while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
   while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
@@ -156,19 +167,23 @@ class Parser {
       term(u, denominator);
       rest_ = trim(rest_);
       if (rest_.empty()) return u;
+      if (rest_.starts_with(middle_dot)) {  // kgf·cm, a product as typeset
+        rest_ = trim(rest_.substr(middle_dot.size()));
+        continue;
+      }
       const char op = rest_.front();
       if (op == '/') {
         if (denominator) fail("only one '/' is allowed in a unit");
         denominator = true;
       } else if (op != '*' && op != '.') {
-        fail(fmt::format("unexpected '{}' in unit", op));
+        fail(fmt::format("unexpected '{}' in unit", first_character(rest_)));
       }
       rest_ = trim(rest_.substr(1));
     }
   }
 
   [[noreturn]] void fail(std::string_view reason) const {
-    throw UnitError(fmt::format("'{}': {}, expected {}; accepted: {}", text_, reason, with_article(expected_),
+    throw UnitError(fmt::format("'{}': {}, expected {}; accepted: {}", clipped(text_), reason, with_article(expected_),
                                 accepted_units(expected_)));
   }
 
@@ -184,7 +199,7 @@ class Parser {
     } else {
       while (n < rest_.size() && std::isalpha(static_cast<unsigned char>(rest_[n]))) ++n;
     }
-    if (n == 0) fail(rest_.empty() ? "unit ends after an operator" : fmt::format("expected a unit symbol at '{}'", rest_));
+    if (n == 0) fail(rest_.empty() ? "unit ends after an operator" : fmt::format("expected a unit symbol at '{}'", clipped(rest_, 40)));
     const std::string_view name = rest_.substr(0, n);
     rest_.remove_prefix(n);
     const Symbol* symbol = nullptr;
@@ -206,6 +221,8 @@ class Parser {
       rest_.remove_prefix(static_cast<std::size_t>(end - rest_.data()));
     } else if (caret) {
       fail(fmt::format("'^' after '{}' needs an integer exponent", name));
+    } else if (const std::optional<int> e = superscript_exponent()) {
+      exponent = *e;
     }
 
     const int e = denominator ? -exponent : exponent;
@@ -213,6 +230,23 @@ class Parser {
     u.pow10 += symbol->pow10 * e;
     u.dim = u.dim + symbol->dim * e;
     u.kgf_cm = u.kgf_cm || symbol->kgf_cm;
+  }
+
+  // A typeset exponent after a symbol: cm², m³, s⁻¹ (one superscript digit, 1-9, after an optional
+  // superscript minus); consumed when present.
+  std::optional<int> superscript_exponent() {
+    static constexpr std::string_view minus = "\u207B";
+    const bool negative = rest_.starts_with(minus);
+    std::string_view r = negative ? rest_.substr(minus.size()) : rest_;
+    static constexpr std::array<std::string_view, 10> digits{"\u2070", "\u00B9", "\u00B2", "\u00B3", "\u2074",
+                                                             "\u2075", "\u2076", "\u2077", "\u2078", "\u2079"};
+    for (int d = 1; d < 10; ++d)
+      if (r.starts_with(digits[d])) {
+        rest_ = r.substr(digits[d].size());
+        return negative ? -d : d;
+      }
+    if (negative || r.starts_with(digits[0])) fail("bad superscript exponent (one of \u00B9 \u00B2 \u00B3 ... \u2079, after an optional \u207B)");
+    return std::nullopt;
   }
 
   std::string_view text_;

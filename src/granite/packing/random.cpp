@@ -1,5 +1,7 @@
 #include "granite/packing/random.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -7,6 +9,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "granite/engine/runner.hpp"
 #include "granite/engine/simulation.hpp"
 
 namespace granite::packing {
@@ -136,6 +139,10 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   const std::int64_t check = 50;
   measure::Measurement m = sim.step_and_measure();
   for (std::int64_t step = 0; step < 2000000; ++step) {
+    if (engine::interrupt_requested)
+      throw engine::Interrupted(fmt::format("interrupted while growing the random packing (step {}); no checkpoint is "
+                                            "written before the packing is complete: the run starts again from the case",
+                                            step));
     const double phi = solid_volume(ps, growth) / cell_volume;
     const bool near = spec.solid_fraction > 0.0 ? phi > spec.solid_fraction - 0.05 : phi > 0.5 || m.p > 0.01 * spec.pressure;
     double rate = near ? rate_slow : rate_fast;

@@ -2,9 +2,9 @@
 
 #include <fmt/format.h>
 
-#include <fstream>
-#include <stdexcept>
+#include <string>
 
+#include "granite/io/files.hpp"
 #include "granite/io/history_csv.hpp"
 #include "granite/io/summary.hpp"
 
@@ -92,16 +92,16 @@ nlohmann::json study_summary(const StudyResult& s) {
 }
 
 void write_study_outputs(const StudyResult& s, const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir / "runs");
+  io::create_output_directories(dir / "runs");
   for (const RunResult& r : s.runs) write_history(r, dir / "runs" / (r.name + ".csv"));
   for (const RunResult& r : s.free_runs) write_history(r, dir / "runs" / (r.name + "-free.csv"));
 
-  std::ofstream csv(dir / "comparison.csv");
-  csv << "run,kinematics,law,kt_over_kn,normal_stiffness,mean_normal_force_isotropic,tangent_modulus_xx,"
-         "tangent_modulus_xx_kgf_cm2,secant_young_modulus,secant_young_modulus_kgf_cm2,peak_stress_ratio,strain_at_peak,"
-         "rms_vs_mindlin_deresiewicz,mean_stress_drift,lode_drift,path_stress_error,inertial_number,parts_from_affine_at_strain\n";
+  std::string csv =
+      "run,kinematics,law,kt_over_kn,normal_stiffness,mean_normal_force_isotropic,tangent_modulus_xx,"
+      "tangent_modulus_xx_kgf_cm2,secant_young_modulus,secant_young_modulus_kgf_cm2,peak_stress_ratio,strain_at_peak,"
+      "rms_vs_mindlin_deresiewicz,mean_stress_drift,lode_drift,path_stress_error,inertial_number,parts_from_affine_at_strain\n";
   auto row = [&](const RunResult& r, double parted) {
-    csv << fmt::format("{},{},{},{:.6g},{:.6g},{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3g},{:.3g},{:.3g},{:.3g},{:.6g}\n",
+    csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3g},{:.3g},{:.3g},{:.3g},{:.6g}\n",
                        r.name, r.affine ? "affine" : "free", r.law.name, kt_over_kn(r.law),
                        r.law.name == "linear" ? r.law.normal_stiffness : 0.0, r.mean_normal_force_isotropic,
                        r.tangent_modulus_xx, r.tangent_modulus_xx / kgf_cm2, r.secant_young_modulus,
@@ -111,8 +111,7 @@ void write_study_outputs(const StudyResult& s, const std::filesystem::path& dir)
   };
   for (const RunResult& r : s.runs) row(r, 0.0);
   for (std::size_t k = 0; k < s.free_runs.size(); ++k) row(s.free_runs[k], s.parting_strain[k]);
-  csv.close();
-  if (!csv) throw std::runtime_error("comparison.csv: write failed");
+  io::write_file_atomically(dir / "comparison.csv", csv, "write the comparison table");
 
   io::write_json(dir / "summary.json", study_summary(s));
 
@@ -200,7 +199,7 @@ void write_study_outputs(const StudyResult& s, const std::filesystem::path& dir)
   t += fmt::format("\nWall time {:.1f} s. Files: runs/*.csv (granite run history columns), comparison.csv, summary.json, "
                    "comparison.png.\n",
                    s.wall_seconds);
-  std::ofstream(dir / "report.md") << t;
+  io::write_file_atomically(dir / "report.md", t, "write the report");
 }
 
 }  // namespace granite::study

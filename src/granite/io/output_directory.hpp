@@ -1,0 +1,24 @@
+#pragma once
+// The output directory of a run or a study, and the rule that keeps a user's files safe: Granite
+// writes into an empty or new directory, and replaces (with --force) only what a Granite output
+// directory's marker file (`.granite-output`) says it wrote there, only the files it writes, and
+// never in a directory that is or contains `/`, the working directory or the case file. Files
+// that are not Granite's are kept and listed.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace granite::io {
+
+enum class OutputKind { run, study };
+
+inline constexpr const char* output_marker = ".granite-output";
+
+// Makes `dir` ready for a new run's outputs and writes the marker; returns the entries of a
+// --force'd directory that were not Granite's and were kept (relative paths). Throws OutputError
+// (a refusal or a failure to create, with the directory and the reason). `protect` lists paths
+// (the case file) that must not lie inside a directory that is cleared.
+std::vector<std::string> prepare_output_directory(const std::filesystem::path& dir, OutputKind kind, bool force,
+                                                  const std::vector<std::filesystem::path>& protect = {});
+
+}  // namespace granite::io
