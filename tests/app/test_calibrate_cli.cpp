@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <string>
@@ -157,6 +158,38 @@ TEST(CalibrateCli, OutOfRange) {
   expect_rejected(with(paper_kgf_cm, {"--coordination", "0", "--solid-fraction", "0.6"}), {"--coordination", "> 0"});
   expect_rejected(with(paper_kgf_cm, {"--friction-angle", "90"}), {"--friction-angle", "[0, 90)"});
   expect_rejected(with(paper_kgf_cm, {"--friction-angle", "2rad"}), {"--friction-angle", "[0, 90)"});
+}
+
+// Every output is finite for every corner of the accepted input ranges, and inputs beyond them are
+// refused naming the flag: an underflowing modulus gave k_n = inf and k_t/k_n = NaN with exit 0,
+// overflowing ones "no equilibrium".
+TEST(CalibrateCli, FiniteOverTheAcceptedRangesAndRefusedBeyond) {
+  for (const char* e : {"1e-30", "1e30"})
+    for (const char* r : {"1e-30", "1e30"})
+      for (const char* p : {"1e-30", "1e30"}) {
+        const CliResult c = calibrate({"--young", e, "--poisson", "0.2", "--radius", r, "--pressure", p, "--json"});
+        SCOPED_TRACE(fmt::format("E {} r {} p {}", e, r, p));
+        if (std::string(p) == "1e30" && std::string(e) == "1e-30") {  // p/E = 1e60: no packing carries it
+          EXPECT_EQ(c.code, 2);
+          EXPECT_THAT(c.err, testing::HasSubstr("--pressure / --young = 1e+60"));
+          continue;
+        }
+        ASSERT_EQ(c.code, 0) << c.err;
+        const nlohmann::json j = nlohmann::json::parse(c.out);
+        for (const char* key : {"normal_force", "overlap", "hertz_overlap", "contact_radius", "normal_stiffness",
+                                "tangential_stiffness", "kt_over_kn"}) {
+          ASSERT_TRUE(j[key].is_number()) << key << " = " << j[key];
+          EXPECT_TRUE(std::isfinite(j[key].get<double>()) && j[key].get<double>() > 0.0) << key << " = " << j[key];
+        }
+        EXPECT_NEAR(j["kt_over_kn"].get<double>(), 2.0 * (1.0 - 0.2) / (2.0 - 0.2), 1e-12);  // eq (5)/(4), any scale
+      }
+  const auto args = [](const char* e, const char* r, const char* p) {
+    return std::vector<std::string>{"--young", e, "--poisson", "0.2", "--radius", r, "--pressure", p};
+  };
+  expect_rejected(args("1e-320", "0.1mm", "490kPa"), {"--young", "[1e-30, 1e+30] Pa", "1e-320"});
+  expect_rejected(args("1e300", "0.1mm", "490kPa"), {"--young", "[1e-30, 1e+30] Pa"});
+  expect_rejected(args("49GPa", "1e300", "490kPa"), {"--radius", "[1e-30, 1e+30] m"});
+  expect_rejected(args("49GPa", "0.1mm", "1e300"), {"--pressure", "[1e-30, 1e+30] Pa"});
 }
 
 TEST(CalibrateCli, BadUnits) {

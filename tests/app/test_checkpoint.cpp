@@ -17,17 +17,17 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "support/granite_process.hpp"
+
 namespace fs = std::filesystem;
+using granite_test::Exit;
+using granite_test::ProcessOptions;
+using granite_test::run_granite;
+using granite_test::slurp;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-  // Per process: ctest runs these tests in parallel processes.
-  const fs::path d = fs::temp_directory_path() / fmt::format("granite-checkpoint-{}-{}", getpid(), name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch(const std::string& name) { return granite_test::scratch("checkpoint", name); }
 
 // A sheared periodic box of 216 spheres of two sizes with sliding contacts: long enough (about
 // 3 s in Release) to be killed in the middle.
@@ -61,42 +61,6 @@ local_damping = 0.1
   return t;
 }
 
-struct Exit {
-  int code = -1, signal = 0;
-};
-// Runs the granite binary; kills it with `kill_signal` after `kill_after` seconds when given,
-// counted from when `wait_for` exists if that is given (slow builds, e.g. under the sanitizers,
-// take longer to write their first checkpoint; 60 s at most).
-Exit run_granite(const std::vector<std::string>& args, int kill_signal = 0, double kill_after = 0.0,
-                 const fs::path& wait_for = {}) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv{const_cast<char*>(GRANITE_BINARY)};
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    freopen("/dev/null", "w", stdout);
-    freopen("/dev/null", "w", stderr);
-    execv(GRANITE_BINARY, argv.data());
-    _exit(127);
-  }
-  if (kill_signal) {
-    for (int waited = 0; !wait_for.empty() && !fs::exists(wait_for) && waited < 6000; ++waited)
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    std::this_thread::sleep_for(std::chrono::duration<double>(kill_after));
-    kill(pid, kill_signal);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  Exit e;
-  if (WIFEXITED(status)) e.code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) e.signal = WTERMSIG(status);
-  return e;
-}
-
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 nlohmann::json final_state(const fs::path& dir) { return nlohmann::json::parse(slurp(dir / "summary.json"))["final"]; }
 
 // The reference run, once.
@@ -121,7 +85,8 @@ TEST(Checkpoint, KilledRunResumesBitIdentically) {
     const std::string c = (d / "case.toml").string(), out = (d / "out").string();
     // Killed at a random moment after the first checkpoint (they come every 250 steps).
     const double after = std::uniform_real_distribution<double>(0.0, 0.65)(rng);
-    const Exit killed = run_granite({"run", c, "--out", out, "--checkpoint-every", "250"}, SIGKILL, after, d / "out" / "checkpoint.bin");
+    const Exit killed = run_granite({"run", c, "--out", out, "--checkpoint-every", "250"},
+                                    {.kill_signal = SIGKILL, .kill_after = after, .wait_for = d / "out" / "checkpoint.bin"});
     ASSERT_EQ(killed.signal, SIGKILL) << "the run finished before it was killed: make the case longer";
     ASSERT_TRUE(fs::exists(d / "out" / "checkpoint.bin"));
     ASSERT_EQ(run_granite({"run", c, "--resume", out, "--checkpoint-every", "250"}).code, 0);
@@ -136,7 +101,7 @@ TEST(Checkpoint, InterruptWritesACheckpointAndExits130) {
   const fs::path d = scratch("sigint");
   fs::copy_file(ref / "case.toml", d / "case.toml");
   const std::string c = (d / "case.toml").string(), out = (d / "out").string();
-  const Exit e = run_granite({"run", c, "--out", out, "--checkpoint-every", "0"}, SIGINT, 0.3);
+  const Exit e = run_granite({"run", c, "--out", out, "--checkpoint-every", "0"}, {.kill_signal = SIGINT, .kill_after = 0.3});
   ASSERT_EQ(e.code, 130);
   ASSERT_EQ(run_granite({"run", c, "--resume", out}).code, 0);
   EXPECT_EQ(slurp(d / "out" / "history.csv"), slurp(ref / "out" / "history.csv"));
@@ -148,7 +113,7 @@ TEST(Checkpoint, DamagedTruncatedOrForeignCheckpointsAreRefused) {
   const fs::path d = scratch("damaged");
   fs::copy_file(ref / "case.toml", d / "case.toml");
   const std::string c = (d / "case.toml").string(), out = (d / "out").string();
-  ASSERT_EQ(run_granite({"run", c, "--out", out, "--checkpoint-every", "0"}, SIGINT, 0.3).code, 130);
+  ASSERT_EQ(run_granite({"run", c, "--out", out, "--checkpoint-every", "0"}, {.kill_signal = SIGINT, .kill_after = 0.3}).code, 130);
   const std::string good = slurp(d / "out" / "checkpoint.bin");
   auto attempt = [&](const std::string& bytes, const std::string& case_file) {
     std::ofstream(d / "out" / "checkpoint.bin", std::ios::binary) << bytes;
@@ -169,24 +134,136 @@ TEST(NumericalFaults, RunawayOverlapStopsWithADiagnosis) {
   std::string t = sheared_box(2000);
   t.replace(t.find("time_step_fraction = 0.2"), 24, "time_step = \"2e-6s\"\nallow_unstable_time_step = true");  // 17 x the critical estimate
   std::ofstream(d / "case.toml") << t;
-  const pid_t pid = fork();
-  if (pid == 0) {
-    freopen((d / "stderr.txt").c_str(), "w", stderr);
-    freopen("/dev/null", "w", stdout);
-    execl(GRANITE_BINARY, GRANITE_BINARY, "run", (d / "case.toml").c_str(), "--out", (d / "out").c_str(), nullptr);
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 3);
-  const std::string message = slurp(d / "stderr.txt");
-  EXPECT_NE(message.find("time step"), std::string::npos) << message;
-  EXPECT_NE(message.find("critical estimate"), std::string::npos) << message;
+  const Exit e = run_granite({"run", (d / "case.toml").string(), "--out", (d / "out").string()});
+  EXPECT_EQ(e.code, 3);
+  EXPECT_NE(e.stderr_text.find("time step"), std::string::npos) << e.stderr_text;
+  EXPECT_NE(e.stderr_text.find("critical estimate"), std::string::npos) << e.stderr_text;
+  // Faulted before the first checkpoint (every 100,000 steps): the message says there is none.
+  EXPECT_NE(e.stderr_text.find("No checkpoint was written before the fault"), std::string::npos) << e.stderr_text;
   EXPECT_TRUE(fs::exists(d / "out" / "fault.bin"));
   // The rows written before the fault are whole.
   const std::string history = slurp(d / "out" / "history.csv");
   EXPECT_EQ(history.back(), '\n');
+}
+
+TEST(NumericalFaults, UnstableTimeStepIsRefusedBeforeTheRun) {
+  const fs::path d = scratch("unstable-refused");
+  std::string t = sheared_box(2000);
+  t.replace(t.find("time_step_fraction = 0.2"), 24, "time_step = \"2e-6s\"");
+  std::ofstream(d / "case.toml") << t;
+  const Exit e = run_granite({"run", (d / "case.toml").string(), "--out", (d / "out").string()});
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("key 'integration.time_step'"), std::string::npos) << e.stderr_text;
+  EXPECT_NE(e.stderr_text.find("allow_unstable_time_step"), std::string::npos) << e.stderr_text;
+  EXPECT_FALSE(fs::exists(d / "out"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Resume checks the files it continues: a short, edited, missing or replaced output is refused
+// (exit 2, naming it) and left as it was; it is never padded.
+
+namespace {
+// An interrupted run of the reference case in `d`/out, ready to resume.
+std::string interrupted_run(const fs::path& d) {
+  fs::copy_file(reference() / "case.toml", d / "case.toml");
+  const std::string out = (d / "out").string();
+  EXPECT_EQ(run_granite({"run", (d / "case.toml").string(), "--out", out, "--checkpoint-every", "0"},
+                        {.kill_signal = SIGINT, .kill_after = 0.3})
+                .code,
+            130);
+  return out;
+}
+Exit resume(const fs::path& d) { return run_granite({"run", (d / "case.toml").string(), "--resume", (d / "out").string()}); }
+}  // namespace
+
+TEST(Resume, ShortOrEditedOutputsAreRefusedNotPadded) {
+  const fs::path d = scratch("resume-short");
+  interrupted_run(d);
+  const fs::path history = d / "out" / "history.csv", particles = d / "out" / "particles.csv";
+  const std::string whole = slurp(history);
+  ASSERT_GT(whole.size(), 2000u);
+
+  std::ofstream(history, std::ios::binary) << whole.substr(0, whole.size() / 2);  // cut
+  Exit e = resume(d);
+  EXPECT_EQ(e.code, 2) << e.stderr_text;
+  EXPECT_NE(e.stderr_text.find("history.csv"), std::string::npos) << e.stderr_text;
+  EXPECT_EQ(fs::file_size(history), whole.size() / 2) << "the short file was grown";
+  EXPECT_EQ(slurp(history).find('\0'), std::string::npos);
+
+  std::string edited = whole;
+  edited[edited.size() / 3] = edited[edited.size() / 3] == '1' ? '2' : '1';  // same size, one digit changed
+  std::ofstream(history, std::ios::binary) << edited;
+  e = resume(d);
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("edited or replaced"), std::string::npos) << e.stderr_text;
+  EXPECT_EQ(slurp(history), edited);
+
+  std::ofstream(history, std::ios::binary) << whole;  // restored: the rest of the checks on particles.csv
+  const std::string tracked = slurp(particles);
+  fs::remove(particles);
+  e = resume(d);
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("particles.csv"), std::string::npos) << e.stderr_text;
+  EXPECT_FALSE(fs::exists(particles));
+  fs::create_directory(particles);
+  e = resume(d);
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("not a regular file"), std::string::npos) << e.stderr_text;
+  fs::remove(particles);
+
+  std::ofstream(particles, std::ios::binary) << tracked;
+  EXPECT_EQ(resume(d).code, 0);  // intact again: it resumes
+  EXPECT_EQ(slurp(history), slurp(reference() / "out" / "history.csv"));
+}
+
+TEST(Resume, MissingSnapshotsAreRefused) {
+  const fs::path d = scratch("resume-vtk");
+  interrupted_run(d);
+  fs::remove_all(d / "out" / "vtk");
+  const Exit e = resume(d);
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find(".vtp: missing"), std::string::npos) << e.stderr_text;
+}
+
+TEST(Resume, ACheckpointThatIsNoFileIsRefused) {
+  const fs::path d = scratch("resume-odd-checkpoint");
+  interrupted_run(d);
+  const fs::path checkpoint = d / "out" / "checkpoint.bin";
+  fs::remove(checkpoint);
+  fs::create_directory(checkpoint);
+  Exit e = resume(d);
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("not a regular file"), std::string::npos) << e.stderr_text;
+  fs::remove(checkpoint);
+  fs::create_symlink("/dev/zero", checkpoint);  // read without bound, before
+  e = resume(d);
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("not a regular file"), std::string::npos) << e.stderr_text;
+}
+
+TEST(Interrupt, SigtermWhileGrowingAPackingExitsWithAMessage) {
+  const fs::path d = scratch("packing-sigterm");
+  std::ofstream(d / "case.toml") << R"(name = "big-packing"
+[[material]]
+name = "sand"
+young = "70GPa"
+poisson = 0.25
+density = "2650kg/m3"
+[law]
+name = "hertz-mindlin"
+[packing]
+kind = "random"
+count = 20000
+min_radius = "0.1mm"
+max_radius = "0.2mm"
+pressure = "100kPa"
+[[stage]]
+steps = 10
+)";
+  const Exit e = run_granite({"run", (d / "case.toml").string(), "--out", (d / "out").string()},
+                             {.kill_signal = SIGTERM, .kill_after = 1.0});
+  EXPECT_EQ(e.code, 130) << e.stderr_text;
+  EXPECT_NE(e.stderr_text.find("interrupted while growing the random packing"), std::string::npos) << e.stderr_text;
 }
 
 #include "granite/app/commands.hpp"

@@ -1,4 +1,5 @@
 #include "granite/io/case_file.hpp"
+#include "granite/core/memory.hpp"
 #include "granite/io/units.hpp"
 
 #include <gmock/gmock.h>
@@ -347,6 +348,15 @@ TEST(CaseFile, MessagesAreOneLine) {
   EXPECT_EQ(message.find('\n'), std::string::npos);
 }
 
+TEST(CaseFile, LongValuesAreQuotedClipped) {
+  std::string text = minimal_case;
+  text.replace(text.find("\"mindlin\""), 9, "\"" + std::string(10'000'000, 'm') + "\"");
+  const std::string message = error_of(text);
+  EXPECT_THAT(message, StartsWith("t.toml:8: key 'law.name': unknown law \"mmm"));
+  EXPECT_THAT(message, HasSubstr("(10000000 bytes in all)"));
+  EXPECT_LT(message.size(), 1000u);
+}
+
 TEST(CaseFile, SuggestsOnlyCloseKeys) {
   std::string text = minimal_case;
   text += "[output]\nvtk_intervall = 3\n";
@@ -452,6 +462,41 @@ friction = 0.3
 [law]
 name = "mindlin-deresiewicz"
 )";
+
+TEST(CaseFile, WallNormalOfHugeComponentsIsStillUnit) {
+  // Its length overflowed to inf: the normal became 0 and the error blamed a particle.
+  const granite::engine::Setup s = read_case_text(std::string(materials_and_law) + R"(
+[[wall]]
+name = "floor"
+point = [0, 0, 0]
+normal = [0, 1e200, 1e200]
+[[particle]]
+position = [0, "1mm", "1mm"]
+radius = "0.1mm"
+[[stage]]
+steps = 10
+)",
+                                                  "t.toml");
+  EXPECT_NEAR(s.walls[0].normal.y, std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(s.walls[0].normal.z, std::sqrt(0.5), 1e-15);
+}
+
+TEST(CaseFile, GeneratorBeyondTheMachinesMemoryFailsAtItsKey) {
+  // 97.6 million spheres: inside the generators' count limit, beyond this machine's memory unless
+  // it has about 100 GB; the allocation would fail halfway (std::bad_alloc, an abort before).
+  if (granite::physical_memory_bytes() >= 97'556'000ull * granite::peak_bytes_per_sphere)
+    GTEST_SKIP() << "this machine has the memory for the lattice";
+  const std::string message = error_of(std::string(materials_and_law) + R"(
+[packing]
+kind = "fcc"
+cubes = [290, 290, 290]
+radius = "1e-2cm"
+[[stage]]
+steps = 10
+)");
+  EXPECT_THAT(message, HasSubstr("key 'packing.cubes': the lattice of 97556000 spheres needs about"));
+  EXPECT_THAT(message, HasSubstr("more than this machine's"));
+}
 
 TEST(CaseFile, FccPackingFillsParticlesAndCell) {
   const std::string text = std::string(materials_and_law) + R"(

@@ -33,6 +33,26 @@ TEST(UnitParser, BareNumbersAreSi) {
   EXPECT_EQ(parse_quantity("0.436", Quantity::angle), 0.436);  // radians
 }
 
+// Exponents as typeset (cm², s⁻¹, kgf·cm) read like their ASCII forms; a character the grammar
+// does not know is quoted whole, not as its first byte ('\xc2').
+TEST(UnitParser, TypesetExponentsAndProducts) {
+  EXPECT_EQ(parse_quantity("5kgf/cm\u00B2", Quantity::pressure), parse_quantity("5kgf/cm2", Quantity::pressure));
+  EXPECT_EQ(parse_quantity("2650 kg/m\u00B3", Quantity::density), 2650.0);
+  EXPECT_EQ(parse_quantity("10 s\u207B\u00B9", Quantity::rate), 10.0);
+  EXPECT_EQ(parse_quantity("1 kgf\u00B7cm\u207B\u00B2", Quantity::pressure), 98066.5);
+  EXPECT_EQ(parse_quantity("3 m\u00B7s\u207B\u00B2", Quantity::acceleration), 3.0);
+  EXPECT_THAT(error_of("5 kgf/cm\u00D72", Quantity::pressure), testing::HasSubstr("unexpected '\u00D7' in unit"));
+  EXPECT_THAT(error_of("5 kgf/cm\u207B", Quantity::pressure), testing::HasSubstr("bad superscript exponent"));
+  EXPECT_THAT(error_of("1 cm\u00B2", Quantity::length), testing::HasSubstr("unit 'cm\u00B2' has dimension"));
+}
+
+TEST(UnitParser, LongTextIsQuotedClipped) {
+  const std::string junk = "5 " + std::string(10'000'000, 'q');
+  const std::string message = error_of(junk, Quantity::pressure);
+  EXPECT_THAT(message, testing::HasSubstr("unknown unit"));
+  EXPECT_LT(message.size(), 1000u);
+}
+
 TEST(UnitParser, KgfIsStandardGravityExactly) {
   EXPECT_EQ(parse_quantity("1kgf", Quantity::force), 9.80665);
   EXPECT_EQ(parse_quantity("1000gf", Quantity::force), 9.80665);

@@ -109,7 +109,7 @@ StepLimit step_limit(const World& w, const StageSetup& stage) {
     limit.duration_steps = static_cast<std::int64_t>(steps);
   }
   limit.steps = stage.end.steps || stage.end.duration ? std::min(stage.end.steps.value_or(max_stage_steps), limit.duration_steps)
-                                                      : default_stage_step_cap;
+                                                      : stage.end.step_cap;
   return limit;
 }
 
@@ -236,7 +236,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       throw NumericalFault(fmt::format(
           "stage '{}': its end condition ({}) was not met within {} steps, the cap of a stage that gives neither steps nor "
           "duration (docs/case-file.md): give the stage steps or duration to let it run longer",
-          stage.name, stage.end.strain ? "strain" : "unbalanced_force", default_stage_step_cap));
+          stage.name, stage.end.strain ? "strain" : "unbalanced_force", stage.end.step_cap));
     if (stage.end.stress_reached && r.ended_by != "stress_reached" && r.ended_by != "strain")
       throw NumericalFault(fmt::format(
           "stage '{}': the controller did not reach its stress target within {} steps (off by {:.3g}% of the target, "

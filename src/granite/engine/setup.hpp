@@ -73,6 +73,8 @@ struct StageEnd {
   // With a stress-path control: the stage may end once every servoed stress is within the
   // path's tolerance (and, if unbalanced_force is set, the packing is also in equilibrium).
   bool stress_reached = false;
+  // Without steps or duration: the steps after which an unmet condition is a fault.
+  std::int64_t step_cap = default_stage_step_cap;
 };
 
 struct StageSetup {

@@ -161,6 +161,7 @@ std::string closest(std::string_view word, const Range& candidates) {
   std::size_t best_distance = 3;
   for (const auto& candidate : candidates) {
     const std::string_view c(candidate);
+    if (word.size() > c.size() + 2 || c.size() > word.size() + 2) continue;  // more than 2 edits apart
     const std::size_t d = edit_distance(word, c);
     if (d < best_distance && d < std::max(word.size(), c.size())) {
       best_distance = d;
@@ -347,7 +348,7 @@ class Context {
   explicit Context(std::string file) : file_(std::move(file)) {}
 
   [[noreturn]] void fail(Line line, std::string_view message) const {
-    throw CaseError(one_line(fmt::format("{}:{}: {}", file_, std::max<Line>(line, 1), message)));
+    throw CaseError(one_line(clipped(fmt::format("{}:{}: {}", file_, std::max<Line>(line, 1), message), 2000)));
   }
   [[noreturn]] void fail_key(Line line, std::string_view path, std::string_view message) const {
     fail(line, fmt::format("key '{}': {}", path, message));
@@ -589,7 +590,7 @@ void collect_unknown(const toml::table& t, const std::string& path, Keys known, 
       line = line_of(v);
       column = v.source().begin.column;
     }
-    out.push_back({line, column, fmt::format("unknown key '{}'{}", full, hint(key, known, "known keys"))});
+    out.push_back({line, column, fmt::format("unknown key '{}'{}", clipped(full), hint(key, known, "known keys"))});
   }
 }
 
@@ -751,7 +752,7 @@ class Reader {
       if (s_.materials[i].name == *name) return static_cast<std::uint32_t>(i);
     std::vector<std::string> names;
     for (const auto& m : s_.materials) names.push_back(m.name);
-    t.fail("material", fmt::format("unknown material \"{}\"{}", *name, hint(*name, names, "materials")));
+    t.fail("material", fmt::format("unknown material \"{}\"{}", clipped(*name), hint(*name, names, "materials")));
   }
 
   void read_law() {
@@ -761,7 +762,7 @@ class Reader {
     const std::optional<std::string> name = law->string("name");
     if (!name) law->fail_missing("name", "one of " + join(contact::law_names));
     if (std::find(contact::law_names.begin(), contact::law_names.end(), *name) == contact::law_names.end())
-      law->fail("name", fmt::format("unknown law \"{}\"{}", *name, hint(*name, contact::law_names, "the laws are")));
+      law->fail("name", fmt::format("unknown law \"{}\"{}", clipped(*name), hint(*name, contact::law_names, "the laws are")));
     l.name = *name;
 
     // A key of another law: the first in the file.
@@ -806,7 +807,7 @@ class Reader {
           } else if (*update == "total-displacement") {
             l.update = contact::TangentialUpdate::total_displacement;
           } else {
-            law->fail("tangential_update", fmt::format("unknown tangential update \"{}\"{}", *update,
+            law->fail("tangential_update", fmt::format("unknown tangential update \"{}\"{}", clipped(*update),
                                                        hint(*update, tangential_updates, "expected one of")));
           }
         }
@@ -851,7 +852,7 @@ class Reader {
     if (!kind) packing->fail_missing("kind", "one of " + join(packing_kinds));
     if (std::find(packing_kinds.begin(), packing_kinds.end(), *kind) == packing_kinds.end())
       packing->fail("kind",
-                    fmt::format("unknown packing kind \"{}\"{}", *kind, hint(*kind, packing_kinds, "expected one of")));
+                    fmt::format("unknown packing kind \"{}\"{}", clipped(*kind), hint(*kind, packing_kinds, "expected one of")));
     reject_other_kinds(*packing, packing_key_owners, *kind, "packing");
     if (*kind == "fcc") {
       read_fcc(*packing);
@@ -1104,7 +1105,7 @@ class Reader {
         if (!component) strain->fail_missing("component", "one of xx yy zz xy yz xz");
         const auto it = std::find(strain_components.begin(), strain_components.end(), *component);
         if (it == strain_components.end())
-          strain->fail("component", fmt::format("unknown strain component \"{}\"{}", *component,
+          strain->fail("component", fmt::format("unknown strain component \"{}\"{}", clipped(*component),
                                                 hint(*component, strain_components, "expected one of")));
         st.component = static_cast<int>(it - strain_components.begin());
         st.value = strain->required_number("value", number_unit, any_value);
@@ -1124,9 +1125,9 @@ class Reader {
         t.fail("steps", fmt::format("expected at most {} steps, got {}", engine::max_stage_steps, *end.steps));
       if (end.duration && s_.integration.time_step > 0.0 &&
           !(*end.duration / s_.integration.time_step <= static_cast<double>(engine::max_stage_steps)))
-        t.fail("duration", fmt::format("{} s is {:.3g} time steps of {} s, more than the {} a stage may take",
-                                       format_double(*end.duration), *end.duration / s_.integration.time_step,
-                                       format_double(s_.integration.time_step), engine::max_stage_steps));
+        t.fail("duration", fmt::format("{:.6g} s is {:.3g} time steps of {:.6g} s, more than the {} a stage may take",
+                                       *end.duration, *end.duration / s_.integration.time_step, s_.integration.time_step,
+                                       engine::max_stage_steps));
 
       if (const auto gradient = t.matrix("velocity_gradient", rate_unit)) {
         if (!s_.cell.periodic) t.fail("velocity_gradient", "needs a periodic cell: add [cell] with periodic = true");
@@ -1185,7 +1186,7 @@ class Reader {
     const std::optional<std::string> kind = c.string("kind");
     if (!kind) c.fail_missing("kind", "one of " + join(control_kinds));
     if (std::find(control_kinds.begin(), control_kinds.end(), *kind) == control_kinds.end())
-      c.fail("kind", fmt::format("unknown control kind \"{}\"{}", *kind, hint(*kind, control_kinds, "expected one of")));
+      c.fail("kind", fmt::format("unknown control kind \"{}\"{}", clipped(*kind), hint(*kind, control_kinds, "expected one of")));
     reject_other_kinds(c, control_key_owners, *kind, "control");
     if (*kind == "mixed") {
       path.kind = control::StressPath::Kind::mixed;
@@ -1240,7 +1241,7 @@ class Reader {
         const std::string known = names.empty() ? std::string("; there are no walls")
                                                 : hint(name, names, "walls");
         cx_.fail(k.source().begin.line != 0 ? k.source().begin.line : line_of(v),
-                 fmt::format("key '{}': unknown wall \"{}\"{}", walls.key_path(name), name, known));
+                 fmt::format("key '{}': unknown wall \"{}\"{}", clipped(walls.key_path(name)), clipped(name), known));
       }
       const Vec3 velocity = vector_of(cx_, v, walls.key_path(name), velocity_unit, any_value);
       stage.wall_velocities.emplace_back(static_cast<std::size_t>(it - names.begin()), velocity);

@@ -80,12 +80,22 @@ void remove_owned(const fs::path& dir, std::span<const Owned> owned) {
 std::vector<std::string> entries_of(const fs::path& dir) {
   std::vector<std::string> names;
   std::error_code ec;
-  for (const auto& entry : fs::recursive_directory_iterator(dir, ec)) names.push_back(fs::relative(entry.path(), dir, ec).string());
+  for (const auto& entry : fs::recursive_directory_iterator(dir, ec))
+    if (!entry.is_directory(ec)) names.push_back(fs::relative(entry.path(), dir, ec).string());
   std::sort(names.begin(), names.end());
   return names;
 }
 
 }  // namespace
+
+std::string why_not_replace(const fs::path& dir, const std::vector<fs::path>& protect) {
+  std::error_code ec;
+  if (within("/", dir)) return "is the root directory: refusing to replace anything there";
+  if (within(fs::current_path(ec), dir)) return "is or contains the working directory: refusing to replace anything there";
+  for (const fs::path& p : protect)
+    if (within(p, dir)) return fmt::format("contains {}: refusing to replace anything there", p.string());
+  return "";
+}
 
 std::vector<std::string> prepare_output_directory(const fs::path& dir, OutputKind kind, bool force,
                                                   const std::vector<fs::path>& protect) {
@@ -96,10 +106,7 @@ std::vector<std::string> prepare_output_directory(const fs::path& dir, OutputKin
     if (!fs::is_directory(status)) refuse(dir, "exists and is not a directory");
     if (!fs::is_empty(dir, ec)) {
       if (!force) refuse(dir, "exists and is not empty; pass --force to replace an earlier Granite run's outputs there");
-      if (within("/", dir)) refuse(dir, "is the root directory: refusing to replace anything there");
-      if (within(fs::current_path(ec), dir)) refuse(dir, "is or contains the working directory: refusing to replace anything there");
-      for (const fs::path& p : protect)
-        if (within(p, dir)) refuse(dir, fmt::format("contains {}: refusing to replace anything there", p.string()));
+      if (const std::string why = why_not_replace(dir, protect); !why.empty()) refuse(dir, why);
       std::ifstream marker(dir / output_marker);
       const std::string text((std::istreambuf_iterator<char>(marker)), std::istreambuf_iterator<char>());
       if (text != run_marker && text != study_marker)

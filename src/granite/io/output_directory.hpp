@@ -14,6 +14,10 @@ enum class OutputKind { run, study };
 
 inline constexpr const char* output_marker = ".granite-output";
 
+// Why `dir` must not be cleared ("" when it may be): it is or contains `/`, the working directory
+// or one of `protect`. A pure check, so tests can ask it about `/` without any risk.
+std::string why_not_replace(const std::filesystem::path& dir, const std::vector<std::filesystem::path>& protect = {});
+
 // Makes `dir` ready for a new run's outputs and writes the marker; returns the entries of a
 // --force'd directory that were not Granite's and were kept (relative paths). Throws OutputError
 // (a refusal or a failure to create, with the directory and the reason). `protect` lists paths

@@ -188,7 +188,7 @@ class Parser {
   }
 
   void check_dimension(const Unit& u) const {
-    if (!(u.dim == dimension_of(expected_))) fail(fmt::format("unit '{}' {}", unit_text_, describe(u.dim)));
+    if (!(u.dim == dimension_of(expected_))) fail(fmt::format("unit '{}' {}", clipped(unit_text_, 40), describe(u.dim)));
   }
 
  private:
@@ -205,7 +205,7 @@ class Parser {
     const Symbol* symbol = nullptr;
     for (const Symbol& s : symbols)
       if (s.name == name) symbol = &s;
-    if (symbol == nullptr) fail(fmt::format("unknown unit '{}'", name));
+    if (symbol == nullptr) fail(fmt::format("unknown unit '{}'", clipped(name, 40)));
 
     int exponent = 1;
     const bool caret = rest_.starts_with('^');

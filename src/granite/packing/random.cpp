@@ -123,8 +123,10 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   setup.integration.time_step_fraction = 0.2;
   engine::Simulation sim(std::move(setup));  // takes only the particle list (a copy of ps)
   engine::World& w = sim.world();
-  std::vector<double> drawn;  // by particle id (the engine re-sorts the store)
-  for (const engine::Body& b : w.particles.body) drawn.push_back(b.radius);
+  // By particle id, the order of `ps`: the engine sorts its store along a space-filling curve from
+  // 4,096 spheres on, so the store's order is not the ids'.
+  std::vector<double> drawn;
+  for (const engine::ParticleSetup& q : ps) drawn.push_back(q.radius);
   const double cell_volume = edge * edge * edge;
   const double target_growth =
       spec.solid_fraction > 0.0 ? std::cbrt(spec.solid_fraction * cell_volume / solid_volume(ps, 1.0)) : 1e9;
