@@ -1,7 +1,8 @@
 // Checkpoints and faults through the real `granite` binary: a run killed with SIGKILL at a random
-// moment and resumed gives the same history.csv and final state, bit for bit, as an uninterrupted
-// run; SIGINT checkpoints and exits 130; damaged, truncated or foreign checkpoints are refused;
-// numerical faults exit 3 with a diagnosis.
+// moment and resumed gives the same history.csv, final state and list statistics, bit for bit,
+// as an uninterrupted run; SIGINT checkpoints and exits 130; damaged, truncated or foreign
+// checkpoints are refused, and so are outputs that are not the ones the checkpoint continues;
+// SIGTERM while a packing grows exits with a message; numerical faults exit 3 with a diagnosis.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -62,6 +63,8 @@ local_damping = 0.1
 }
 
 nlohmann::json final_state(const fs::path& dir) { return nlohmann::json::parse(slurp(dir / "summary.json"))["final"]; }
+// The neighbour-list statistics too: a resumed run rebuilds its lists at the same steps.
+nlohmann::json counts(const fs::path& dir) { return nlohmann::json::parse(slurp(dir / "summary.json"))["counts"]; }
 
 // The reference run, once.
 const fs::path& reference() {
@@ -93,7 +96,9 @@ TEST(Checkpoint, KilledRunResumesBitIdentically) {
     EXPECT_EQ(slurp(d / "out" / "history.csv"), slurp(ref / "out" / "history.csv")) << "killed " << after << " s after the first checkpoint";
     EXPECT_EQ(slurp(d / "out" / "particles.csv"), slurp(ref / "out" / "particles.csv"));
     EXPECT_EQ(final_state(d / "out"), final_state(ref / "out"));
+    EXPECT_EQ(counts(d / "out"), counts(ref / "out"));
   }
+  EXPECT_GT(counts(ref / "out")["neighbour_rebuilds"].get<int>(), 3) << "make the shear longer: the lists must be rebuilt";
 }
 
 TEST(Checkpoint, InterruptWritesACheckpointAndExits130) {
@@ -106,6 +111,7 @@ TEST(Checkpoint, InterruptWritesACheckpointAndExits130) {
   ASSERT_EQ(run_granite({"run", c, "--resume", out}).code, 0);
   EXPECT_EQ(slurp(d / "out" / "history.csv"), slurp(ref / "out" / "history.csv"));
   EXPECT_EQ(final_state(d / "out"), final_state(ref / "out"));
+  EXPECT_EQ(counts(d / "out"), counts(ref / "out"));
 }
 
 TEST(Checkpoint, DamagedTruncatedOrForeignCheckpointsAreRefused) {

@@ -114,24 +114,29 @@ class Engine {
       activate(false);
   }
 
-  // Checkpoints: the histories of the touching contacts, keyed by pair and image. The lists are
-  // rebuilt on restore, which changes nothing since results do not depend on when lists are built.
+  // Checkpoints: the whole lists in key order (with each pair's active and touching flags), the
+  // histories of the touching contacts, and the state of the rebuild and activation criteria, so
+  // a resumed run rebuilds and activates its lists at the same steps as an uninterrupted one and
+  // ends with the same lists (forces never depend on when lists are built, their statistics do).
   void save(BinaryWriter& out) const {
     static_assert(std::is_trivially_copyable_v<History>);
-    save_touching(out, pairs_, history_);
-    save_touching(out, wall_pairs_, wall_history_);
+    save_list(out, pairs_, history_);
+    save_list(out, wall_pairs_, wall_history_);
+    out.put(displacement_), out.put(wall_points_at_rebuild_);
+    out.put(largest_displacement_), out.put(largest_radius_), out.put(moved_before_activation_), out.put(inner_fraction_);
+    out.put(edges_at_rebuild_), out.put(edges_at_activation_);
+    out.put(step_at_rebuild_), out.put(rebuilds_), out.put(activations_);
   }
   void load(BinaryReader& in) {
-    rebuild();
-    std::vector<Pair> keys;
-    std::vector<History> kept;  // the format of the table's rows: an array of structs
-    std::vector<WallPair> wall_keys;
-    std::vector<History> wall_kept;
-    in.get(keys), in.get(kept), in.get(wall_keys), in.get(wall_kept);
-    if (keys.size() != kept.size() || wall_keys.size() != wall_kept.size()) throw CheckpointError("checkpoint contact tables are corrupt");
-    list_order();
-    restore(keys, kept, pairs_, history_, "checkpoint holds a contact the particles do not make");
-    restore(wall_keys, wall_kept, wall_pairs_, wall_history_, "checkpoint holds a wall contact the particles do not make");
+    const std::size_t n = w_.particles.size(), walls = w_.walls.size();
+    load_list(in, pairs_, history_, [n](const Pair& p) { return p.i < n && p.j < n; });
+    load_list(in, wall_pairs_, wall_history_, [n, walls](const WallPair& p) { return p.particle < n && p.wall < walls; });
+    in.get(displacement_), in.get(wall_points_at_rebuild_);
+    if (displacement_.size() != n || wall_points_at_rebuild_.size() != walls) throw CheckpointError("checkpoint list state is corrupt");
+    largest_displacement_ = in.get<double>(), largest_radius_ = in.get<double>();
+    moved_before_activation_ = in.get<double>(), inner_fraction_ = in.get<double>();
+    edges_at_rebuild_ = in.get<Mat3>(), edges_at_activation_ = in.get<Mat3>();
+    step_at_rebuild_ = in.get<std::int64_t>(), rebuilds_ = in.get<std::int64_t>(), activations_ = in.get<std::int64_t>();
     make_blocks();
   }
 
@@ -650,28 +655,39 @@ class Engine {
     return rebuild_every_ > 0 || inner_fraction_ >= 1.0 ? std::numeric_limits<double>::infinity() : inner_fraction_ * w_.skin;
   }
 
-  // In key order (the list itself is in blocks' active-first order).
+  // In key order (the list itself is in blocks' active-first order): every key, then the
+  // touching ones' histories.
   template <class Key>
-  static void save_touching(BinaryWriter& out, const std::vector<Key>& keys, const HistoryTable<History>& history) {
-    std::vector<std::uint32_t> at;
-    for (std::size_t c = 0; c < keys.size(); ++c)
-      if (keys[c].touching) at.push_back(static_cast<std::uint32_t>(c));
-    std::sort(at.begin(), at.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
-    std::vector<Key> touching;
-    std::vector<History> kept;
-    for (const std::uint32_t c : at) touching.push_back(keys[c]), kept.push_back(history.get(c));
-    out.put(touching), out.put(kept);
+  static void save_list(BinaryWriter& out, const std::vector<Key>& keys, const HistoryTable<History>& history) {
+    std::vector<std::uint32_t> order(keys.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::sort(order.begin(), order.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+    std::vector<Key> sorted;
+    std::vector<History> kept;  // the format of the table's rows: an array of structs
+    sorted.reserve(keys.size());
+    for (const std::uint32_t c : order) {
+      sorted.push_back(keys[c]);
+      if (keys[c].touching) kept.push_back(history.get(c));
+    }
+    out.put(sorted), out.put(kept);
   }
 
-  template <class Key>
-  static void restore(const std::vector<Key>& saved, const std::vector<History>& saved_history, std::vector<Key>& keys,
-                      HistoryTable<History>& history, const char* error) {
-    std::size_t c = 0;
-    for (std::size_t k = 0; k < saved.size(); ++k) {
-      while (c < keys.size() && keys[c] < saved[k]) ++c;
-      if (c == keys.size() || !same_contact(keys[c], saved[k])) throw CheckpointError(error);
-      history.set(c, saved_history[k]), keys[c].touching = 1;
+  // The list as saved (key order, which make_blocks expects), each key checked by `valid`.
+  template <class Key, class Valid>
+  static void load_list(BinaryReader& in, std::vector<Key>& keys, HistoryTable<History>& history, Valid valid) {
+    std::vector<Key> saved;
+    std::vector<History> kept;
+    in.get(saved), in.get(kept);
+    std::size_t touching = 0;
+    for (std::size_t c = 0; c < saved.size(); ++c) {
+      if (!valid(saved[c]) || (c > 0 && !(saved[c - 1] < saved[c]))) throw CheckpointError("checkpoint contact lists are corrupt");
+      touching += saved[c].touching;
     }
+    if (touching != kept.size()) throw CheckpointError("checkpoint contact tables are corrupt");
+    std::vector<Key>().swap(keys);
+    keys = std::move(saved);
+    history.resize(keys.size());
+    for (std::size_t c = 0, k = 0; c < keys.size(); ++c) history.set(c, keys[c].touching ? kept[k++] : History{});
   }
 
   void rebuild() {

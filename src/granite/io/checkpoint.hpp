@@ -13,7 +13,8 @@
 namespace granite::io {
 
 // 2: particle order, ids and materials (spatial sort); 3: 12-byte pair keys, particle records;
-// 4: the output files' extents (bytes and hash) instead of their sizes.
+// 4: the output files' extents (bytes and hash) instead of their sizes; the whole neighbour lists
+// and their rebuild state.
 inline constexpr std::uint32_t checkpoint_version = 4;
 
 void write_checkpoint(const std::filesystem::path& file, std::uint64_t case_fingerprint, const std::string& payload);
