@@ -188,7 +188,9 @@ TEST(DiskFull, ARealFullFileSystemEndsWithExit2) {
   const Exit e = run_granite({"run", (d / "case.toml").string(), "--out", (disk.dir / "out").string()});
   EXPECT_EQ(e.code, 2) << e.stderr_text;
   EXPECT_NE(e.stderr_text.find("No space left on device"), std::string::npos) << e.stderr_text;
-  if (fs::exists(disk.dir / "out" / "history.csv")) EXPECT_TRUE(ends_in_whole_row(disk.dir / "out" / "history.csv"));
+  if (fs::exists(disk.dir / "out" / "history.csv")) {
+    EXPECT_TRUE(ends_in_whole_row(disk.dir / "out" / "history.csv"));
+  }
 }
 
 TEST(DiskFull, AReadOnlyFileSystemEndsWithExit2) {

@@ -23,11 +23,11 @@ namespace granite_test {
 namespace fs = std::filesystem;
 
 struct ProcessOptions {
-  fs::path cwd;                  // empty: the test's
+  fs::path cwd{};                // empty: the test's
   long long file_size_limit = 0;  // bytes; 0: none
   int kill_signal = 0;
   double kill_after = 0.0;       // s, counted from when wait_for exists if that is given (60 s at most)
-  fs::path wait_for;
+  fs::path wait_for{};
 };
 
 struct Exit {

@@ -7,6 +7,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "granite/core/memory.hpp"
+
 namespace granite::engine {
 
 namespace {
@@ -64,7 +66,10 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
   w.gravity = s.integration.gravity;
 
   double diameter_sum = 0.0;
-  w.particles.reserve(s.particles.size());  // exact sizes: a growing vector would hold up to twice its data
+  // Exact sizes: a growing vector would hold up to twice its data.
+  const std::size_t n = s.particles.size();
+  allocate_or_report(fmt::format("the particle store of {} spheres", n), n * (sizeof(Body) + sizeof(Load)),
+                     [&] { w.particles.reserve(n), w.initial_positions.reserve(n); });
   for (std::size_t p = 0; p < s.particles.size(); ++p) {
     const ParticleSetup& q = s.particles[p];
     if (q.material >= w.materials.size()) throw std::invalid_argument(fmt::format("particle {}: no material {}", p, q.material));

@@ -1,8 +1,12 @@
 #include "granite/packing/fcc.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+
+#include "granite/core/memory.hpp"
 
 namespace granite::packing {
 
@@ -18,7 +22,9 @@ std::vector<engine::ParticleSetup> fcc_particles(const FccLattice& f) {
   const double edge = std::numbers::sqrt2 * fcc_spacing(f);
   static constexpr double basis[4][3] = {{0.25, 0.25, 0.25}, {0.25, 0.75, 0.75}, {0.75, 0.25, 0.75}, {0.75, 0.75, 0.25}};
   std::vector<engine::ParticleSetup> out;
-  out.reserve(4u * f.cubes[0] * f.cubes[1] * f.cubes[2]);
+  const std::size_t count = 4u * f.cubes[0] * f.cubes[1] * f.cubes[2];
+  allocate_or_report(fmt::format("the FCC lattice of {} spheres", count), count * sizeof(engine::ParticleSetup),
+                     [&] { out.reserve(count); });
   for (int k = 0; k < f.cubes[2]; ++k)
     for (int j = 0; j < f.cubes[1]; ++j)
       for (int i = 0; i < f.cubes[0]; ++i)
