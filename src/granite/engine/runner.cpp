@@ -4,8 +4,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <numbers>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 
@@ -122,6 +122,7 @@ void check_strain_target(const World& w, const StageSetup& stage, double start) 
   if (std::isnan(rate)) return;
   static constexpr const char* names[6] = {"xx", "yy", "zz", "xy", "yz", "xz"};
   const double target = stage.end.strain->value, ahead = target - start;
+  if (ahead == 0.0) return;  // reached already: the stage ends at once
   if (rate == 0.0 || (ahead > 0.0) != (rate > 0.0))
     throw std::invalid_argument(fmt::format(
         "stage '{}': strain.value = {:.6g} ({}, compression positive) can never be reached: the strain is {:.6g} at the stage's "
@@ -209,7 +210,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
               "stage '{}': unbalanced_force can never be reached: at step {} no particle touches another or a wall, none "
               "moves and nothing drives them (no gravity, no moving wall or cell)",
               stage.name, w.step));
-        double fraction = steps_wanted < INT64_MAX ? double(done) / double(steps_wanted) : 0.0;
+        double fraction = capped ? 0.0 : double(done) / double(steps_wanted);  // the cap is no estimate
         if (stage.end.strain && stage.end.strain->value != state.strain_start)
           fraction = std::max(fraction, (current_strain(w, stage.end.strain->component) - state.strain_start) /
                                             (stage.end.strain->value - state.strain_start));

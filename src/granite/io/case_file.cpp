@@ -249,7 +249,7 @@ constexpr std::size_t max_name_length = 128;
 // would put the outputs, and what --force replaces, somewhere else).
 std::string name_problem(std::string_view name, NameUse use) {
   if (name.size() > max_name_length)
-    return fmt::format("expected a name of at most {} characters (it may name a file), got one of {}", max_name_length, name.size());
+    return fmt::format("expected a name of at most {} characters (it may name a file)", max_name_length);
   for (const char c : name)
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return "expected a name without control characters (tab, newline, NUL, ...)";
   if (use == NameUse::csv_field && name.find_first_of(",\"") != std::string_view::npos)
@@ -329,9 +329,9 @@ constexpr IntBounds positive_int{1, "> 0"};
 constexpr IntBounds non_negative_int{0, ">= 0"};
 constexpr IntBounds at_least_two_int{2, ">= 2"};
 
-// Bounds on the tables a case may list, so that no case can ask for unbounded time or memory.
 // A strain target's largest magnitude (a shear strain of 100 is far past any element test).
 constexpr double max_strain = 100.0;
+// Bounds on the tables a case may list, so that no case can ask for unbounded time or memory.
 constexpr std::size_t max_materials = 256, max_walls = 1000, max_listed_particles = 10'000'000, max_stages = 10'000;
 // Largest case file read (a listed particle takes about 100 bytes).
 constexpr std::uintmax_t max_case_file_bytes = 1ull << 30;
