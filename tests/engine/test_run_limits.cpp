@@ -157,3 +157,14 @@ TEST(RunLimits, AnUnstableIntegrationStopsWithADiagnosis) {
   EXPECT_NE(r.message.find("energy created from nothing"), std::string::npos) << r.message;
   EXPECT_NE(r.message.find("critical estimate"), std::string::npos) << r.message;
 }
+
+TEST(RunLimits, AStudyBeyondTheMachinesMemoryIsRefusedBeforeItStarts) {
+  const fs::path out = fs::temp_directory_path() / fmt::format("granite-limits-{}-study", getpid());
+  const char* argv[] = {"granite", "study", "paper", "--packing", "random", "--particles", "99999999999", "--out", out.c_str()};
+  testing::internal::CaptureStderr();
+  const int code = app::run_cli(9, argv);
+  const std::string message = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(code, app::exit_bad_input);
+  EXPECT_NE(message.find("more than this machine's memory holds"), std::string::npos) << message;
+  EXPECT_FALSE(fs::exists(out));
+}

@@ -5,6 +5,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -294,6 +296,22 @@ TEST(CaseFile, ParticlesMayTouchButNotOverlap) {
   const granite::engine::Setup s = read_case_text(overlapping, "t.toml");
   EXPECT_TRUE(s.integration.allow_initial_overlap);
   EXPECT_EQ(s.particles.size(), 2u);
+}
+
+TEST(CaseFile, OverlapCheckFindsTheFirstPairThroughTheBins) {
+  // 1,000 spheres on a lattice of a periodic cell ten bins wide, and one more just inside the far
+  // x face: it overlaps particle[0] through the periodic boundary (the first pair the all-pairs
+  // loop finds) as well as particle[900] beside it. Bins that did not wrap would name 900.
+  const std::string minimal(minimal_case);
+  std::string text = minimal.substr(0, minimal.find("[[particle]]")) +
+                     "[cell]\nsize = [\"2mm\", \"2mm\", \"2mm\"]\n";
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j)
+      for (int k = 0; k < 10; ++k)
+        text += fmt::format("[[particle]]\nposition = [{}, {}, {}]\nradius = 0.99e-4\n", (i + 0.5) * 2e-4, (j + 0.5) * 2e-4,
+                            (k + 0.5) * 2e-4);
+  text += "[[particle]]\nposition = [1.999e-3, 1e-4, 1e-4]\nradius = 0.99e-4\n[[stage]]\nsteps = 1\n";
+  EXPECT_THAT(error_of(text), HasSubstr("particle[0] and particle[1000] overlap"));
 }
 
 TEST(CaseFile, OverlapUsesTheMinimumImageOfASkewedCell) {

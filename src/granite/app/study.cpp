@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "granite/app/commands.hpp"
+#include "granite/core/memory.hpp"
 #include "granite/io/output_directory.hpp"
 #include "granite/study/study_outputs.hpp"
 
@@ -39,6 +40,10 @@ void run_study(const StudyOptions& o) {
   if (o.packing != "fcc" && o.packing != "random")
     throw InputError(fmt::format("--packing {}: expected fcc or random", o.packing));
   if (o.particles < 50) throw InputError("--particles: expected at least 50");
+  const std::uint64_t fits = physical_memory_bytes() / peak_bytes_per_sphere;
+  if (o.particles > fits)
+    throw InputError(fmt::format("--particles {}: more than this machine's memory holds (about {} spheres at {} bytes each)",
+                                 o.particles, fits, peak_bytes_per_sphere));
   if (!(o.final_strain > 0.0 && o.final_strain < 0.2)) throw InputError("--strain: expected an axial strain in (0, 0.2)");
   for (const std::string& kept : io::prepare_output_directory(o.out, io::OutputKind::study, o.force))
     fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", o.out, kept);

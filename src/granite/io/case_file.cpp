@@ -14,6 +14,7 @@
 #include <optional>
 #include <set>
 #include <span>
+#include <unordered_map>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -309,6 +310,9 @@ struct Bounds {
 
 constexpr Bounds any_value{};
 constexpr Bounds positive{0.0, inf, true, false, "> 0"};
+// A radius whose cube neither underflows nor overflows, with every mass and time step derived
+// from it: a picometre to a billion kilometres.
+constexpr Bounds radius_bounds{1e-12, 1e12, false, false, "in [1e-12, 1e12] m"};
 constexpr Bounds non_negative{0.0, inf, false, false, ">= 0"};
 constexpr Bounds unit_interval_open_closed{0.0, 1.0, true, false, "in (0, 1]"};
 constexpr Bounds unit_interval_closed_open{0.0, 1.0, false, true, "in [0, 1)"};
@@ -329,12 +333,14 @@ constexpr IntBounds positive_int{1, "> 0"};
 constexpr IntBounds non_negative_int{0, ">= 0"};
 constexpr IntBounds at_least_two_int{2, ">= 2"};
 
+// The widest Verlet skin, in largest diameters.
+constexpr double max_skin_diameters = 10.0;
 // A strain target's largest magnitude (a shear strain of 100 is far past any element test).
 constexpr double max_strain = 100.0;
 // Bounds on the tables a case may list, so that no case can ask for unbounded time or memory.
-constexpr std::size_t max_materials = 256, max_walls = 1000, max_listed_particles = 10'000'000, max_stages = 10'000;
+constexpr std::size_t max_materials = 256, max_walls = 1000, max_listed_particles = 1'000'000, max_stages = 10'000;
 // Largest case file read (a listed particle takes about 100 bytes).
-constexpr std::uintmax_t max_case_file_bytes = 1ull << 30;
+constexpr std::uintmax_t max_case_file_bytes = 256ull << 20;
 // Largest sphere count a generator may be asked for (a guard against a typo's allocation).
 constexpr std::int64_t max_generated = 100'000'000;
 // How far the fractions of a size distribution may sum away from 1.
@@ -683,6 +689,82 @@ class Images {
 // Round-off allowance for particles that are meant to touch exactly.
 constexpr double touch_tolerance = 1e-9;
 
+// Particles binned on a grid at least one largest diameter wide (in the cell's fractional
+// coordinates when it is periodic, on the bounding box otherwise), so that every particle within
+// a diameter of another lies in its bin or one of the 26 around it.
+class ParticleBins {
+ public:
+  ParticleBins(const engine::CellSetup& cell, const std::vector<engine::ParticleSetup>& ps) : periodic_(cell.periodic), ps_(ps) {
+    double diameter = 0.0;
+    for (const auto& p : ps) diameter = std::max(diameter, 2.0 * p.radius);
+    if (periodic_) {
+      inverse_ = inverse(cell.edges);
+      const double volume = std::abs(determinant(cell.edges));
+      for (int a = 0; a < 3; ++a) {
+        const Vec3 u = cell.edges.column((a + 1) % 3), v = cell.edges.column((a + 2) % 3);
+        count_[a] = bins_along(volume / norm(cross(u, v)), diameter);
+      }
+    } else {
+      for (int a = 0; a < 3; ++a) low_[a] = high_[a] = ps.empty() ? 0.0 : at(ps[0].position, a);
+      for (const auto& p : ps)
+        for (int a = 0; a < 3; ++a) low_[a] = std::min(low_[a], at(p.position, a)), high_[a] = std::max(high_[a], at(p.position, a));
+      for (int a = 0; a < 3; ++a) count_[a] = bins_along(high_[a] - low_[a], diameter);
+    }
+  }
+
+  void add(std::size_t p) { bins_[key(bin_of(p))].push_back(p); }
+
+  // Calls visit(i) for each added particle in p's bin and those around it (each bin once).
+  template <class Visit>
+  void for_neighbours(std::size_t p, Visit visit) const {
+    const std::array<std::int64_t, 3> b = bin_of(p);
+    std::array<std::int64_t, 27> seen{};
+    std::size_t count = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          std::array<std::int64_t, 3> n{b[0] + dx, b[1] + dy, b[2] + dz};
+          bool inside = true;
+          for (int a = 0; a < 3; ++a) {
+            if (periodic_) n[a] = ((n[a] % count_[a]) + count_[a]) % count_[a];
+            inside = inside && n[a] >= 0 && n[a] < count_[a];
+          }
+          if (!inside) continue;
+          const std::int64_t k = key(n);
+          if (std::find(seen.begin(), seen.begin() + count, k) != seen.begin() + count) continue;  // wrapped onto one seen
+          seen[count++] = k;
+          if (const auto it = bins_.find(k); it != bins_.end())
+            for (const std::size_t i : it->second) visit(i);
+        }
+  }
+
+ private:
+  static std::int64_t bins_along(double length, double diameter) {
+    if (!(diameter > 0.0) || !(length > 0.0)) return 1;
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min(length / diameter, 1e6)), 1, 1000);
+  }
+  std::array<std::int64_t, 3> bin_of(std::size_t p) const {
+    std::array<std::int64_t, 3> b{};
+    const Vec3& x = ps_[p].position;
+    const Vec3 s = periodic_ ? inverse_ * x : x;
+    for (int a = 0; a < 3; ++a) {
+      const double f = periodic_ ? at(s, a) - std::floor(at(s, a))
+                                 : (high_[a] > low_[a] ? (at(x, a) - low_[a]) / (high_[a] - low_[a]) : 0.0);
+      b[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(f * static_cast<double>(count_[a])), 0, count_[a] - 1);
+    }
+    return b;
+  }
+  std::int64_t key(const std::array<std::int64_t, 3>& b) const { return (b[0] * count_[1] + b[1]) * count_[2] + b[2]; }
+  static double at(const Vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
+
+  bool periodic_;
+  const std::vector<engine::ParticleSetup>& ps_;
+  Mat3 inverse_;
+  std::array<double, 3> low_{}, high_{};
+  std::array<std::int64_t, 3> count_{1, 1, 1};
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> bins_;
+};
+
 // ---------------------------------------------------------------------------------------------
 // The reader.
 
@@ -705,7 +787,7 @@ class Reader {
     root_.finish();
     check_particles();
     if (generate_packings) generate();  // last: a random packing runs the engine, so every key is checked before it
-    check_time_step();
+    check_derived();
     return std::move(s_);
   }
 
@@ -893,7 +975,7 @@ class Reader {
       f.cubes[i] = static_cast<int>(v->get());
     }
     check_memory(t, "cubes", spheres, "the lattice");
-    f.radius = t.required_number("radius", length_unit, positive);
+    f.radius = t.required_number("radius", length_unit, radius_bounds);
     f.overlap = t.number_or("overlap", length_unit, non_negative, 0.0);
     if (!(f.overlap < f.radius))
       t.fail("overlap", fmt::format("expected a length in [0, radius) = [0, {}) m, got {}", format_double(f.radius),
@@ -924,7 +1006,7 @@ class Reader {
     }
     packing::SizeDistribution& d = r.sizes;
     if (listed) {
-      const auto radii = t.list("radii", length_unit, positive);
+      const auto radii = t.list("radii", length_unit, radius_bounds);
       if (!radii) t.fail_missing("radii", "the listed radii go with their fractions");
       const auto fractions = t.list("fractions", number_unit, non_negative);
       if (!fractions) t.fail_missing("fractions", "one number fraction per listed radius, summing to 1");
@@ -939,8 +1021,8 @@ class Reader {
       d.fractions = *fractions;
     } else {
       if (!uniform) t.fail_missing("min_radius", "give min_radius and max_radius, or radii and fractions");
-      d.min_radius = t.required_number("min_radius", length_unit, positive);
-      d.max_radius = t.required_number("max_radius", length_unit, positive);
+      d.min_radius = t.required_number("min_radius", length_unit, radius_bounds);
+      d.max_radius = t.required_number("max_radius", length_unit, radius_bounds);
       if (d.max_radius < d.min_radius)
         t.fail("max_radius", fmt::format("expected a length >= min_radius ({} m), got {}", format_double(d.min_radius),
                                          describe(*t.get("max_radius"))));
@@ -1047,7 +1129,7 @@ class Reader {
       particle.position = *position;
       particle.velocity = p.vector("velocity", velocity_unit).value_or(Vec3{});
       particle.angular_velocity = p.vector("angular_velocity", rate_unit).value_or(Vec3{});
-      particle.radius = p.required_number("radius", length_unit, positive);
+      particle.radius = p.required_number("radius", length_unit, radius_bounds);
       particle.material = material_of(p);
       particle.tracked = p.boolean("track").value_or(false);
       p.finish();
@@ -1073,6 +1155,7 @@ class Reader {
     i.allow_unstable_time_step = integration->boolean("allow_unstable_time_step").value_or(false);
     i.energy_error_limit = integration->number_or("energy_error_limit", number_unit, positive, i.energy_error_limit);
     time_step_line_ = integration->has("time_step") ? integration->line("time_step") : 0;
+    skin_line_ = integration->has("skin") ? integration->line("skin") : 0;
     integration->finish();
   }
 
@@ -1278,25 +1361,50 @@ class Reader {
                                i, w.name, distance, ps[i].radius, allow));
       }
     const Images images(s_.cell);
-    for (std::size_t j = 1; j < ps.size(); ++j)
-      for (std::size_t i = 0; i < j; ++i) {
-        const Vec3 d = images.shortest(ps[j].position - ps[i].position);
-        const double contact = (ps[i].radius + ps[j].radius) * (1.0 - touch_tolerance);
-        if (dot(d, d) < contact * contact)
-          cx_.fail(position_lines_[j],
-                   fmt::format("particle[{}] and particle[{}] overlap: their centres are {:.6g} m apart, less than "
-                               "the sum of their radii {:.6g} m ({})",
-                               i, j, norm(d), ps[i].radius + ps[j].radius, allow));
+    const auto overlap = [&](std::size_t i, std::size_t j) {
+      const Vec3 d = images.shortest(ps[j].position - ps[i].position);
+      const double contact = (ps[i].radius + ps[j].radius) * (1.0 - touch_tolerance);
+      return dot(d, d) < contact * contact;
+    };
+    // The first overlapping pair in (j, then i) order, as the all-pairs loop would find it, but
+    // through bins one largest diameter wide: O(N), where that loop took minutes at 10^5 particles.
+    ParticleBins bins(s_.cell, ps);
+    for (std::size_t j = 0; j < ps.size(); ++j) {
+      std::size_t first = j;
+      bins.for_neighbours(j, [&](std::size_t i) {
+        if (i < first && overlap(i, j)) first = i;
+      });
+      if (first < j) {
+        const Vec3 d = images.shortest(ps[j].position - ps[first].position);
+        cx_.fail(position_lines_[j], fmt::format("particle[{}] and particle[{}] overlap: their centres are {:.6g} m apart, less "
+                                                 "than the sum of their radii {:.6g} m ({})",
+                                                 first, j, norm(d), ps[first].radius + ps[j].radius, allow));
       }
+      bins.add(j);
+    }
   }
 
-  // The packing's particles and cell, once every key has been checked.
-  // A given time step far above the critical estimate makes the leapfrog unstable: refused here,
-  // before any output, unless the case says it knows.
-  void check_time_step() {
+  // What follows from the particles once they exist: a critical time step that double precision
+  // can step; a skin of at most 10 diameters (a wider one lists nearly every pair: memory and
+  // time as N^2); a given time step far above the critical estimate makes the leapfrog unstable,
+  // refused unless the case says it knows.
+  void check_derived() {
     const engine::IntegrationSetup& i = s_.integration;
-    if (i.time_step <= 0.0 || i.allow_unstable_time_step || s_.particles.empty()) return;
+    if (s_.particles.empty()) return;
     const double critical = engine::critical_time_step(s_);
+    if (!std::isnormal(critical) || critical >= 1e300)
+      cx_.fail(packing_line_ != 0 ? packing_line_ : position_lines_.front(),
+               fmt::format("the critical time step estimate comes out as {:.4g} s: the particles' masses or their "
+                           "materials' moduli are beyond what double precision can step",
+                           critical));
+    double largest = 0.0;
+    for (const auto& p : s_.particles) largest = std::max(largest, 2.0 * p.radius);
+    if (i.skin > max_skin_diameters * largest)
+      cx_.fail_key(skin_line_, "integration.skin",
+                   fmt::format("expected a skin of at most {} x the largest diameter ({:.4g} m): a wider one lists nearly "
+                               "every pair, got {:.4g} m",
+                               max_skin_diameters, max_skin_diameters * largest, i.skin));
+    if (i.time_step <= 0.0 || i.allow_unstable_time_step) return;
     if (i.time_step > engine::unstable_time_step_factor * critical)
       cx_.fail_key(time_step_line_, "integration.time_step",
                    fmt::format("{} s is {:.3g} x the critical estimate {:.4g} s (more than {} x: the integration would be "
@@ -1305,6 +1413,7 @@ class Reader {
                                format_double(i.time_step), i.time_step / critical, critical, engine::unstable_time_step_factor));
   }
 
+  // The packing's particles and cell, once every key has been checked.
   void generate() {
     const Mat3 gradient = s_.cell.velocity_gradient;  // from [cell], if any
     if (fcc_) {
@@ -1334,7 +1443,7 @@ class Reader {
   engine::Setup s_;
   std::vector<Line> position_lines_;
   Line packing_line_ = 0;  // the [packing] table's line; 0 without one
-  Line time_step_line_ = 0;
+  Line time_step_line_ = 0, skin_line_ = 0;
   std::optional<packing::FccLattice> fcc_;
   std::optional<packing::RandomPackingSpec> random_;
   std::uint32_t random_material_ = 0;
