@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -84,4 +85,23 @@ TEST(RandomPacking, LowPressureTargetOnStiffGrains) {
   const packing::RandomPacking r = packing::random_packing(spec);
   EXPECT_NEAR(r.pressure / spec.pressure, 1.0, 0.02);
   EXPECT_GT(r.coordination, 3.0);
+}
+
+TEST(RandomPacking, APackingStoppedBeforeItSettlesIsAnErrorNotASubstitute) {
+  // Growth at 2e-4 a step needs thousands of steps to reach a solid fraction of 0.59: stopped
+  // after 100, the packing is not the one asked for. It used to be returned as it was.
+  packing::RandomPackingSpec spec;
+  spec.count = 50;
+  spec.sizes.min_radius = spec.sizes.max_radius = 1e-4;
+  spec.solid_fraction = 0.59;
+  spec.packing_friction = 0.3;
+  spec.material = test::paper_rock();
+  spec.max_steps = 100;
+  try {
+    packing::random_packing(spec);
+    ADD_FAILURE() << "an unsettled packing was returned";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), testing::HasSubstr("did not settle at its target within 100 steps (solid fraction 0.2"));
+    EXPECT_THAT(e.what(), testing::HasSubstr("of 0.59"));
+  }
 }

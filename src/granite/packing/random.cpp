@@ -140,7 +140,8 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   double growth = 1.0;
   const std::int64_t check = 50;
   measure::Measurement m = sim.step_and_measure();
-  for (std::int64_t step = 0; step < 2000000; ++step) {
+  bool settled = false;
+  for (std::int64_t step = 0; step < spec.max_steps && !settled; ++step) {
     if (engine::interrupt_requested)
       throw engine::Interrupted(fmt::format("interrupted while growing the random packing (step {}); no checkpoint is "
                                             "written before the packing is complete: the run starts again from the case",
@@ -159,11 +160,21 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
       m = sim.step_and_measure();
       const bool reached = spec.solid_fraction > 0.0 ? growth >= target_growth
                                                       : std::abs(m.p - spec.pressure) < 0.02 * spec.pressure;
-      if (reached && m.unbalanced_force < spec.unbalanced_force) break;
+      settled = reached && m.unbalanced_force < spec.unbalanced_force;
     } else {
       sim.advance(1);
     }
   }
+  // A packing that did not settle is not the one asked for: an error, not a silent substitute.
+  if (!settled)
+    throw std::runtime_error(fmt::format(
+        "it did not settle at its target within {} steps (solid fraction {:.4g}{}, mean stress {:.4g} Pa{}, unbalanced "
+        "force {:.3g}, to be below {:.3g}): a packing near jamming (a solid fraction of about 0.55-0.64, by friction) "
+        "may keep rearranging; ask for a solid fraction away from it, or a pressure",
+        spec.max_steps, solid_volume(ps, growth) / cell_volume,
+        spec.solid_fraction > 0.0 ? fmt::format(" of {:.4g}", spec.solid_fraction) : std::string(), m.p,
+        spec.pressure > 0.0 && spec.solid_fraction <= 0.0 ? fmt::format(" of {:.4g}", spec.pressure) : std::string(),
+        m.unbalanced_force, spec.unbalanced_force));
   // Scale the packing back so its radii are the drawn ones. Positions, radii and overlaps scale
   // together, so the contact geometry is the same and the Hertz stress, which depends on
   // overlap / radius only, is unchanged.

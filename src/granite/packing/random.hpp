@@ -30,6 +30,7 @@ struct RandomPackingSpec {
   double packing_friction = 0.0;  // friction coefficient while packing
   contact::Material material;   // elastic constants used while packing
   double unbalanced_force = 1e-3;  // relaxation tolerance
+  std::int64_t max_steps = 2'000'000;  // to settle at the target; not settled by then is an error
 };
 
 struct RandomPacking {
