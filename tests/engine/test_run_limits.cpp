@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include <fmt/format.h>
 
@@ -148,9 +149,8 @@ unbalanced_force = 1e-3
 TEST(RunLimits, AnUnstableIntegrationStopsWithADiagnosis) {
   // The random triaxial example at 10 x its critical time step, allowed: the leapfrog creates
   // energy, and the run stops on the energy balance naming both time steps.
-  std::string text = std::string(std::istreambuf_iterator<char>(
-                                     *std::make_unique<std::ifstream>(fs::path(GRANITE_SOURCE_DIR) / "examples/triaxial-random.toml")),
-                                 std::istreambuf_iterator<char>());
+  std::ifstream example(fs::path(GRANITE_SOURCE_DIR) / "examples/triaxial-random.toml");
+  std::string text((std::istreambuf_iterator<char>(example)), std::istreambuf_iterator<char>());
   text.replace(text.find("local_damping = 0.05"), 20, "local_damping = 0.05\ntime_step = \"9.958e-07s\"\nallow_unstable_time_step = true");
   const Result r = run_text("unstable", text);
   EXPECT_EQ(r.code, app::exit_numerical_fault) << r.message;

@@ -208,7 +208,8 @@ void run_case(const RunOptions& o) {
     const std::vector<std::string> kept = io::prepare_output_directory(dir, io::OutputKind::run, o.force, {o.case_file});
     if (!kept.empty())
       warn(fmt::format("{}: kept {} entr{} that an earlier run did not write: {}", dir.string(), kept.size(),
-                       kept.size() == 1 ? "y" : "ies", fmt::join(kept.begin(), kept.begin() + std::min<std::size_t>(kept.size(), 5), ", ")));
+                       kept.size() == 1 ? "y" : "ies",
+                       fmt::join(kept.begin(), kept.begin() + std::min<std::size_t>(kept.size(), 5), ", ")));
   }
   OutputWriter writer(dir, sim.world(), setup.output.vtk, setup.output.progress, fingerprint, resuming ? &outputs : nullptr);
   engine::RunReport report;
@@ -243,7 +244,8 @@ void add_run_command(CLI::App& app) {
   CLI::App* run = app.add_subcommand("run", "Run a case file (TOML; see docs/case-file.md)");
   run->add_option("case", options->case_file, "the case file")->required();
   run->add_option("--out", options->out, "output directory (default results/<case name>)");
-  run->add_flag("--force", options->force, "replace an existing, non-empty output directory");
+  run->add_flag("--force", options->force,
+                "replace an earlier Granite run's files in the output directory (only its own; docs/output.md)");
   run->add_option("--resume", options->resume, "continue the run whose outputs and checkpoint.bin are in DIR");
   run->add_option("--checkpoint-every", options->checkpoint_every, "steps between checkpoints (default: the case's, 100000; 0 = only on SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);

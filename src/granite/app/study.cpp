@@ -73,7 +73,7 @@ void add_study_command(CLI::App& app) {
   study->add_option("--seed", o->seed, "seed of the random packing (default 1)");
   study->add_option("--strain", o->final_strain, "axial strain at the end of shear (default 0.005)");
   study->add_flag("!--no-free", o->free_runs, "FCC: skip the free runs beside the affine ones");
-  study->add_flag("--force", o->force, "replace an existing, non-empty output directory");
+  study->add_flag("--force", o->force, "replace an earlier Granite study's files in the output directory (only its own)");
   study->callback([o] { run_study(*o); });
 }
 

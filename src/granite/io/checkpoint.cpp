@@ -33,7 +33,8 @@ std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t fin
   // Only a regular file, read no further than its header says (not a device, a directory or a
   // link to /dev/zero read without bound).
   struct stat st{};
-  if (::stat(file.c_str(), &st) != 0) throw CheckpointError(fmt::format("{}: no checkpoint to resume from ({})", file.string(), std::strerror(errno)));
+  if (::stat(file.c_str(), &st) != 0)
+    throw CheckpointError(fmt::format("{}: no checkpoint to resume from ({})", file.string(), std::strerror(errno)));
   if (!S_ISREG(st.st_mode)) throw CheckpointError(fmt::format("{}: not a regular file, so not a checkpoint", file.string()));
   std::ifstream in(file, std::ios::binary);
   if (!in) throw CheckpointError(fmt::format("{}: cannot read the checkpoint", file.string()));

@@ -68,7 +68,8 @@ void verify_extent(const std::filesystem::path& file, const FileExtent& extent) 
   if (::stat(file.c_str(), &st) != 0)
     throw CheckpointError(fmt::format("{}: {}; the checkpoint continues this file (restore it, or start the run afresh)",
                                       file.string(), std::strerror(errno)));
-  if (!S_ISREG(st.st_mode)) throw CheckpointError(fmt::format("{}: not a regular file; the checkpoint continues a file here", file.string()));
+  if (!S_ISREG(st.st_mode))
+    throw CheckpointError(fmt::format("{}: not a regular file; the checkpoint continues a file here", file.string()));
   if (static_cast<std::uint64_t>(st.st_size) < extent.bytes)
     throw CheckpointError(fmt::format("{}: holds {} bytes, the checkpoint continues it after byte {}: the file was cut or "
                                       "replaced (restore it, or start the run afresh)",

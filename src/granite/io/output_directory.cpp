@@ -68,7 +68,8 @@ void remove_owned(const fs::path& dir, std::span<const Owned> owned) {
         doomed.push_back(entry.path());
     }
     for (const fs::path& f : doomed)
-      if (!fs::remove(f, ec) && ec) throw OutputError(fmt::format("{}: cannot remove the earlier run's file: {}", f.string(), ec.message()));
+      if (!fs::remove(f, ec) && ec)
+        throw OutputError(fmt::format("{}: cannot remove the earlier run's file: {}", f.string(), ec.message()));
   }
   for (const Owned& o : owned) {
     std::error_code ec;
