@@ -1,4 +1,4 @@
-// Element tests on the FCC array against its analytic answers (physics-notes.md): the
+// Element tests on the FCC array against its analytic answers (docs/theory.md): the
 // isotropic state, the small-strain elastic constants, the affine path of a free lattice, and
 // the stress-path servo.
 #include <gtest/gtest.h>

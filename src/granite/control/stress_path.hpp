@@ -8,7 +8,7 @@
 //   lode_shear  the x axis is compressed at a given rate; y and z are servoed so that the mean
 //               stress p and the Lode parameter mu_sigma stay fixed. With s1 = sigma_xx,
 //               s2 = (2 mu s1 + 3 p (1 - mu)) / (3 - mu) (on y) and s3 = 3 p - s1 - s2 (on z)
-//               (physics-notes.md; the paper's section 3 with mu_sigma = -0.5).
+//               (docs/theory.md; the paper's section 3 with mu_sigma = -0.5).
 // The servo closes a stress gap Delta sigma in about `relaxation_steps` steps: it sets the
 // strain rate Delta sigma / (M tau), with M the cell's current modulus for that component
 // estimated from the contacts' tangent stiffnesses (ContactSums::stiffness) and
