@@ -119,11 +119,9 @@ void check_strain_target(const World& w, const StageSetup& stage, double start) 
   if (!stage.end.strain) return;
   if (!w.cell) throw std::invalid_argument(fmt::format("stage '{}': a strain end condition needs a periodic cell", stage.name));
   const double rate = driven_strain_rate(stage, w.cell->velocity_gradient, w.cell->deformation());
-  if (std::isnan(rate)) return;
   static constexpr const char* names[6] = {"xx", "yy", "zz", "xy", "yz", "xz"};
-  const double target = stage.end.strain->value, ahead = target - start;
-  if (ahead == 0.0) return;  // reached already: the stage ends at once
-  if (rate == 0.0 || (ahead > 0.0) != (rate > 0.0))
+  const double target = stage.end.strain->value;
+  if (!strain_target_reachable(rate, start, target))
     throw std::invalid_argument(fmt::format(
         "stage '{}': strain.value = {:.6g} ({}, compression positive) can never be reached: the strain is {:.6g} at the stage's "
         "start and the stage drives it at {:.3g} /s{}; the stage would not end",

@@ -4,6 +4,7 @@
 // measured and handed to the observer, which writes whatever outputs it keeps. The runner stops
 // a run that has gone wrong (non-finite state, a controller that misses its target, a particle
 // through a wall) with a NumericalFault, and asks the observer for checkpoints.
+#include <cmath>
 #include <csignal>
 #include <cstdint>
 #include <string>
@@ -79,5 +80,12 @@ double strain_component(const Mat3& strain, int component);
 // end condition watches, for a cell of deformation F moving with velocity gradient L (the stage's
 // control's prescribed rate where it has one); NaN where a servo sets it (not known in advance).
 double driven_strain_rate(const StageSetup& stage, const Mat3& velocity_gradient, const Mat3& deformation);
+
+// Whether a strain driven at `rate` from `start` ever reaches `target` (a NaN rate, set by a
+// servo, may; a target already reached is).
+inline bool strain_target_reachable(double rate, double start, double target) {
+  const double ahead = target - start;
+  return std::isnan(rate) || ahead == 0.0 || (rate != 0.0 && (ahead > 0.0) == (rate > 0.0));
+}
 
 }  // namespace granite::engine

@@ -1,3 +1,8 @@
+// The case-file reader (case_file.hpp says what it does). Past 500 lines because the whole schema
+// lives here: the key lists, the per-section readers and the checks that need more than one key
+// (the time step against the particles, strain targets against the loading, the initial-overlap
+// check). It is meant to become one declared schema that the reader, the docs and a Python
+// module share; splitting it by section before then would spread one table over several files.
 #include "granite/io/case_file.hpp"
 
 #include <fmt/format.h>
@@ -1244,7 +1249,7 @@ class Reader {
       if (index == 0 && end.strain) {
         const Mat3 gradient = stage.velocity_gradient.value_or(s_.cell.velocity_gradient);
         const double rate = engine::driven_strain_rate(stage, gradient, Mat3::identity());
-        if (!std::isnan(rate) && (rate == 0.0 || (rate > 0.0) != (end.strain->value > 0.0)))
+        if (!engine::strain_target_reachable(rate, 0.0, end.strain->value))
           cx_.fail_key(strain_value_line, t.key_path("strain") + ".value",
                        fmt::format("{} can never be reached: the stage drives strain {} at {:.3g} /s (compression "
                                    "positive) from 0{}",
