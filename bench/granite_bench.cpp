@@ -4,7 +4,7 @@
 // mean number of contacts per sphere.
 //
 //   granite_bench B1|B2 [--particles N] [--steps S] [--threads T] [--rebuild-every K] [--json]
-//                       [--packing FILE] [--write-particles FILE] [--write-liggghts FILE]
+//                       [--packing FILE] [--write-particles FILE] [--write-liggghts FILE] [--final-state FILE]
 //
 // B2 starts from a packing stored in a text file (by default <build>/bench/b2-<N>.particles),
 // generated once with packing::random_packing in a child process (so that its memory does not
@@ -314,6 +314,22 @@ engine::Setup make_setup(Packing&& p, const std::string& name) {
   return s;
 }
 
+// Every particle's position, velocity and spin after the measuring step, by id, in hexadecimal
+// floats: two builds give the same bits exactly when these files are identical.
+void write_final_state(const std::string& file, const engine::ParticleStore& ps) {
+  std::vector<std::uint32_t> by_id(ps.size());
+  for (std::uint32_t p = 0; p < ps.size(); ++p) by_id[ps.id(p)] = p;
+  std::string text;
+  for (const std::uint32_t p : by_id) {
+    const engine::Body& b = ps.body[p];
+    text += fmt::format("{} {:a} {:a} {:a} {:a} {:a} {:a} {:a} {:a} {:a}\n", ps.id(p), b.x.x, b.x.y, b.x.z, b.v.x, b.v.y, b.v.z,
+                        b.w.x, b.w.y, b.w.z);
+  }
+  std::ofstream out(file);
+  out << text;
+  if (!out.flush()) throw std::runtime_error("cannot write " + file);
+}
+
 struct Options {
   std::string benchmark;
   std::size_t particles = 32000;
@@ -324,6 +340,7 @@ struct Options {
   std::string packing_file;
   std::string write_particles_file;
   std::string write_liggghts_file;
+  std::string final_state_file;
   PackingRecipe recipe;
 };
 
@@ -388,6 +405,7 @@ int run(const Options& o) {
   const double bytes_increase = 1024.0 * static_cast<double>(peak - std::max(peak_start, rss_start)) / static_cast<double>(n);
   bool finite = true;
   for (const engine::Body& b : sim.world().particles.body) finite = finite && std::isfinite(b.x.x) && std::isfinite(b.v.x);
+  if (!o.final_state_file.empty()) write_final_state(o.final_state_file, sim.world().particles);
 
   if (o.json) {
     nlohmann::json j;
@@ -455,6 +473,7 @@ int main(int argc, char** argv) {
   app.add_option("--packing", o.packing_file, "B2: the particle file to start from, generated there when missing (default <build>/bench/b2-N.particles)");
   app.add_option("--write-particles", o.write_particles_file, "write the starting particle list as a particle file and exit");
   app.add_option("--write-liggghts", o.write_liggghts_file, "write the starting particle list as a LIGGGHTS data file and exit");
+  app.add_option("--final-state", o.final_state_file, "write every particle's final position, velocity and spin (hex floats)");
   app.add_option("--packing-friction", o.recipe.friction, "B2 generation: friction while packing")->capture_default_str();
   app.add_option("--packing-pressure", o.recipe.pressure, "B2 generation: target mean stress, Pa")->capture_default_str();
   app.add_option("--packing-fraction", o.recipe.solid_fraction, "B2 generation: target solid fraction instead of a pressure")
