@@ -34,6 +34,7 @@
 #include <omp.h>
 #endif
 
+#include "granite/contact/laws.hpp"
 #include "granite/engine/simulation.hpp"
 #include "granite/packing/fcc.hpp"
 #ifdef GRANITE_BENCH_HAVE_RANDOM_PACKING
@@ -301,8 +302,7 @@ engine::Setup make_setup(Packing&& p, const std::string& name) {
   engine::Setup s;
   s.name = name;
   s.materials = {rock()};
-  s.law.name = "hertz-mindlin";
-  s.law.restitution = restitution;
+  s.law = engine::LawSetup::of<contact::HertzMindlinLaw>({.restitution = restitution});
   s.particles = std::move(p.particles);
   s.cell.periodic = true;
   s.cell.edges = Mat3::diagonal(p.box.x, p.box.y, p.box.z);

@@ -64,23 +64,18 @@ Path random_path(std::mt19937_64& rng, int n, double mean_overlap) {
   return p;
 }
 
-template <class Law>
-void rotate_history(typename Law::History& h, const Rotation& q) {
-  if constexpr (std::is_same_v<Law, LinearLaw> || std::is_same_v<Law, HertzMindlinLaw>) {
-    h.spring = q(h.spring);
-  } else if constexpr (std::is_same_v<Law, MindlinLaw>) {
-    h.spring = q(h.spring), h.axis = q(h.axis);
-  } else if constexpr (std::is_same_v<Law, MindlinMdrLaw>) {
-    for (Vec3& f : h.force) f = q(f);
-  } else {
-    h.spring.spring = q(h.spring.spring), h.spring.axis = q(h.spring.axis);
-  }
-}
 }  // namespace
 
 template <class Law>
 class EveryLaw : public ::testing::Test {};
-using Laws = ::testing::Types<LinearLaw, HertzMindlinLaw, MindlinLaw, MindlinDeresiewiczLaw, MindlinMdrLaw>;
+// Every law of the list (contact/laws.hpp); a new law needs a make_law above.
+template <class Tuple>
+struct TypesOf;
+template <class... Laws>
+struct TypesOf<std::tuple<Laws...>> {
+  using type = ::testing::Types<Laws...>;
+};
+using Laws = TypesOf<BuiltinLaws>::type;
 TYPED_TEST_SUITE(EveryLaw, Laws);
 
 TYPED_TEST(EveryLaw, OutputTurnsWithARigidRotationOfTheContact) {
@@ -104,7 +99,7 @@ TYPED_TEST(EveryLaw, OutputTurnsWithARigidRotationOfTheContact) {
     ASSERT_EQ(a.sliding, b.sliding);
   }
   // And rotating the stored history with the contact mid-way changes nothing either.
-  rotate_history<TypeParam>(plain, q);
+  rotate_history<TypeParam>(plain, q);  // by the history schema: its tangent vectors turn
   for (const auto& k : random_path(rng, 50, 1e-7).steps) {
     ContactKinematics kq = k;
     kq.normal = q(k.normal);

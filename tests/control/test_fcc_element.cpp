@@ -8,6 +8,7 @@
 
 #include "granite/engine/runner.hpp"
 #include "granite/contact/hertz.hpp"
+#include "granite/contact/laws.hpp"
 #include "granite/packing/fcc.hpp"
 #include "support/contact_harness.hpp"
 
@@ -37,11 +38,7 @@ engine::Setup fcc(const engine::LawSetup& law, std::array<int, 3> cubes, double 
   return s;
 }
 engine::LawSetup linear(double kn, double kt) {
-  engine::LawSetup l;
-  l.name = "linear";
-  l.normal_stiffness = kn;
-  l.tangential_stiffness = kt;
-  return l;
+  return engine::LawSetup::of<contact::LinearLaw>({.normal_stiffness = kn, .tangential_stiffness = kt});
 }
 }  // namespace
 
@@ -77,8 +74,7 @@ TEST(FccElastic, SmallStrainModuliMatchTheAnalyticConstants) {
 // The isotropic servo brings the array to p; then every contact carries p l^2 / (2 sqrt2).
 TEST(FccIsotropic, MeanNormalForceIsTheLoveWeberValue) {
   for (const char* law : {"hertz-mindlin", "mindlin-deresiewicz", "linear"}) {
-    engine::LawSetup l = std::string(law) == "linear" ? linear(1.107e5, 0.7 * 1.107e5) : engine::LawSetup{};
-    if (std::string(law) != "linear") l.name = law;
+    const engine::LawSetup l = std::string(law) == "linear" ? linear(1.107e5, 0.7 * 1.107e5) : engine::LawSetup(law);
     engine::Setup s = fcc(l, {2, 2, 2}, 2e-8, false);  // starts below the target stress
     s.integration.local_damping = 0.3;
     engine::StageSetup iso;
@@ -121,8 +117,7 @@ double hertz_isotropic_overlap() {
 // Shear at constant p and Lode -0.5, from the isotropic state at p (the lattice built with the
 // Hertz overlap that carries it), at strain rate `rate`.
 std::vector<measure::Measurement> lode_shear(bool affine, double rate_factor, double final_strain) {
-  engine::LawSetup law;
-  law.name = "mindlin-deresiewicz";
+  const engine::LawSetup law("mindlin-deresiewicz");
   const double overlap = hertz_isotropic_overlap();
   engine::Setup s = fcc(law, affine ? std::array<int, 3>{1, 1, 1} : std::array<int, 3>{2, 2, 2}, overlap, affine);
   s.integration.local_damping = affine ? 0.0 : 0.05;
@@ -200,8 +195,7 @@ TEST(StressPathControl, FreeLatticeIsAffineUntilSlidingAndRateIndependent) {
 // The generic mixed control: a conventional triaxial compression (x at a strain rate, y and z at
 // the confining stress, no shear stress) keeps sigma_yy = sigma_zz = p while sigma_xx rises.
 TEST(StressPathControl, MixedControlHoldsTheStressedComponents) {
-  engine::LawSetup law;
-  law.name = "hertz-mindlin";
+  const engine::LawSetup law("hertz-mindlin");
   const double overlap = hertz_isotropic_overlap();
   engine::Setup s = fcc(law, {1, 1, 1}, overlap, true);
   engine::Simulation sim(s);

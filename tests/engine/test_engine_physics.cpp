@@ -9,6 +9,7 @@
 
 #include "granite/engine/simulation.hpp"
 #include "support/contact_harness.hpp"
+#include "support/law_setup.hpp"
 
 using namespace granite;
 using namespace granite::engine;
@@ -20,16 +21,16 @@ const char* const all_laws[] = {"linear", "hertz-mindlin", "mindlin", "mindlin-d
 Setup base(const std::string& law) {
   Setup s;
   s.materials = {test::paper_rock()};
-  s.law.name = law;
-  s.law.normal_stiffness = 1.395e5;  // the paper's k_n, for the linear law
-  s.law.kt_over_kn = law == "linear" ? 0.7 : 0.0;
+  s.law = engine::LawSetup(law);
+  test::set_if_any(s.law, "normal_stiffness", 1.395e5);  // the paper's k_n, for the linear law
+  if (law == "linear") s.law.set_number("kt_over_kn", 0.7);
   s.integration.time_step_fraction = 0.05;
   return s;
 }
 
 Setup sphere_on_wall(const std::string& law, const Vec3& velocity, double restitution) {
   Setup s = base(law);
-  s.law.restitution = restitution;
+  test::set_if_any(s.law, "restitution", restitution);
   s.walls.push_back({"floor", {0, 0, 0}, {0, 0, 1}, {}, 0, true});
   s.particles.push_back({{0, 0, radius * 1.001}, velocity, {}, radius, 0, true});
   return s;
@@ -166,7 +167,7 @@ TEST(FixedParticle, StruckItStaysAndActsAsAnInfiniteMass) {
     engine::Setup plane = sphere_on_wall(law, {0.02, 0, -0.1}, 0.7);
     plane.walls[0].rigid = false;
     engine::Setup big = base(law);
-    big.law.restitution = 0.7;
+    big.law.set_number("restitution", 0.7);
     const double r2 = 1e4 * radius;
     big.particles.push_back({{0, 0, radius * 1.001}, {0.02, 0, -0.1}, {}, radius, 0, true});
     big.particles.push_back({{0, 0, -r2}, {}, {}, r2, 0, false, true});
@@ -208,8 +209,8 @@ TEST(TangentialDashpot, DampsAStickingImpactAndIsBooked) {
   for (const char* law : {"hertz-mindlin", "linear"}) {
     auto rebound = [&](bool dashpot) {
       engine::Setup s = sphere_on_wall(law, {0.01, 0, -0.1}, 0.5);
-      s.law.damping_ratio = law == std::string("linear") ? 0.2 : 0.0;
-      s.law.tangential_damping = dashpot;
+      test::set_if_any(s.law, "damping_ratio", 0.2);
+      s.law.set_flag("tangential_damping", dashpot);
       Simulation sim(s);
       run_until_free(sim);
       const ParticleStore& ps = sim.world().particles;

@@ -8,6 +8,7 @@
 
 #include "granite/engine/simulation.hpp"
 #include "support/contact_harness.hpp"
+#include "support/law_setup.hpp"
 
 using namespace granite;
 using namespace granite::engine;
@@ -30,8 +31,8 @@ Setup two_spheres(const std::string& law, double restitution) {
   Setup s;
   s.name = "two-sphere-impact";
   s.materials = {test::paper_rock()};
-  s.law.name = law;
-  s.law.restitution = restitution;
+  s.law = engine::LawSetup(law);
+  test::set_if_any(s.law, "restitution", restitution);
   // Approaching along x at +-v0/2, starting 1% of a radius apart.
   s.particles.push_back({{-radius * 1.005, 0, 0}, {speed / 2, 0, 0}, {}, radius, 0, true});
   s.particles.push_back({{radius * 1.005, 0, 0}, {-speed / 2, 0, 0}, {}, radius, 0, true});

@@ -9,6 +9,7 @@
 
 #include "granite/engine/simulation.hpp"
 #include "support/contact_harness.hpp"
+#include "support/law_setup.hpp"
 
 using namespace granite;
 using namespace granite::engine;
@@ -20,14 +21,14 @@ constexpr int side = 16;  // 4,096 spheres: several blocks, so pairs cross betwe
 Setup sheared_packing(const std::string& law) {
   Setup s;
   s.materials = {test::paper_rock()};
-  s.law.name = law;
-  s.law.restitution = 0.5;
+  s.law = engine::LawSetup(law);
+  test::set_if_any(s.law, "restitution", 0.5);
   // Under this fast shear the total-force bound lets mindlin-deresiewicz's contacts slip enough
   // that the lists are rebuilt about every 50 steps, which turns the inner list off (every pair
   // active); the elastic bound keeps the inner list in play for the scalar pass's check.
-  if (law == "mindlin-deresiewicz") s.law.friction_bound = contact::FrictionBound::elastic;
-  s.law.normal_stiffness = 1.395e5;
-  s.law.kt_over_kn = law == "linear" ? 0.7 : 0.0;
+  if (law == "mindlin-deresiewicz") s.law.set_choice("friction_bound", "elastic");
+  test::set_if_any(s.law, "normal_stiffness", 1.395e5);
+  if (law == "linear") s.law.set_number("kt_over_kn", 0.7);
   s.integration.time_step_fraction = 0.2;
   s.integration.max_overlap = 0.2;
   const double cell = side * 2 * radius * 0.999;

@@ -1,4 +1,5 @@
 #include "granite/io/case_file.hpp"
+#include "granite/contact/laws.hpp"
 #include "granite/core/memory.hpp"
 #include "granite/io/units.hpp"
 
@@ -135,10 +136,11 @@ TEST(CaseFile, CompleteCaseReadsIntoSetup) {
   EXPECT_EQ(s.materials[1].density, 2500.0);
   EXPECT_EQ(s.materials[1].friction, 0.3);
 
-  EXPECT_EQ(s.law.name, "hertz-mindlin");
-  EXPECT_EQ(s.law.restitution, 0.5);
-  EXPECT_EQ(s.law.kt_over_kn, 0.7);
-  EXPECT_EQ(s.law.update, granite::contact::TangentialUpdate::total_displacement);
+  ASSERT_EQ(s.law.name(), "hertz-mindlin");
+  const auto& law = *s.law.parameters<granite::contact::HertzMindlinLaw>();
+  EXPECT_EQ(law.restitution, 0.5);
+  EXPECT_EQ(law.kt_over_kn, 0.7);
+  EXPECT_EQ(law.update, granite::contact::TangentialUpdate::total_displacement);
 
   ASSERT_EQ(s.particles.size(), 2u);
   EXPECT_EQ(s.particles[0].position, (Vec3{0, 0, 1e-3}));
@@ -226,8 +228,8 @@ TEST(CaseFile, DefaultsFillWhatIsLeftOut) {
   const granite::engine::Setup s = read_case_text(minimal_case, "some/dir/my-case.toml");
   EXPECT_EQ(s.name, "my-case");  // the file's stem
   EXPECT_EQ(s.materials[0].friction, 0.0);
-  EXPECT_EQ(s.law.name, "mindlin");
-  EXPECT_EQ(s.law.restitution, 1.0);
+  EXPECT_EQ(s.law.name(), "mindlin");
+  EXPECT_EQ(s.law.get("restitution").number, 1.0);
   EXPECT_FALSE(s.cell.periodic);
   EXPECT_EQ(s.integration.time_step, 0.0);
   EXPECT_EQ(s.integration.time_step_fraction, 0.2);
@@ -266,10 +268,11 @@ strain = { component = "xy", value = "1%" }
 )";
   const granite::engine::Setup s = read_case_text(text, "t.toml");
   EXPECT_DOUBLE_EQ(s.materials[0].friction, std::tan(30.0 * deg));  // a bare angle is in degrees
-  EXPECT_DOUBLE_EQ(s.law.normal_stiffness, 142.2 * 980.665);
-  EXPECT_EQ(s.law.kt_over_kn, 0.5);
-  EXPECT_EQ(s.law.tangential_stiffness, 0.5 * s.law.normal_stiffness);
-  EXPECT_EQ(s.law.damping_ratio, 0.05);
+  const auto& law = *s.law.parameters<granite::contact::LinearLaw>();
+  EXPECT_DOUBLE_EQ(law.normal_stiffness, 142.2 * 980.665);
+  EXPECT_EQ(law.kt_over_kn, 0.5);
+  EXPECT_EQ(law.resolved_tangential_stiffness(), 0.5 * law.normal_stiffness);
+  EXPECT_EQ(law.damping_ratio, 0.05);
   EXPECT_TRUE(s.cell.periodic);
   // The edge vectors are the columns of H.
   EXPECT_EQ(s.cell.edges.column(0), (Vec3{2e-3, 0, 0}));
@@ -281,7 +284,7 @@ strain = { component = "xy", value = "1%" }
 
   std::string with_kt = text;
   with_kt.replace(with_kt.find("kt_over_kn = 0.5"), 16, "tangential_stiffness = \"1e5N/m\"");
-  EXPECT_EQ(read_case_text(with_kt, "t.toml").law.tangential_stiffness, 1e5);
+  EXPECT_EQ(read_case_text(with_kt, "t.toml").law.get("tangential_stiffness").number, 1e5);
 }
 
 TEST(CaseFile, ParticlesMayTouchButNotOverlap) {

@@ -18,7 +18,7 @@ TEST(ParticlesCsv, ARowHoldsPositionVelocityAndForceOfOneInstant) {
   const double radius = 1e-4, v0 = 0.1;
   engine::Setup s;
   s.materials = {test::paper_rock()};
-  s.law.name = "hertz-mindlin";
+  s.law = engine::LawSetup("hertz-mindlin");
   s.walls.push_back({"floor", {0, 0, 0}, {0, 0, 1}, {}, 0, true});
   s.particles.push_back({{0, 0, radius * 1.001}, {0, 0, -v0}, {}, radius, 0, true});
   s.integration.time_step_fraction = 0.02;

@@ -22,12 +22,14 @@
 #include <stdexcept>
 
 #include "granite/contact/damping.hpp"
+#include "granite/contact/hertz_family.hpp"
 #include "granite/contact/kinematics.hpp"
 #include "granite/contact/pair.hpp"
 
 namespace granite::contact {
 
 enum class TangentialUpdate { incremental, total_displacement };
+inline constexpr std::array<std::string_view, 2> tangential_update_names{"incremental", "total-displacement"};
 
 class HertzMindlinLaw {
  public:
@@ -47,6 +49,26 @@ class HertzMindlinLaw {
   struct Energy {
     double normal = 0.0, tangential = 0.0;  // J
   };
+
+  static constexpr auto parameter_schema() {
+    return std::tuple{
+        restitution_parameter<Parameters>(),
+        number("kt_over_kn", &Parameters::kt_over_kn, Quantity::dimensionless, positive,
+               "k_t = kt_over_kn x the tangent k_n instead of Mindlin's 8 G* a (0 or absent: Mindlin's)"),
+        choice("tangential_update", &Parameters::update, tangential_update_names,
+               "incremental (the spring S) or total-displacement (S = k_t U, as LIGGGHTS)"),
+        friction_bound_parameter<Parameters>(),
+        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot with the normal one's coefficient"),
+    };
+  }
+  static constexpr auto history_schema() {
+    return std::tuple{history_field("spring", &History::spring, HistoryTransform::tangent_vector,
+                                    "N, the tangential spring (m: the displacement U with total-displacement)"),
+                      history_field("stiffness", &History::stiffness, HistoryTransform::scalar, "N/m, k_t at the previous step")};
+  }
+  static double critical_time_step(const Parameters&, double radius, double mass, const Material& m) {
+    return rayleigh_time_step(radius, mass, m);
+  }
 
   explicit HertzMindlinLaw(const Parameters& p) : p_(p), damping_(hertz_damping_coefficient(p.restitution)) {
     if (!(p.kt_over_kn >= 0.0)) throw std::invalid_argument("hertz-mindlin law: kt_over_kn must be >= 0");

@@ -1,10 +1,10 @@
 #pragma once
-// The registry of contact laws. The engine dispatches once per step on this variant
-// (std::visit outside the contact loop), so the hot loop calls one law's code statically.
-// Adding a law: one header in this folder plus one entry in ContactLaw and law_names.
-#include <array>
-#include <string_view>
-#include <variant>
+// The one list of Granite's contact laws. Each law describes itself in its own header (name,
+// parameters, history fields, critical time step: law_schema.hpp); the engine's law registry
+// (engine/law_registry.hpp) makes one entry of each, and the case reader, the run summary, the
+// checkpoint, the typed tests and the `[law]` table of docs/case-file.md all work from there.
+// Adding a law: its header in this folder, and one entry in BuiltinLaws.
+#include <tuple>
 
 #include "granite/contact/hertz_mindlin.hpp"
 #include "granite/contact/linear.hpp"
@@ -14,13 +14,6 @@
 
 namespace granite::contact {
 
-using ContactLaw = std::variant<LinearLaw, HertzMindlinLaw, MindlinLaw, MindlinDeresiewiczLaw, MindlinMdrLaw>;
-
-inline constexpr std::array<std::string_view, 5> law_names{LinearLaw::name, HertzMindlinLaw::name, MindlinLaw::name,
-                                                           MindlinDeresiewiczLaw::name, MindlinMdrLaw::name};
-
-inline std::string_view law_name(const ContactLaw& law) {
-  return std::visit([](const auto& l) { return std::string_view(l.name); }, law);
-}
+using BuiltinLaws = std::tuple<LinearLaw, HertzMindlinLaw, MindlinLaw, MindlinDeresiewiczLaw, MindlinMdrLaw>;
 
 }  // namespace granite::contact

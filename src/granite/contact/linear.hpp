@@ -6,10 +6,14 @@
 //   F_n the total normal force or its elastic part: FrictionBound; D the optional tangential
 //   dashpot c_t v_t, c_t = 2 zeta sqrt(m* k_t), v_t = du_t / dt)
 // With constant k_t the incremental and total-displacement forms agree, so there is one form.
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "granite/contact/kinematics.hpp"
+#include "granite/contact/law_schema.hpp"
+#include "granite/contact/material.hpp"
 #include "granite/contact/pair.hpp"
 
 namespace granite::contact {
@@ -20,21 +24,55 @@ class LinearLaw {
 
   struct Parameters {
     double normal_stiffness = 0.0;      // k_n, N/m
-    double tangential_stiffness = 0.0;  // k_t, N/m
+    double tangential_stiffness = 0.0;  // k_t, N/m (or through kt_over_kn)
     double damping_ratio = 0.0;         // zeta, fraction of critical normal damping, in [0, 1)
     FrictionBound friction_bound = FrictionBound::total;
     bool tangential_damping = false;    // a tangential dashpot with the normal one's zeta
+    double kt_over_kn = 0.0;            // k_t = ratio x k_n when k_t is not given
+
+    // k_t: given, or the ratio times k_n.
+    double resolved_tangential_stiffness() const {
+      return kt_over_kn > 0.0 && tangential_stiffness == 0.0 ? kt_over_kn * normal_stiffness : tangential_stiffness;
+    }
   };
   struct History {
     Vec3 spring;  // N, tangential spring force (force on i is -spring)
   };
+
+  static constexpr auto parameter_schema() {
+    return std::tuple{
+        required_number("normal_stiffness", &Parameters::normal_stiffness, Quantity::stiffness, positive, "k_n, N/m"),
+        number_or("tangential_stiffness", &Parameters::tangential_stiffness, "kt_over_kn", Quantity::stiffness, non_negative,
+                  "k_t, N/m (or kt_over_kn)"),
+        number_or("kt_over_kn", &Parameters::kt_over_kn, "tangential_stiffness", Quantity::dimensionless, positive,
+                  "k_t = kt_over_kn x k_n (or tangential_stiffness)"),
+        number("damping_ratio", &Parameters::damping_ratio, Quantity::dimensionless, unit_interval_closed_open,
+               "fraction of critical damping of the normal spring"),
+        choice("friction_bound", &Parameters::friction_bound, friction_bound_names,
+               "the normal force that bounds friction: the total (with the dashpot) or its elastic part"),
+        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot with the normal one's ratio"),
+    };
+  }
+  static constexpr auto history_schema() {
+    return std::tuple{history_field("spring", &History::spring, HistoryTransform::tangent_vector, "N, the tangential spring force")};
+  }
+  // The period of the stiffest spring k on the lightest pair (m* = m/2), with the 12 contacts an
+  // equal sphere has at most: 2 pi sqrt(m* / (12 k)). A single-spring period would put 0.2 of it
+  // above the leapfrog's stability limit in a dense packing.
+  static double critical_time_step(const Parameters& p, double /*radius*/, double mass, const Material&) {
+    const double k = std::max(p.normal_stiffness, p.resolved_tangential_stiffness());
+    return 2.0 * std::numbers::pi * std::sqrt(0.5 * mass / (12.0 * k));
+  }
   struct Energy {
     double normal = 0.0, tangential = 0.0;  // J
   };
 
-  explicit LinearLaw(const Parameters& p) : p_(p) {
+  explicit LinearLaw(const Parameters& given) : p_(given) {
+    p_.tangential_stiffness = given.resolved_tangential_stiffness();
+    const Parameters& p = p_;
     if (!(p.normal_stiffness > 0.0)) throw std::invalid_argument("linear law: normal stiffness must be > 0");
     if (!(p.tangential_stiffness >= 0.0)) throw std::invalid_argument("linear law: tangential stiffness must be >= 0");
+    if (!(p.kt_over_kn >= 0.0)) throw std::invalid_argument("linear law: kt_over_kn must be >= 0");
     if (!(p.damping_ratio >= 0.0 && p.damping_ratio < 1.0)) throw std::invalid_argument("linear law: damping ratio must lie in [0, 1)");
   }
   const Parameters& parameters() const { return p_; }

@@ -6,6 +6,7 @@
 // curve is retraced on unloading: exact for monotonic loading at constant normal force only
 // (for unloading and reloading use mindlin-deresiewicz). The 1-D curve is integrated exactly
 // (masing.hpp) and driven in 3-D as projected_tangential.hpp describes.
+#include "granite/contact/hertz_family.hpp"
 #include "granite/contact/masing.hpp"
 #include "granite/contact/projected_tangential.hpp"
 
@@ -23,6 +24,21 @@ class MindlinLaw {
   struct Energy {
     double normal = 0.0, tangential = 0.0;  // J
   };
+
+  static constexpr auto parameter_schema() {
+    return std::tuple{restitution_parameter<Parameters>(), friction_bound_parameter<Parameters>()};
+  }
+  static constexpr auto history_schema() {
+    return std::tuple{history_field("spring", &ProjectedSpring::spring, HistoryTransform::tangent_vector, "N, the tangential spring force"),
+                      history_field("axis", &ProjectedSpring::axis, HistoryTransform::tangent_vector, "the unit loading axis"),
+                      history_field("normal_force", &ProjectedSpring::normal_force, HistoryTransform::scalar,
+                                    "N, the elastic normal force at the previous step"),
+                      history_field("limit", &ProjectedSpring::limit, HistoryTransform::scalar, "N, mu N at the previous step"),
+                      history_field("stiffness", &ProjectedSpring::stiffness, HistoryTransform::scalar, "N/m, k_t0 at the previous step")};
+  }
+  static double critical_time_step(const Parameters&, double radius, double mass, const Material& m) {
+    return rayleigh_time_step(radius, mass, m);
+  }
 
   explicit MindlinLaw(const Parameters& p) : p_(p), damping_(hertz_damping_coefficient(p.restitution)) {}
   const Parameters& parameters() const { return p_; }

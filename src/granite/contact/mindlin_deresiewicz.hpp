@@ -15,6 +15,7 @@
 #include <array>
 #include <cstdint>
 
+#include "granite/contact/hertz_family.hpp"
 #include "granite/contact/masing.hpp"
 #include "granite/contact/projected_tangential.hpp"
 
@@ -44,24 +45,40 @@ class MindlinDeresiewiczLaw {
     double restitution = 1.0;  // e in [0, 1]; 1 is no damping
     FrictionBound friction_bound = FrictionBound::total;
   };
-  struct History {
-    ProjectedSpring spring;
+  struct History : ProjectedSpring {
     TurningPoints memory;
   };
   struct Energy {
     double normal = 0.0, tangential = 0.0;  // J
   };
 
+  static constexpr auto parameter_schema() {
+    return std::tuple{restitution_parameter<Parameters>(), friction_bound_parameter<Parameters>()};
+  }
+  static constexpr auto history_schema() {
+    return std::tuple{history_field("spring", &ProjectedSpring::spring, HistoryTransform::tangent_vector, "N, the tangential spring force"),
+                      history_field("axis", &ProjectedSpring::axis, HistoryTransform::tangent_vector, "the unit loading axis"),
+                      history_field("normal_force", &ProjectedSpring::normal_force, HistoryTransform::scalar,
+                                    "N, the elastic normal force at the previous step"),
+                      history_field("limit", &ProjectedSpring::limit, HistoryTransform::scalar, "N, mu N at the previous step"),
+                      history_field("stiffness", &ProjectedSpring::stiffness, HistoryTransform::scalar, "N/m, k_t0 at the previous step"),
+                      history_field("memory", &History::memory, HistoryTransform::turning_points,
+                                    "the turning points of the 1-D curve, T / (mu N), and their branches")};
+  }
+  static double critical_time_step(const Parameters&, double radius, double mass, const Material& m) {
+    return rayleigh_time_step(radius, mass, m);
+  }
+
   explicit MindlinDeresiewiczLaw(const Parameters& p) : p_(p), damping_(hertz_damping_coefficient(p.restitution)) {}
   const Parameters& parameters() const { return p_; }
 
   ContactResult evaluate(const ContactKinematics& k, const PairProperties& pair, History& h) const {
-    return projected_mindlin_step(k, pair, damping_, p_.friction_bound, h.spring, h.memory);
+    return projected_mindlin_step(k, pair, damping_, p_.friction_bound, h, h.memory);
   }
-  double stored_tangential_energy(const History& h) const { return h.spring.stored_energy(); }
+  double stored_tangential_energy(const History& h) const { return h.stored_energy(); }
   Energy elastic_energy(double overlap, const PairProperties& pair, const History& h) const {
     if (overlap <= 0.0) return {};
-    return {hertz::normal_energy(pair.young, pair.radius, overlap), h.spring.stored_energy()};
+    return {hertz::normal_energy(pair.young, pair.radius, overlap), h.stored_energy()};
   }
 
  private:

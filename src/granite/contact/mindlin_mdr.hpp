@@ -23,6 +23,7 @@
 #include <array>
 
 #include "granite/contact/damping.hpp"
+#include "granite/contact/hertz_family.hpp"
 #include "granite/contact/kinematics.hpp"
 #include "granite/contact/pair.hpp"
 
@@ -45,6 +46,18 @@ class MindlinMdrLaw {
   struct Energy {
     double normal = 0.0, tangential = 0.0;  // J
   };
+
+  static constexpr auto parameter_schema() {
+    return std::tuple{restitution_parameter<Parameters>(), friction_bound_parameter<Parameters>()};
+  }
+  static constexpr auto history_schema() {
+    return std::tuple{history_field("force", &History::force, HistoryTransform::tangent_vectors, "N, each spring's tangential force"),
+                      history_field("spacing", &History::spacing, HistoryTransform::scalar, "m, between springs"),
+                      history_field("stiffness", &History::stiffness, HistoryTransform::scalar, "N/m, one spring's stiffness")};
+  }
+  static double critical_time_step(const Parameters&, double radius, double mass, const Material& m) {
+    return rayleigh_time_step(radius, mass, m);
+  }
 
   explicit MindlinMdrLaw(const Parameters& p) : p_(p), damping_(hertz_damping_coefficient(p.restitution)) {}
   const Parameters& parameters() const { return p_; }

@@ -45,6 +45,7 @@
 #include <fmt/format.h>
 
 #include "granite/core/binary.hpp"
+#include "granite/engine/engine_interface.hpp"
 #include "granite/engine/fault.hpp"
 #include "granite/engine/history_table.hpp"
 #include "granite/engine/neighbors.hpp"
@@ -75,7 +76,7 @@ inline constexpr double smallest_inner_skin_fraction = 0.1;
 inline constexpr double steps_per_activation = 50.0;
 
 template <class Law>
-class Engine {
+class Engine final : public EngineInterface {
  public:
   using History = typename Law::History;
 
@@ -86,27 +87,28 @@ class Engine {
   }
 
   const Law& law() const { return law_; }
-  std::int64_t rebuilds() const { return rebuilds_; }
-  std::int64_t activations() const { return activations_; }
-  std::size_t listed_pairs() const { return pairs_.size(); }
-  std::size_t active_pairs() const { return pairs_.size() - inactive_pairs_; }
-  std::size_t blocks() const { return blocks_.size(); }
-  std::size_t export_slots() const { return exports_.size(); }
+  std::string_view law_name() const override { return Law::name; }
+  std::int64_t rebuilds() const override { return rebuilds_; }
+  std::int64_t activations() const override { return activations_; }
+  std::size_t listed_pairs() const override { return pairs_.size(); }
+  std::size_t active_pairs() const override { return pairs_.size() - inactive_pairs_; }
+  std::size_t blocks() const override { return blocks_.size(); }
+  std::size_t export_slots() const override { return exports_.size(); }
   // Force the next step to rebuild the lists (tests use it to vary the rebuild interval).
   void rebuild_now() { rebuild(); }
   // A forced rebuild interval is for runs that change the radii between steps (a packing that
   // grows its spheres): the activation criterion does not see that, so every listed pair is then
   // active.
-  void set_rebuild_every(std::int64_t steps) {
+  void set_rebuild_every(std::int64_t steps) override {
     rebuild_every_ = steps;
     if (steps > 0 && inactive_pairs_ > 0) activate(false);
   }
   // Re-sort the store along the space-filling curve at every multiple of `steps` (0: never). The
   // sort steps depend on the step count only, so the run does not depend on the rebuild interval.
-  void set_spatial_sort_interval(std::int64_t steps) { sort_interval_ = steps; }
+  void set_spatial_sort_interval(std::int64_t steps) override { sort_interval_ = steps; }
 
   // One time step; on a measuring step `sums` collects the contact measurements at time t.
-  void step(measure::ContactSums* sums) {
+  void step(measure::ContactSums* sums) override {
     pair_forces(sums);
     wall_forces(sums);
     if (overlap_fault_) report_overlap_fault();
@@ -124,7 +126,7 @@ class Engine {
   // histories of the touching contacts, and the state of the rebuild and activation criteria, so
   // a resumed run rebuilds and activates its lists at the same steps as an uninterrupted one and
   // ends with the same lists (forces never depend on when lists are built, their statistics do).
-  void save(BinaryWriter& out) const {
+  void save(BinaryWriter& out) const override {
     static_assert(std::is_trivially_copyable_v<History>);
     save_list(out, pairs_, history_);
     save_list(out, wall_pairs_, wall_history_);
@@ -133,7 +135,7 @@ class Engine {
     out.put(edges_at_rebuild_), out.put(edges_at_activation_);
     out.put(step_at_rebuild_), out.put(rebuilds_), out.put(activations_);
   }
-  void load(BinaryReader& in) {
+  void load(BinaryReader& in) override {
     const std::size_t n = w_.particles.size(), walls = w_.walls.size();
     load_list(in, pairs_, history_, [n](const Pair& p) { return p.i < n && p.j < n; });
     load_list(in, wall_pairs_, wall_history_, [n, walls](const WallPair& p) { return p.particle < n && p.wall < walls; });

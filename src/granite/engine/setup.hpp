@@ -6,31 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "granite/contact/hertz_mindlin.hpp"
 #include "granite/contact/material.hpp"
 #include "granite/control/stress_path.hpp"
 #include "granite/core/mat3.hpp"
+#include "granite/engine/law_registry.hpp"
 
 namespace granite::engine {
-
-struct LawSetup {
-  std::string name = "hertz-mindlin";  // linear | hertz-mindlin | mindlin | mindlin-deresiewicz | mindlin-mdr
-  // linear
-  double normal_stiffness = 0.0;      // k_n, N/m
-  double tangential_stiffness = 0.0;  // k_t, N/m (or through kt_over_kn)
-  double damping_ratio = 0.0;         // fraction of critical normal damping
-  contact::FrictionBound friction_bound = contact::FrictionBound::total;
-  bool tangential_damping = false;  // a tangential dashpot beside the normal one (linear, hertz-mindlin)
-  // hertz family
-  double restitution = 1.0;  // coefficient of restitution, [0, 1]
-  double kt_over_kn = 0.0;   // linear: k_t = ratio k_n when k_t is not given; hertz-mindlin: optional ratio
-  contact::TangentialUpdate update = contact::TangentialUpdate::incremental;
-
-  // The linear law's k_t: given, or the ratio times k_n.
-  double linear_tangential_stiffness() const {
-    return tangential_stiffness > 0.0 ? tangential_stiffness : kt_over_kn * normal_stiffness;
-  }
-};
 
 struct ParticleSetup {
   Vec3 position;          // m

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "granite/engine/law_registry.hpp"
+
 namespace granite::engine {
 
 namespace {
@@ -11,86 +13,41 @@ World release_particles(World&& world, Setup& setup) {
 }
 }  // namespace
 
-contact::ContactLaw make_law(const LawSetup& s) {
-  using namespace contact;
-  if (s.name == LinearLaw::name) {
-    return LinearLaw({s.normal_stiffness, s.linear_tangential_stiffness(), s.damping_ratio, s.friction_bound, s.tangential_damping});
-  }
-  if (s.name == HertzMindlinLaw::name)
-    return HertzMindlinLaw({s.restitution, s.kt_over_kn, s.update, s.friction_bound, s.tangential_damping});
-  if (s.name == MindlinLaw::name) return MindlinLaw({s.restitution, s.friction_bound});
-  if (s.name == MindlinDeresiewiczLaw::name) return MindlinDeresiewiczLaw({s.restitution, s.friction_bound});
-  if (s.name == MindlinMdrLaw::name) return MindlinMdrLaw({s.restitution, s.friction_bound});
-  throw std::invalid_argument("unknown contact law '" + s.name + "'");
-}
-
 Simulation::Simulation(const Setup& setup, Warn warn) : Simulation(build_world(setup, warn), setup.law) {}
 
 Simulation::Simulation(Setup&& setup, Warn warn) : Simulation(release_particles(build_world(setup, warn), setup), setup.law) {}
 
-Simulation::Simulation(World world, const LawSetup& law_setup) : world_(std::make_unique<World>(std::move(world))) {
-  const contact::ContactLaw law = make_law(law_setup);
-  engine_ = std::visit(
-      [this](const auto& l) {
-        using Law = std::decay_t<decltype(l)>;
-        return std::make_unique<AnyEngine>(std::in_place_type<Engine<Law>>, l, *world_);
-      },
-      law);
-}
+Simulation::Simulation(World world, const LawSetup& law)
+    : world_(std::make_unique<World>(std::move(world))), engine_(law.entry().make_engine(law.values(), *world_)) {}
 
-std::string_view Simulation::law_name() const {
-  return std::visit([](const auto& e) { return std::string_view(e.law().name); }, *engine_);
-}
-std::int64_t Simulation::rebuilds() const {
-  return std::visit([](const auto& e) { return e.rebuilds(); }, *engine_);
-}
-std::size_t Simulation::listed_pairs() const {
-  return std::visit([](const auto& e) { return e.listed_pairs(); }, *engine_);
-}
-std::size_t Simulation::active_pairs() const {
-  return std::visit([](const auto& e) { return e.active_pairs(); }, *engine_);
-}
-std::int64_t Simulation::activations() const {
-  return std::visit([](const auto& e) { return e.activations(); }, *engine_);
-}
-void Simulation::set_spatial_sort_interval(std::int64_t steps) {
-  std::visit([steps](auto& e) { e.set_spatial_sort_interval(steps); }, *engine_);
-}
-
-std::size_t Simulation::blocks() const {
-  return std::visit([](const auto& e) { return e.blocks(); }, *engine_);
-}
-
-std::size_t Simulation::export_slots() const {
-  return std::visit([](const auto& e) { return e.export_slots(); }, *engine_);
-}
-
-void Simulation::set_rebuild_every(std::int64_t steps) {
-  std::visit([steps](auto& e) { e.set_rebuild_every(steps); }, *engine_);
-}
+std::string_view Simulation::law_name() const { return engine_->law_name(); }
+std::int64_t Simulation::rebuilds() const { return engine_->rebuilds(); }
+std::size_t Simulation::listed_pairs() const { return engine_->listed_pairs(); }
+std::size_t Simulation::active_pairs() const { return engine_->active_pairs(); }
+std::int64_t Simulation::activations() const { return engine_->activations(); }
+void Simulation::set_spatial_sort_interval(std::int64_t steps) { engine_->set_spatial_sort_interval(steps); }
+std::size_t Simulation::blocks() const { return engine_->blocks(); }
+std::size_t Simulation::export_slots() const { return engine_->export_slots(); }
+void Simulation::set_rebuild_every(std::int64_t steps) { engine_->set_rebuild_every(steps); }
 
 void Simulation::advance(std::int64_t steps) {
   if (!initial_energy_set_) {
     step_and_measure();
     --steps;
   }
-  std::visit(
-      [steps](auto& e) {
-        for (std::int64_t s = 0; s < steps; ++s) e.step(nullptr);
-      },
-      *engine_);
+  for (std::int64_t s = 0; s < steps; ++s) engine_->step(nullptr);
 }
 
 void Simulation::save(BinaryWriter& out) const {
   save_state(*world_, out);
   out.put(initial_energy_set_);
-  std::visit([&out](const auto& e) { e.save(out); }, *engine_);
+  engine_->save(out);
 }
 
 void Simulation::load(BinaryReader& in) {
   load_state(*world_, in);
   initial_energy_set_ = in.get<bool>();
-  std::visit([&in](auto& e) { e.load(in); }, *engine_);
+  engine_->load(in);
 }
 
 const measure::ContactSums& Simulation::step_with_stress() {
@@ -99,7 +56,7 @@ const measure::ContactSums& Simulation::step_with_stress() {
     return sums_;
   }
   sums_.reset_stress_only();
-  std::visit([this](auto& e) { e.step(&sums_); }, *engine_);
+  engine_->step(&sums_);
   return sums_;
 }
 
@@ -112,11 +69,11 @@ measure::Measurement Simulation::step_and_measure(bool keep_contact_records) {
     for (std::size_t p = 0; p < ps.size(); ++p)
       if (!ps.fixed(p))
         kinetic += 0.5 * (ps.mass(p) * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
-    std::visit([this](auto& e) { e.step(&sums_); }, *engine_);
+    engine_->step(&sums_);
     world_->initial_energy = kinetic + sums_.elastic_normal + sums_.elastic_tangential;
     initial_energy_set_ = true;
   } else {
-    std::visit([this](auto& e) { e.step(&sums_); }, *engine_);
+    engine_->step(&sums_);
   }
   return measure::measure(*world_, sums_);
 }

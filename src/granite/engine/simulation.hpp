@@ -1,19 +1,15 @@
 #pragma once
-// The engine behind one interface: builds the world and the contact law from a Setup and holds
-// the Engine<Law> for that law. The law is chosen once (std::visit per call, never per contact).
+// The engine behind one interface: builds the world from a Setup and the engine of its contact
+// law (law_registry.hpp). The law is chosen once: a virtual call per step, never per contact.
 #include <memory>
 #include <string>
 #include <string_view>
-#include <variant>
 
-#include "granite/contact/laws.hpp"
-#include "granite/engine/engine.hpp"
+#include "granite/engine/engine_interface.hpp"
 #include "granite/engine/setup.hpp"
 #include "granite/measure/measurement.hpp"
 
 namespace granite::engine {
-
-contact::ContactLaw make_law(const LawSetup& setup);
 
 class Simulation {
  public:
@@ -51,10 +47,8 @@ class Simulation {
 
  private:
   Simulation(World world, const LawSetup& law);
-  using AnyEngine = std::variant<Engine<contact::LinearLaw>, Engine<contact::HertzMindlinLaw>, Engine<contact::MindlinLaw>,
-                                 Engine<contact::MindlinDeresiewiczLaw>, Engine<contact::MindlinMdrLaw>>;
   std::unique_ptr<World> world_;  // the engine keeps a reference: the world must not move
-  std::unique_ptr<AnyEngine> engine_;
+  std::unique_ptr<EngineInterface> engine_;
   measure::ContactSums sums_;
   bool initial_energy_set_ = false;
 };

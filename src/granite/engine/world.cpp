@@ -18,20 +18,8 @@ template <class Radius, class Mass, class MaterialOf>
 double smallest_critical_time_step(const LawSetup& law, const std::vector<contact::Material>& materials, std::size_t n,
                                    Radius radius, Mass mass, MaterialOf material) {
   double smallest = 1e300;
-  for (std::size_t p = 0; p < n; ++p) {
-    const contact::Material& m = materials[material(p)];
-    if (law.name == "linear") {
-      // The period of the stiffest spring k on the lightest pair (m* = m/2), with the 12 contacts
-      // an equal sphere has at most: 2 pi sqrt(m* / (12 k)). A single-spring period would put
-      // 0.2 of it above the leapfrog's stability limit in a dense packing.
-      const double k = std::max(law.normal_stiffness, law.tangential_stiffness);
-      smallest = std::min(smallest, 2.0 * std::numbers::pi * std::sqrt(0.5 * mass(p) / (12.0 * k)));
-    } else {
-      const double density = mass(p) / (4.0 / 3.0 * std::numbers::pi * std::pow(radius(p), 3));
-      smallest = std::min(smallest, std::numbers::pi * radius(p) * std::sqrt(density / m.shear_modulus()) /
-                                        (0.1631 * m.poisson + 0.8766));
-    }
-  }
+  for (std::size_t p = 0; p < n; ++p)
+    smallest = std::min(smallest, law.entry().critical_time_step(law.values(), radius(p), mass(p), materials[material(p)]));
   return smallest;
 }
 }  // namespace

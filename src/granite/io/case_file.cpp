@@ -25,7 +25,7 @@
 #include <utility>
 #include <vector>
 
-#include "granite/contact/laws.hpp"
+#include "granite/engine/law_registry.hpp"
 #include "granite/control/stress_path.hpp"
 #include "granite/core/clip.hpp"
 #include "granite/core/memory.hpp"
@@ -52,15 +52,6 @@ constexpr std::array<std::string_view, 10> root_keys{"name", "material",    "law
                                                      "wall", "cell",        "integration", "stage", "output"};
 constexpr std::array<std::string_view, 6> material_keys{"name",    "young",    "poisson",
                                                         "density", "friction", "friction_angle"};
-constexpr std::array<std::string_view, 9> law_keys{"name",
-                                                   "restitution",
-                                                   "kt_over_kn",
-                                                   "tangential_update",
-                                                   "normal_stiffness",
-                                                   "tangential_stiffness",
-                                                   "damping_ratio",
-                                                   "friction_bound",
-                                                   "tangential_damping"};
 constexpr std::array<std::string_view, 7> particle_keys{"position", "velocity", "angular_velocity", "radius",
                                                         "material", "track",    "fixed"};
 constexpr std::array<std::string_view, 6> wall_keys{"name", "point", "normal", "velocity", "material", "rigid"};
@@ -89,31 +80,17 @@ constexpr std::array<std::string_view, 15> packing_keys{"kind",      "material",
 constexpr std::array<std::string_view, 5> output_keys{"interval", "vtk_interval", "vtk", "progress", "checkpoint_interval"};
 
 constexpr std::array<std::string_view, 6> strain_components{"xx", "yy", "zz", "xy", "yz", "xz"};
-constexpr std::array<std::string_view, 2> tangential_updates{"incremental", "total-displacement"};
-constexpr std::array<std::string_view, 2> friction_bounds{"total", "elastic"};
 constexpr std::array<std::string_view, 2> packing_kinds{"fcc", "random"};
 constexpr std::array<std::string_view, 3> control_kinds{"isotropic", "lode-shear", "mixed"};
 
-constexpr std::string_view linear_law = contact::LinearLaw::name;
-constexpr std::string_view hertz_mindlin_law = contact::HertzMindlinLaw::name;
-constexpr std::string_view mindlin_law = contact::MindlinLaw::name;
-constexpr std::string_view mindlin_deresiewicz_law = contact::MindlinDeresiewiczLaw::name;
-constexpr std::string_view mindlin_mdr_law = contact::MindlinMdrLaw::name;
-
-// Which laws read each law key ("name" is read by all).
-struct LawKey {
-  std::string_view key;
-  std::array<std::string_view, 4> laws;  // empty entries unused
-};
-constexpr std::array<LawKey, 7> law_key_owners{
-    LawKey{"restitution", {hertz_mindlin_law, mindlin_law, mindlin_deresiewicz_law, mindlin_mdr_law}},
-    LawKey{"kt_over_kn", {hertz_mindlin_law, linear_law, {}}},
-    LawKey{"tangential_update", {hertz_mindlin_law, {}, {}}},
-    LawKey{"normal_stiffness", {linear_law, {}, {}}},
-    LawKey{"tangential_stiffness", {linear_law, {}, {}}},
-    LawKey{"damping_ratio", {linear_law, {}, {}}},
-    LawKey{"tangential_damping", {linear_law, hertz_mindlin_law, {}}},
-};
+// The [law] table's keys: "name" and every registered law's parameters (law_registry.hpp).
+std::vector<std::string_view> law_keys() {
+  std::vector<std::string_view> keys{"name"};
+  for (const engine::LawEntry* law : engine::laws())
+    for (const contact::ParameterInfo& p : law->parameters)
+      if (std::find(keys.begin(), keys.end(), p.key) == keys.end()) keys.push_back(p.key);
+  return keys;
+}
 
 // Which packing kinds read each packing key ("kind" and "material" are read by both), and which
 // control kinds read each control key (the six components: mixed only).
@@ -192,12 +169,16 @@ std::string join(const Range& items, std::string_view separator = ", ") {
   return out;
 }
 
-// "; did you mean 'x'?" when a candidate is close, else "; <what>: a, b, c".
-template <class Range>
-std::string hint(std::string_view word, const Range& candidates, std::string_view what) {
+// "; did you mean 'x'?" when a candidate is close, else "; <what>: a, b, c" (the listed ones).
+template <class Range, class Listed = Range>
+std::string hint(std::string_view word, const Range& candidates, std::string_view what, const Listed& listed) {
   const std::string best = closest(word, candidates);
   if (!best.empty()) return fmt::format("; did you mean '{}'?", best);
-  return fmt::format("; {}: {}", what, join(candidates));
+  return fmt::format("; {}: {}", what, join(listed));
+}
+template <class Range>
+std::string hint(std::string_view word, const Range& candidates, std::string_view what) {
+  return hint(word, candidates, what, candidates);
 }
 
 // Messages are one line whatever the user wrote in a string.
@@ -296,6 +277,15 @@ constexpr Unit rate_unit{Quantity::rate, Unit::normal, "a rate", "rates", "1/s"}
 constexpr Unit angle_unit{Quantity::angle, Unit::degrees, "an angle", "angles", "deg"};
 constexpr Unit acceleration_unit{Quantity::acceleration, Unit::normal, "an acceleration", "accelerations", "m/s2"};
 
+// The unit a law parameter of quantity q is read in (contact/law_schema.hpp).
+const Unit& unit_of(Quantity q) {
+  static constexpr std::array<const Unit*, 8> units{&number_unit,   &length_unit, &pressure_unit, &density_unit,
+                                                    &stiffness_unit, &time_unit,   &velocity_unit, &rate_unit};
+  for (const Unit* u : units)
+    if (u->quantity == q) return *u;
+  throw std::logic_error(fmt::format("a law parameter of quantity {} has no unit to be read in", quantity_name(q)));
+}
+
 std::string expectation(const Unit& u) {
   switch (u.mode) {
     case Unit::degrees:
@@ -306,27 +296,12 @@ std::string expectation(const Unit& u) {
   return fmt::format("{} (a number in {}, or a string with a unit: {})", u.one, u.si, accepted_units(u.quantity));
 }
 
-struct Bounds {
-  double lo = -inf, hi = inf;
-  bool lo_open = false, hi_open = false;
-  std::string_view text;  // "in (0, 1]", "> 0"; empty = any finite value
+using Bounds = Range;
 
-  bool contains(double x) const {
-    const bool above = lo_open ? x > lo : x >= lo;
-    const bool below = hi_open ? x < hi : x <= hi;
-    return above && below;
-  }
-};
-
-constexpr Bounds any_value{};
-constexpr Bounds positive{0.0, inf, true, false, "> 0"};
 // A radius whose cube neither underflows nor overflows, with every mass and time step derived
 // from it: a picometre to a billion kilometres.
 constexpr Bounds radius_bounds{1e-12, 1e12, false, false, "in [1e-12, 1e12] m"};
-constexpr Bounds non_negative{0.0, inf, false, false, ">= 0"};
 constexpr Bounds unit_interval_open_closed{0.0, 1.0, true, false, "in (0, 1]"};
-constexpr Bounds unit_interval{0.0, 1.0, false, false, "in [0, 1]"};
-constexpr Bounds unit_interval_closed_open{0.0, 1.0, false, true, "in [0, 1)"};
 constexpr Bounds unit_interval_open{0.0, 1.0, true, true, "in (0, 1)"};
 constexpr Bounds poisson_bounds{-1.0, 0.5, true, true, "in (-1, 0.5)"};
 constexpr Bounds at_least_one{1.0, inf, false, false, ">= 1"};
@@ -596,7 +571,10 @@ struct Unknown {
   std::string message;
 };
 
-void collect_unknown(const toml::table& t, const std::string& path, Keys known, std::vector<Unknown>& out) {
+// `listed`: the keys a message names when no known key is close (by default every known key).
+void collect_unknown(const toml::table& t, const std::string& path, Keys known, std::vector<Unknown>& out, Keys listed = {},
+                     std::string_view listed_what = "known keys") {
+  if (listed.empty()) listed = known;
   for (auto&& [k, v] : t) {
     const std::string_view key = k.str();
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
@@ -607,7 +585,7 @@ void collect_unknown(const toml::table& t, const std::string& path, Keys known, 
       line = line_of(v);
       column = v.source().begin.column;
     }
-    out.push_back({line, column, fmt::format("unknown key '{}'{}", clipped(full), hint(key, known, "known keys"))});
+    out.push_back({line, column, fmt::format("unknown key '{}'{}", clipped(full), hint(key, known, listed_what, listed))});
   }
 }
 
@@ -646,7 +624,18 @@ void check_keys(const Context& cx, const toml::table& root) {
   const auto section = [&](std::string_view key, Keys known) {
     if (const auto* t = root.get_as<toml::table>(key)) collect_unknown(*t, std::string(key), known, found);
   };
-  section("law", law_keys);
+  if (const auto* law = root.get_as<toml::table>("law")) {
+    // Any law's key is known here (read_law says which law it belongs to); a message lists the
+    // keys of the law the case names.
+    const std::vector<std::string_view> known = law_keys();
+    const engine::LawEntry* entry = nullptr;
+    if (const auto* name = law->get_as<std::string>("name")) entry = engine::find_law(name->get());
+    std::vector<std::string_view> listed{"name"};
+    if (entry != nullptr)
+      for (const contact::ParameterInfo& p : entry->parameters) listed.push_back(p.key);
+    const std::string what = entry != nullptr ? fmt::format("the {} law's keys", entry->name) : "known keys";
+    collect_unknown(*law, "law", known, found, entry != nullptr ? Keys(listed) : Keys(known), what);
+  }
   section("cell", cell_keys);
   section("integration", integration_keys);
   section("output", output_keys);
@@ -848,76 +837,83 @@ class Reader {
     t.fail("material", fmt::format("unknown material \"{}\"{}", clipped(*name), hint(*name, names, "materials")));
   }
 
+  // The [law] table, read from the chosen law's schema (contact/law_schema.hpp).
   void read_law() {
     std::optional<Table> law = root_.table("law");
     if (!law) cx_.fail(1, "key 'law': missing: add a [law] table");
-    engine::LawSetup& l = s_.law;
+    const std::vector<std::string_view> names = engine::law_names();
     const std::optional<std::string> name = law->string("name");
-    if (!name) law->fail_missing("name", "one of " + join(contact::law_names));
-    if (std::find(contact::law_names.begin(), contact::law_names.end(), *name) == contact::law_names.end())
-      law->fail("name", fmt::format("unknown law \"{}\"{}", clipped(*name), hint(*name, contact::law_names, "the laws are")));
-    l.name = *name;
-
-    // A key of another law: the first in the file.
-    const LawKey* misplaced = nullptr;
-    for (const LawKey& k : law_key_owners) {
-      if (!law->has(k.key) || std::find(k.laws.begin(), k.laws.end(), l.name) != k.laws.end()) continue;
-      if (misplaced == nullptr || law->line(k.key) < law->line(misplaced->key)) misplaced = &k;
-    }
-    if (misplaced != nullptr) {
-      std::vector<std::string_view> owners;
-      for (std::string_view o : misplaced->laws)
-        if (!o.empty()) owners.push_back(o);
-      std::string list(owners.front());
-      for (std::size_t i = 1; i < owners.size(); ++i)
-        list += fmt::format("{}{}", i + 1 == owners.size() ? " and " : ", ", owners[i]);
-      cx_.fail(law->line(misplaced->key),
-               fmt::format("key '{}' applies to the {} law{} only; this case uses '{}'", law->key_path(misplaced->key),
-                           list, owners.size() > 1 ? "s" : "", l.name));
-    }
-
-    if (l.name == linear_law) {
-      l.normal_stiffness = law->required_number("normal_stiffness", stiffness_unit, positive);
-      if (law->has("tangential_stiffness") && law->has("kt_over_kn"))
-        law->fail(law->line("tangential_stiffness") >= law->line("kt_over_kn") ? "tangential_stiffness" : "kt_over_kn",
-                  "give tangential_stiffness or kt_over_kn, not both");
-      if (const auto kt = law->number("tangential_stiffness", stiffness_unit, non_negative)) {
-        l.tangential_stiffness = *kt;
-      } else if (const auto ratio = law->number("kt_over_kn", number_unit, positive)) {
-        l.kt_over_kn = *ratio;
-        l.tangential_stiffness = *ratio * l.normal_stiffness;
-      } else {
-        law->fail_missing("tangential_stiffness", "the linear law needs tangential_stiffness or kt_over_kn");
-      }
-      l.damping_ratio = law->number_or("damping_ratio", number_unit, unit_interval_closed_open, 0.0);
-    } else {
-      l.restitution = law->number_or("restitution", number_unit, unit_interval, 1.0);
-      if (l.name == hertz_mindlin_law) {
-        l.kt_over_kn = law->number_or("kt_over_kn", number_unit, positive, 0.0);
-        if (const auto update = law->string("tangential_update")) {
-          if (*update == "incremental") {
-            l.update = contact::TangentialUpdate::incremental;
-          } else if (*update == "total-displacement") {
-            l.update = contact::TangentialUpdate::total_displacement;
-          } else {
-            law->fail("tangential_update", fmt::format("unknown tangential update \"{}\"{}", clipped(*update),
-                                                       hint(*update, tangential_updates, "expected one of")));
+    if (!name) law->fail_missing("name", "one of " + join(names));
+    const engine::LawEntry* entry = engine::find_law(*name);
+    if (entry == nullptr) law->fail("name", fmt::format("unknown law \"{}\"{}", clipped(*name), hint(*name, names, "the laws are")));
+    reject_other_laws_keys(*law, *entry);
+    s_.law = engine::LawSetup(*entry);
+    for (std::size_t i = 0; i < entry->parameters.size(); ++i) {
+      const contact::ParameterInfo& p = entry->parameters[i];
+      contact::ParameterValue v{p.kind};
+      switch (p.kind) {
+        case contact::ParameterKind::number: {
+          if (!p.alternative.empty() && entry->index_of(p.alternative) > i) check_alternatives(*law, *entry, p);
+          const std::optional<double> x = law->number(p.key, unit_of(p.quantity), p.range);
+          if (!x && p.required) law->fail_missing(p.key);
+          if (!x) continue;
+          v.number = *x;
+          break;
+        }
+        case contact::ParameterKind::flag: {
+          const std::optional<bool> b = law->boolean(p.key);
+          if (!b) continue;
+          v.flag = *b;
+          break;
+        }
+        case contact::ParameterKind::choice: {
+          const std::optional<std::string> c = law->string(p.key);
+          if (!c) continue;
+          const auto at = std::find(p.choices.begin(), p.choices.end(), *c);
+          if (at == p.choices.end()) {
+            std::string words(p.key);
+            std::replace(words.begin(), words.end(), '_', ' ');
+            law->fail(p.key, fmt::format("unknown {} \"{}\"{}", words, clipped(*c), hint(*c, p.choices, "expected one of")));
           }
+          v.choice = static_cast<std::size_t>(at - p.choices.begin());
+          break;
         }
       }
+      s_.law.set(i, v);
     }
-    if (const auto bound = law->string("friction_bound")) {
-      if (*bound == "total") {
-        l.friction_bound = contact::FrictionBound::total;
-      } else if (*bound == "elastic") {
-        l.friction_bound = contact::FrictionBound::elastic;
-      } else {
-        law->fail("friction_bound", fmt::format("unknown friction bound \"{}\"{}", clipped(*bound),
-                                                hint(*bound, friction_bounds, "expected one of")));
-      }
-    }
-    l.tangential_damping = law->boolean("tangential_damping").value_or(false);
     law->finish();
+    try {
+      entry->resolved(s_.law.values());
+    } catch (const std::invalid_argument& e) {
+      cx_.fail(law->line(), fmt::format("key 'law': {}", e.what()));
+    }
+  }
+
+  // Two numbers of which exactly one is given (the linear law's tangential_stiffness and kt_over_kn).
+  void check_alternatives(const Table& law, const engine::LawEntry& entry, const contact::ParameterInfo& p) const {
+    if (law.has(p.key) && law.has(p.alternative))
+      law.fail(law.line(p.key) >= law.line(p.alternative) ? p.key : p.alternative,
+               fmt::format("give {} or {}, not both", p.key, p.alternative));
+    if (!law.has(p.key) && !law.has(p.alternative))
+      law.fail_missing(p.key, fmt::format("the {} law needs {} or {}", entry.name, p.key, p.alternative));
+  }
+
+  // A key of another law: the first in the file, with the laws it applies to.
+  void reject_other_laws_keys(const Table& law, const engine::LawEntry& entry) const {
+    std::string_view misplaced;
+    for (const engine::LawEntry* other : engine::laws())
+      for (const contact::ParameterInfo& p : other->parameters)
+        if (law.has(p.key) && entry.index_of(p.key) == engine::LawEntry::npos &&
+            (misplaced.empty() || law.line(p.key) < law.line(misplaced)))
+          misplaced = p.key;
+    if (misplaced.empty()) return;
+    std::vector<std::string_view> owners;
+    for (const engine::LawEntry* other : engine::laws())
+      if (other->index_of(misplaced) != engine::LawEntry::npos) owners.push_back(other->name);
+    std::string list(owners.front());
+    for (std::size_t i = 1; i < owners.size(); ++i) list += fmt::format("{}{}", i + 1 == owners.size() ? " and " : ", ", owners[i]);
+    cx_.fail(law.line(misplaced), fmt::format("key '{}' applies to the {} law{} only; this case uses '{}'", law.key_path(misplaced),
+                                              list, owners.size() > 1 ? "s" : "", entry.name));
   }
 
   // A key that belongs to another kind of `what` (a packing, a control): the first in the file.

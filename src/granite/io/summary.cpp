@@ -49,25 +49,29 @@ nlohmann::json measurement_json(const measure::Measurement& m) {
             {"balance_error", e.balance_error}}}};
 }
 
+nlohmann::json law_json(const engine::LawSetup& setup) {
+  nlohmann::json law = {{"name", setup.name()}};
+  const engine::LawEntry& entry = setup.entry();
+  const std::any resolved = entry.resolved(setup.values());
+  for (std::size_t i = 0; i < entry.parameters.size(); ++i) {
+    const contact::ParameterInfo& p = entry.parameters[i];
+    const contact::ParameterValue v = entry.get(resolved, i);
+    switch (p.kind) {
+      case contact::ParameterKind::number: law[std::string(p.key)] = v.number; break;
+      case contact::ParameterKind::flag: law[std::string(p.key)] = v.flag; break;
+      case contact::ParameterKind::choice: law[std::string(p.key)] = std::string(p.choices[v.choice]); break;
+    }
+  }
+  return law;
+}
+
 nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report) {
   const engine::World& w = sim.world();
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& s : report.stages)
     stages.push_back({{"name", s.name}, {"steps", s.steps}, {"time", s.time}, {"ended_by", s.ended_by}});
   const double particle_steps = static_cast<double>(w.particles.size()) * static_cast<double>(report.steps);
-  nlohmann::json law = {{"name", setup.law.name}};
-  if (setup.law.name == "linear") {
-    law["normal_stiffness"] = setup.law.normal_stiffness;
-    law["tangential_stiffness"] = setup.law.linear_tangential_stiffness();
-    law["damping_ratio"] = setup.law.damping_ratio;
-  } else {
-    law["restitution"] = setup.law.restitution;
-    if (setup.law.name == "hertz-mindlin") {
-      law["kt_over_kn"] = setup.law.kt_over_kn;
-      law["tangential_update"] =
-          setup.law.update == contact::TangentialUpdate::incremental ? "incremental" : "total-displacement";
-    }
-  }
+  const nlohmann::json law = law_json(setup.law);
   return {{"case", setup.name},
           {"version", GRANITE_VERSION},
           {"units", "SI; stress and strain compression positive"},

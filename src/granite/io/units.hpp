@@ -11,23 +11,11 @@
 #include <string>
 #include <string_view>
 
+#include "granite/core/quantity.hpp"
+
 namespace granite::io {
 
-enum class Quantity {
-  dimensionless,
-  length,
-  force,
-  pressure,
-  stiffness,  // N/m
-  density,
-  time,
-  velocity,
-  rate,  // 1/s
-  angle,
-  mass,
-  energy,
-  acceleration  // m/s2
-};
+using granite::Quantity;
 
 struct UnitError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;

@@ -1,5 +1,6 @@
 #include "granite/measure/measurement.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace granite::measure {

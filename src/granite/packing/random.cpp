@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "granite/contact/laws.hpp"
 #include "granite/engine/runner.hpp"
 #include "granite/engine/simulation.hpp"
 
@@ -114,12 +115,10 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   setup.name = "random-packing";
   setup.materials = {spec.material};
   setup.materials[0].friction = spec.packing_friction;
-  setup.law.name = "hertz-mindlin";
-  setup.law.restitution = 0.3;
   // The elastic bound: a packing is a starting state, not an experiment, and this bound keeps every
   // seed's packing what earlier versions made (near jamming the growth is chaotic, so any change
   // of the friction model moves every sphere).
-  setup.law.friction_bound = contact::FrictionBound::elastic;
+  setup.law = engine::LawSetup::of<contact::HertzMindlinLaw>({.restitution = 0.3, .friction_bound = contact::FrictionBound::elastic});
   setup.particles = ps;
   setup.cell.periodic = true;
   setup.cell.edges = Mat3::diagonal(edge, edge, edge);

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "granite/contact/hertz.hpp"
+#include "granite/contact/laws.hpp"
 #include "granite/packing/fcc.hpp"
 #include "granite/packing/random.hpp"
 
@@ -23,16 +24,11 @@ contact::Material rock(const PaperConstants& c) {
 }
 
 engine::LawSetup linear(double kn, double ratio) {
-  engine::LawSetup l;
-  l.name = "linear";
-  l.normal_stiffness = kn;
-  l.tangential_stiffness = ratio * kn;
-  return l;
+  return engine::LawSetup::of<contact::LinearLaw>({.normal_stiffness = kn, .tangential_stiffness = ratio * kn});
 }
 engine::LawSetup hertz_law(const std::string& name, double ratio = 0.0) {
-  engine::LawSetup l;
-  l.name = name;
-  l.kt_over_kn = ratio;
+  engine::LawSetup l(name);
+  if (ratio > 0.0) l.set_number("kt_over_kn", ratio);
   return l;
 }
 
@@ -45,7 +41,8 @@ double fcc_isotropic_overlap(const PaperConstants& c, const engine::LawSetup& la
   for (int k = 0; k < 50; ++k) {
     const double l = 2.0 * c.radius - overlap;
     const double pn = c.mean_stress * l * l / (2.0 * std::numbers::sqrt2);
-    overlap = law.name == "linear" ? pn / law.normal_stiffness : contact::hertz::overlap_from_force(pair.young, pair.radius, pn);
+    const auto* linear_law = law.parameters<contact::LinearLaw>();
+    overlap = linear_law ? pn / linear_law->normal_stiffness : contact::hertz::overlap_from_force(pair.young, pair.radius, pn);
   }
   return overlap;
 }

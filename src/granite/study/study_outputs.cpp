@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "granite/contact/laws.hpp"
 #include "granite/io/files.hpp"
 #include "granite/io/history_csv.hpp"
 #include "granite/io/summary.hpp"
@@ -15,13 +16,18 @@ namespace {
 constexpr double kgf_cm2 = 9.80665e4;  // Pa
 
 double kt_over_kn(const engine::LawSetup& law) {
-  if (law.name == "linear") return law.linear_tangential_stiffness() / law.normal_stiffness;
-  if (law.name == "hertz-mindlin" && law.kt_over_kn > 0.0) return law.kt_over_kn;
+  if (const auto* p = law.parameters<contact::LinearLaw>()) return p->resolved_tangential_stiffness() / p->normal_stiffness;
+  if (const auto* p = law.parameters<contact::HertzMindlinLaw>()) return p->kt_over_kn;
   return 0.0;  // Mindlin's own k_t
 }
 
+double linear_normal_stiffness(const engine::LawSetup& law) {
+  const auto* p = law.parameters<contact::LinearLaw>();
+  return p ? p->normal_stiffness : 0.0;
+}
+
 nlohmann::json run_json(const RunResult& r) {
-  nlohmann::json j = {{"law", r.law.name},
+  nlohmann::json j = {{"law", r.law.name()},
                       {"kinematics", r.affine ? "affine" : "free"},
                       {"particles", r.particles},
                       {"mean_normal_force_isotropic", r.mean_normal_force_isotropic},
@@ -39,7 +45,7 @@ nlohmann::json run_json(const RunResult& r) {
                       {"isotropic_ended_by", r.isotropic.ended_by},
                       {"shear_steps", r.shear_stage.steps},
                       {"wall_time", r.wall_seconds}};
-  if (r.law.name == "linear") j["normal_stiffness"] = r.law.normal_stiffness;
+  if (linear_normal_stiffness(r.law) > 0.0) j["normal_stiffness"] = linear_normal_stiffness(r.law);
   if (kt_over_kn(r.law) > 0.0) j["kt_over_kn"] = kt_over_kn(r.law);
   return j;
 }
@@ -102,8 +108,8 @@ void write_study_outputs(const StudyResult& s, const std::filesystem::path& dir)
       "rms_vs_mindlin_deresiewicz,mean_stress_drift,lode_drift,path_stress_error,inertial_number,parts_from_affine_at_strain\n";
   auto row = [&](const RunResult& r, double parted) {
     csv += fmt::format("{},{},{},{:.6g},{:.6g},{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3g},{:.3g},{:.3g},{:.3g},{:.6g}\n",
-                       r.name, r.affine ? "affine" : "free", r.law.name, kt_over_kn(r.law),
-                       r.law.name == "linear" ? r.law.normal_stiffness : 0.0, r.mean_normal_force_isotropic,
+                       r.name, r.affine ? "affine" : "free", r.law.name(), kt_over_kn(r.law),
+                       linear_normal_stiffness(r.law), r.mean_normal_force_isotropic,
                        r.tangent_modulus_xx, r.tangent_modulus_xx / kgf_cm2, r.secant_young_modulus,
                        r.secant_young_modulus / kgf_cm2, r.peak_stress_ratio, r.strain_at_peak,
                        r.rms_vs_mindlin_deresiewicz, r.shear_stage.mean_stress_drift, r.shear_stage.lode_drift,
@@ -147,7 +153,7 @@ void write_study_outputs(const StudyResult& s, const std::filesystem::path& dir)
   t += "\n## Findings\n";
   const RunResult* best_linear = nullptr;
   for (const RunResult& r : s.runs)
-    if (r.law.name == "linear" && (!best_linear || r.rms_vs_mindlin_deresiewicz < best_linear->rms_vs_mindlin_deresiewicz)) best_linear = &r;
+    if (r.law.name() == contact::LinearLaw::name && (!best_linear || r.rms_vs_mindlin_deresiewicz < best_linear->rms_vs_mindlin_deresiewicz)) best_linear = &r;
   if (best_linear)
     t += fmt::format("- Of the constant-stiffness linear runs, {} comes closest to Mindlin-Deresiewicz (RMS difference of q/p "
                      "{:.4f}).\n",
