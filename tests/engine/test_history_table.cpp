@@ -1,7 +1,9 @@
 // A rebuild's carry of the histories, in place, against a plain map from key to history: random
 // old and fresh lists that share part of their pairs, dense and sparse in alternate stretches,
-// so that kept rows move up, then down, then up, for a table in columns (a stored spring and
-// stiffness) and one as an array of structs.
+// so that kept rows move up, then down, then up, for a table in columns (hertz-mindlin's spring
+// and stiffness) and one as an array of structs (mindlin-deresiewicz's, with its turning points);
+// and the checkpoint of a history, which refuses one of another law or other fields.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <map>
@@ -9,6 +11,7 @@
 #include <tuple>
 #include <type_traits>
 
+#include "granite/contact/laws.hpp"
 #include "granite/engine/history_table.hpp"
 #include "granite/engine/neighbors.hpp"
 
@@ -17,31 +20,46 @@ using namespace granite::engine;
 
 namespace {
 
-struct ColumnHistory {  // as hertz-mindlin's: kept in columns
-  Vec3 spring;
-  double stiffness = 0.0;
-};
-struct RowHistory {  // any other shape: kept as an array of structs
-  Vec3 spring;
-  double peak = 0.0;
-  int branch = 0;
-};
-static_assert(SpringHistory<ColumnHistory> && !SpringHistory<RowHistory>);
+using ColumnLaw = contact::HertzMindlinLaw;
+using RowLaw = contact::MindlinDeresiewiczLaw;
+static_assert(VectorisableLaw<ColumnLaw> && !VectorisableLaw<RowLaw>);
 
 using Key = std::tuple<std::uint32_t, std::uint32_t, std::array<int, 3>>;
 
 Key key_of(const Pair& p) { return {p.i, p.j, p.image()}; }
 
-template <class History>
-History random_history(std::mt19937_64& rng) {
+// Every declared field random.
+template <class Law>
+typename Law::History random_history(std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  History h;
-  h.spring = {u(rng), u(rng), u(rng)};
-  if constexpr (std::is_same_v<History, ColumnHistory>)
-    h.stiffness = u(rng);
-  else
-    h.peak = u(rng), h.branch = static_cast<int>(rng() % 7);
+  typename Law::History h{};
+  contact::for_each_history_field<Law>([&](const auto& d) {
+    auto& f = h.*d.member;
+    using T = std::decay_t<decltype(f)>;
+    if constexpr (std::is_same_v<T, Vec3>) {
+      f = {u(rng), u(rng), u(rng)};
+    } else if constexpr (std::is_same_v<T, double>) {
+      f = u(rng);
+    } else {
+      static_assert(std::is_same_v<T, contact::TurningPoints>);
+      f.count = static_cast<std::int8_t>(rng() % (contact::TurningPoints::max_turning_points + 1));
+      for (int k = 0; k < f.count; ++k) f.xi[k] = u(rng), f.direction[k] = rng() % 2 ? 1 : -1;
+    }
+  });
   return h;
+}
+// Field by field, as declared.
+template <class Law>
+bool same_history(const typename Law::History& a, const typename Law::History& b) {
+  bool same = true;
+  contact::for_each_history_field<Law>([&](const auto& d) {
+    const auto &x = a.*d.member, &y = b.*d.member;
+    if constexpr (std::is_same_v<std::decay_t<decltype(x)>, contact::TurningPoints>)
+      same = same && x.count == y.count && x.xi == y.xi && x.direction == y.direction;
+    else
+      same = same && x == y;
+  });
+  return same;
 }
 
 // Pairs (i, j, image) with i in [0, rows): each candidate kept with probability `keep(i)`.
@@ -62,8 +80,9 @@ std::vector<Pair> random_list(std::mt19937_64& rng, std::uint32_t rows, Keep kee
   return list;  // in key order by construction
 }
 
-template <class History>
+template <class Law>
 void check_carry(std::uint64_t seed) {
+  using History = typename Law::History;
   std::mt19937_64 rng(seed);
   const std::uint32_t rows = 400;
   // The old list is sparse in rows [0, 100), dense in [100, 300) and sparse again after, the
@@ -71,7 +90,7 @@ void check_carry(std::uint64_t seed) {
   auto middle = [](std::uint32_t i) { return i >= 100 && i < 300; };
   std::vector<Pair> keys = random_list(rng, rows, [&](std::uint32_t i) { return middle(i) ? 0.9 : 0.2; });
   std::vector<Pair> fresh = random_list(rng, rows, [&](std::uint32_t i) { return middle(i) ? 0.2 : 0.9; });
-  HistoryTable<History> table;
+  HistoryTable<Law> table;
   table.resize(keys.size());
   struct Old {
     History history;
@@ -80,7 +99,7 @@ void check_carry(std::uint64_t seed) {
   };
   std::map<Key, Old> before;
   for (std::size_t c = 0; c < keys.size(); ++c) {
-    const History h = random_history<History>(rng);
+    const History h = random_history<Law>(rng);
     keys[c].touching = rng() % 2;
     table.set(c, h);
     before[key_of(keys[c])] = {h, keys[c].touching != 0, c};
@@ -98,40 +117,42 @@ void check_carry(std::uint64_t seed) {
     const History h = table.get(c);
     const auto was = before.find(key_of(keys[c]));
     if (was == before.end()) {
-      EXPECT_EQ(h.spring, Vec3{}) << c;
+      EXPECT_TRUE(same_history<Law>(h, History{})) << c;
       EXPECT_EQ(keys[c].touching, 0u) << c;
       continue;
     }
     ++carried;
     const History& expected = was->second.history;
-    EXPECT_EQ(h.spring, expected.spring) << c;
-    if constexpr (std::is_same_v<History, ColumnHistory>) {
-      EXPECT_EQ(h.stiffness, expected.stiffness) << c;
-    } else {
-      EXPECT_EQ(h.peak, expected.peak) << c;
-      EXPECT_EQ(h.branch, expected.branch) << c;
-    }
+    EXPECT_TRUE(same_history<Law>(h, expected)) << c;
     EXPECT_EQ(keys[c].touching != 0, was->second.touching) << c;
   }
   EXPECT_EQ(carried, kept);
 }
 
+struct ChangedLaw {
+  static constexpr const char* name = "mindlin-deresiewicz";
+  using History = contact::ProjectedSpring;
+  static constexpr auto history_schema() {
+    return std::tuple{contact::history_field("spring", &History::spring, contact::HistoryTransform::tangent_vector, "")};
+  }
+};
+
 }  // namespace
 
 TEST(HistoryTable, RebuildCarriesHistoriesInPlaceInColumns) {
-  for (std::uint64_t seed : {1, 2, 3}) check_carry<ColumnHistory>(seed);
+  for (std::uint64_t seed : {1, 2, 3}) check_carry<ColumnLaw>(seed);
 }
 
 TEST(HistoryTable, RebuildCarriesHistoriesInPlaceAsRows) {
-  for (std::uint64_t seed : {4, 5}) check_carry<RowHistory>(seed);
+  for (std::uint64_t seed : {4, 5}) check_carry<RowLaw>(seed);
 }
 
 TEST(HistoryTable, RebuildToAnEmptyListAndBack) {
   std::mt19937_64 rng(9);
   std::vector<Pair> keys = random_list(rng, 50, [](std::uint32_t) { return 0.5; });
-  HistoryTable<ColumnHistory> table;
+  HistoryTable<ColumnLaw> table;
   table.resize(keys.size());
-  for (std::size_t c = 0; c < keys.size(); ++c) table.set(c, random_history<ColumnHistory>(rng));
+  for (std::size_t c = 0; c < keys.size(); ++c) table.set(c, random_history<ColumnLaw>(rng));
   carry_histories(keys, table, std::vector<Pair>{});
   EXPECT_EQ(table.size(), 0u);
   std::vector<Pair> fresh = random_list(rng, 50, [](std::uint32_t) { return 0.5; });
@@ -139,4 +160,38 @@ TEST(HistoryTable, RebuildToAnEmptyListAndBack) {
   carry_histories(keys, table, std::move(fresh));
   ASSERT_EQ(table.size(), n);
   for (std::size_t c = 0; c < n; ++c) EXPECT_EQ(table.get(c).spring, Vec3{});  // rows of a shrunk table come back empty
+}
+
+// A checkpoint's histories come back field by field; another law's, or rows with other fields
+// (a Granite whose law changed its history), are refused with both lists of fields.
+TEST(HistoryTable, CheckpointKeepsEveryFieldAndRefusesAnotherLayout) {
+  std::mt19937_64 rng(12);
+  std::vector<RowLaw::History> rows;
+  for (int k = 0; k < 20; ++k) rows.push_back(random_history<RowLaw>(rng));
+  BinaryWriter out;
+  save_histories<RowLaw>(out, rows);
+  BinaryReader in(out.bytes());
+  const auto back = load_histories<RowLaw>(in);
+  ASSERT_EQ(back.size(), rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) EXPECT_TRUE(same_history<RowLaw>(back[k], rows[k])) << k;
+  EXPECT_TRUE(in.done());
+
+  BinaryReader other(out.bytes());
+  try {
+    load_histories<contact::MindlinLaw>(other);
+    FAIL() << "another law's histories were read";
+  } catch (const CheckpointError& e) {
+    EXPECT_STREQ(e.what(), "the checkpoint's contacts follow the mindlin-deresiewicz law; this case uses mindlin");
+  }
+  // The same law name with fewer fields (ChangedLaw): what a changed history looks like to this Granite.
+  BinaryWriter changed;
+  save_histories<ChangedLaw>(changed, std::vector<contact::ProjectedSpring>(3));
+  BinaryReader from_changed(changed.bytes());
+  try {
+    load_histories<RowLaw>(from_changed);
+    FAIL() << "histories with other fields were read";
+  } catch (const CheckpointError& e) {
+    EXPECT_THAT(std::string(e.what()), ::testing::StartsWith("the checkpoint's mindlin-deresiewicz contact histories hold spring "
+                                                             "(24 bytes); this Granite's hold spring (24 bytes), axis (24 bytes)"));
+  }
 }

@@ -54,16 +54,6 @@
 
 namespace granite::engine {
 
-// A law whose per-contact work after the twist turn is branch-free (evaluate_turned), so the
-// contact pass vectorises it; other laws are called one contact at a time. Its history is the
-// stored spring, and possibly the stiffness of the previous step (history_table.hpp).
-template <class Law>
-concept VectorisableLaw = SpringHistory<typename Law::History> &&
-                          requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& p,
-                                   typename Law::History& h) {
-                            { law.evaluate_turned(k, p, h, 0.0) } -> std::same_as<contact::ContactResult>;
-                          };
-
 // Below this many particles the store is not re-sorted: it fits in the caches anyway.
 inline constexpr std::size_t spatial_sort_threshold = 4096;
 inline constexpr std::int64_t default_spatial_sort_interval = 1000;  // steps
@@ -127,7 +117,6 @@ class Engine final : public EngineInterface {
   // a resumed run rebuilds and activates its lists at the same steps as an uninterrupted one and
   // ends with the same lists (forces never depend on when lists are built, their statistics do).
   void save(BinaryWriter& out) const override {
-    static_assert(std::is_trivially_copyable_v<History>);
     save_list(out, pairs_, history_);
     save_list(out, wall_pairs_, wall_history_);
     out.put(displacement_), out.put(wall_points_at_rebuild_);
@@ -221,9 +210,9 @@ class Engine final : public EngineInterface {
   World& w_;
   std::optional<OverlapFault> overlap_fault_;
   std::vector<Pair> pairs_;
-  HistoryTable<History> history_;
+  HistoryTable<Law> history_;
   std::vector<WallPair> wall_pairs_;
-  HistoryTable<History> wall_history_;
+  HistoryTable<Law> wall_history_;
   std::vector<Block> blocks_;
   std::vector<Export> exports_;
   std::vector<std::uint32_t> import_slot_, import_target_;  // by target block, then target, then slot
@@ -396,28 +385,21 @@ class Engine final : public EngineInterface {
   void evaluate_vectorised(Batch& s, std::size_t c0, std::size_t count, const Frame& fr) {
     const Mat3 L = fr.L;
     const double dt = fr.dt;
-    constexpr bool keeps_stiffness = HistoryTable<History>::keeps_stiffness;
+    using Columns = HistoryColumns<Law>;
+    constexpr auto spring = std::get<tangent_field_index<Law>()>(Columns::schema).member;
     const Law law = law_;  // a local copy: the batch's stores cannot alias its parameters
-    double* const hx = history_.x() + c0;
-    double* const hy = history_.y() + c0;
-    double* const hz = history_.z() + c0;
-    double* const hk = keeps_stiffness ? history_.stiffness() + c0 : nullptr;
+    const typename Columns::Pointers columns = history_.columns(c0);
 #pragma GCC ivdep
     for (std::size_t l = 0; l < count; ++l) {
       const LaneKinematics q = kinematics(s, l, L, dt);
-      History h;
-      h.spring = {hx[l], hy[l], hz[l]};
-      if constexpr (keeps_stiffness) h.stiffness = hk[l];
+      History h = Columns::load(columns, l);
       const History before = h;
-      const double length2 = dot(h.spring, h.spring);
+      const double length2 = dot(h.*spring, h.*spring);
       const bool large_twist = !is_small_rotation(q.k.twist);
       s.large_twist[l] = large_twist ? 1.0 : 0.0;
-      h.spring = rotate_about_small(h.spring, q.k.normal, q.k.twist);
+      h.*spring = rotate_about_small(h.*spring, q.k.normal, q.k.twist);
       store(s, l, q, law.template evaluate_turned<with_tangential_dashpot>(q.k, properties(s, l), h, length2));
-      hx[l] = large_twist ? before.spring.x : h.spring.x;
-      hy[l] = large_twist ? before.spring.y : h.spring.y;
-      hz[l] = large_twist ? before.spring.z : h.spring.z;
-      if constexpr (keeps_stiffness) hk[l] = large_twist ? before.stiffness : h.stiffness;
+      Columns::store(columns, l, large_twist, before, h);
     }
     for (std::size_t l = 0; l < count; ++l)
       if (s.large_twist[l] != 0.0) {
@@ -690,26 +672,27 @@ class Engine final : public EngineInterface {
   // In key order (the list itself is in blocks' active-first order): every key, then the
   // touching ones' histories.
   template <class Key>
-  static void save_list(BinaryWriter& out, const std::vector<Key>& keys, const HistoryTable<History>& history) {
+  static void save_list(BinaryWriter& out, const std::vector<Key>& keys, const HistoryTable<Law>& history) {
     std::vector<std::uint32_t> order(keys.size());
     std::iota(order.begin(), order.end(), 0u);
     std::sort(order.begin(), order.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
     std::vector<Key> sorted;
-    std::vector<History> kept;  // the format of the table's rows: an array of structs
+    std::vector<History> kept;
     sorted.reserve(keys.size());
     for (const std::uint32_t c : order) {
       sorted.push_back(keys[c]);
       if (keys[c].touching) kept.push_back(history.get(c));
     }
-    out.put(sorted), out.put(kept);
+    out.put(sorted);
+    save_histories<Law>(out, kept);
   }
 
   // The list as saved (key order, which make_blocks expects), each key checked by `valid`.
   template <class Key, class Valid>
-  static void load_list(BinaryReader& in, std::vector<Key>& keys, HistoryTable<History>& history, Valid valid) {
+  static void load_list(BinaryReader& in, std::vector<Key>& keys, HistoryTable<Law>& history, Valid valid) {
     std::vector<Key> saved;
-    std::vector<History> kept;
-    in.get(saved), in.get(kept);
+    in.get(saved);
+    const std::vector<History> kept = load_histories<Law>(in);
     std::size_t touching = 0;
     for (std::size_t c = 0; c < saved.size(); ++c) {
       if (!valid(saved[c]) || (c > 0 && !(saved[c - 1] < saved[c]))) throw CheckpointError("checkpoint contact lists are corrupt");
@@ -899,7 +882,7 @@ class Engine final : public EngineInterface {
 
   // Sorts keys and histories together by key.
   template <class Key>
-  static void sort_in_place(std::vector<Key>& keys, HistoryTable<History>& history) {
+  static void sort_in_place(std::vector<Key>& keys, HistoryTable<Law>& history) {
     std::vector<std::uint32_t> from(keys.size());
     std::iota(from.begin(), from.end(), 0u);
     std::sort(from.begin(), from.end(), [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
@@ -908,7 +891,7 @@ class Engine final : public EngineInterface {
 
   // Moves keys and histories together so that position c holds what was at from[c], in place.
   template <class Key>
-  static void permute_in_place(std::vector<Key>& keys, HistoryTable<History>& history, std::vector<std::uint32_t>& from) {
+  static void permute_in_place(std::vector<Key>& keys, HistoryTable<Law>& history, std::vector<std::uint32_t>& from) {
     permute_by_cycles(
         from, [&](std::size_t c) { return std::pair{keys[c], history.get(c)}; },
         [&](std::size_t c, const std::pair<Key, History>& row) { keys[c] = row.first, history.set(c, row.second); });

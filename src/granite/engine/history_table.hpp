@@ -1,23 +1,122 @@
 #pragma once
-// The contacts' histories, one entry per listed pair, in list order. A law whose history is a
-// stored spring (and possibly the tangential stiffness of the previous step) gets one array per
-// component: the vectorised contact pass loads and stores them as whole vectors, with no scalar
-// copy in and out of its batches. Any other history is kept as an array of structs.
-#include <concepts>
+// The contacts' histories, one entry per listed pair, in list order, laid out from the law's
+// declared history fields (contact/law_schema.hpp). A history whose fields are all vectors and
+// numbers gets one array per component: the vectorised contact pass loads and stores them as
+// whole vectors, with no scalar copy in and out of its batches. Any other history (a
+// turning-point stack, an array of springs) is kept as an array of structs. A checkpoint holds
+// the rows field by field under the law's name and each field's tag, and refuses rows whose
+// fields are not the ones this law declares.
+#include <fmt/format.h>
+
+#include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <string>
+#include <tuple>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
+#include "granite/contact/kinematics.hpp"
+#include "granite/contact/law_schema.hpp"
+#include "granite/contact/pair.hpp"
+#include "granite/core/binary.hpp"
 #include "granite/core/vec3.hpp"
 
 namespace granite::engine {
 
-template <class History>
-concept SpringHistory = requires(History& h) {
-  { h.spring } -> std::same_as<Vec3&>;
-} && (sizeof(History) == sizeof(Vec3) || (sizeof(History) == sizeof(Vec3) + sizeof(double) && requires(History& h) {
-                                            { h.stiffness } -> std::same_as<double&>;
-                                          }));
+// A type with a History and its history_schema(): a contact law.
+template <class D>
+concept HistoryDescription = requires {
+  typename D::History;
+  D::history_schema();
+};
+
+template <HistoryDescription D>
+using SchemaOf = decltype(D::history_schema());
+template <HistoryDescription D, std::size_t I>
+using FieldTypeOf = typename std::tuple_element_t<I, SchemaOf<D>>::type;
+
+// Whether every field is a Vec3 or a double (the history can be kept in columns).
+template <HistoryDescription D>
+constexpr bool columnar_history() {
+  return []<std::size_t... I>(std::index_sequence<I...>) {
+    return ((std::is_same_v<FieldTypeOf<D, I>, Vec3> || std::is_same_v<FieldTypeOf<D, I>, double>) && ...);
+  }(std::make_index_sequence<std::tuple_size_v<SchemaOf<D>>>{});
+}
+
+// A law whose per-contact work after the twist turn is branch-free (evaluate_turned), so the
+// contact pass vectorises it; other laws are called one contact at a time. Its history is kept in
+// columns (vectors and numbers only, history_table.hpp), with one tangent vector, the spring,
+// which the pass turns with the pair before the law sees it.
+template <class Law>
+consteval std::size_t tangent_field_index() {
+  std::size_t found = std::tuple_size_v<SchemaOf<Law>>, count = 0, k = 0;
+  contact::for_each_history_field<Law>([&](const auto& d) {
+    if (d.info.transform == contact::HistoryTransform::tangent_vector) found = k, ++count;
+    ++k;
+  });
+  return count == 1 ? found : std::tuple_size_v<SchemaOf<Law>>;
+}
+
+template <class Law>
+concept VectorisableLaw = HistoryDescription<Law> && columnar_history<Law>() && tangent_field_index<Law>() < std::tuple_size_v<SchemaOf<Law>> &&
+                          requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& p,
+                                   typename Law::History& h) {
+                            { law.evaluate_turned(k, p, h, 0.0) } -> std::same_as<contact::ContactResult>;
+                          };
+
+// The columns of a columnar history: field I starts at column offset<I>, a Vec3 takes three.
+template <HistoryDescription D>
+  requires(columnar_history<D>())
+struct HistoryColumns {
+  using History = typename D::History;
+  static constexpr SchemaOf<D> schema = D::history_schema();
+  static constexpr std::size_t fields = std::tuple_size_v<SchemaOf<D>>;
+  template <std::size_t I>
+  static constexpr std::size_t width = std::is_same_v<FieldTypeOf<D, I>, Vec3> ? 3 : 1;
+  template <std::size_t I>
+  static constexpr std::size_t offset = [] {
+    std::size_t o = 0;
+    [&]<std::size_t... K>(std::index_sequence<K...>) { ((o += K < I ? width<K> : 0), ...); }(std::make_index_sequence<fields>{});
+    return o;
+  }();
+  static constexpr std::size_t count = offset<fields - 1> + width<fields - 1>;
+  using Pointers = std::array<double*, count>;
+
+  [[gnu::always_inline]] static History load(const Pointers& c, std::size_t l) {
+    History h;
+    each([&]<std::size_t I>() {
+      auto& f = h.*std::get<I>(schema).member;
+      if constexpr (width<I> == 3)
+        f = {c[offset<I>][l], c[offset<I> + 1][l], c[offset<I> + 2][l]};
+      else
+        f = c[offset<I>][l];
+    });
+    return h;
+  }
+  // Writes `keep ? kept : h` (branch-free: the vectorised pass keeps a lane's history this way).
+  [[gnu::always_inline]] static void store(const Pointers& c, std::size_t l, bool keep, const History& kept, const History& h) {
+    each([&]<std::size_t I>() {
+      const auto& a = kept.*std::get<I>(schema).member;
+      const auto& b = h.*std::get<I>(schema).member;
+      if constexpr (width<I> == 3) {
+        c[offset<I>][l] = keep ? a.x : b.x;
+        c[offset<I> + 1][l] = keep ? a.y : b.y;
+        c[offset<I> + 2][l] = keep ? a.z : b.z;
+      } else {
+        c[offset<I>][l] = keep ? a : b;
+      }
+    });
+  }
+
+ private:
+  template <class F>
+  [[gnu::always_inline]] static void each(F&& f) {
+    [&]<std::size_t... I>(std::index_sequence<I...>) { (f.template operator()<I>(), ...); }(std::make_index_sequence<fields>{});
+  }
+};
 
 // Resizes to n rows, new ones value-initialised; a growing vector takes exactly n (std::vector
 // would take up to twice its size), a shrinking one keeps its memory for the next rebuild.
@@ -27,9 +126,10 @@ void exact_resize(std::vector<T>& rows, std::size_t n) {
   rows.resize(n);
 }
 
-template <class History>
+template <HistoryDescription D>
 class HistoryTable {
  public:
+  using History = typename D::History;
   std::size_t size() const { return rows_.size(); }
   void resize(std::size_t n) { exact_resize(rows_, n); }
   History get(std::size_t c) const { return rows_[c]; }
@@ -40,37 +140,92 @@ class HistoryTable {
   std::vector<History> rows_;
 };
 
-template <SpringHistory History>
-class HistoryTable<History> {
+// Columns pay off in the vectorised pass, which loads whole vectors from them; a law evaluated one
+// contact at a time reads its history as one struct (one or two cache lines).
+template <HistoryDescription D>
+  requires VectorisableLaw<D>
+class HistoryTable<D> {
  public:
-  static constexpr bool keeps_stiffness = sizeof(History) > sizeof(Vec3);
+  using History = typename D::History;
+  using Columns = HistoryColumns<D>;
 
-  std::size_t size() const { return x_.size(); }
+  std::size_t size() const { return columns_[0].size(); }
   // One column at a time: a growing table holds at most one column twice.
   void resize(std::size_t n) {
-    exact_resize(x_, n), exact_resize(y_, n), exact_resize(z_, n);
-    if constexpr (keeps_stiffness) exact_resize(stiffness_, n);
+    for (auto& column : columns_) exact_resize(column, n);
   }
   History get(std::size_t c) const {
-    History h;
-    h.spring = {x_[c], y_[c], z_[c]};
-    if constexpr (keeps_stiffness) h.stiffness = stiffness_[c];
-    return h;
+    typename Columns::Pointers p;
+    for (std::size_t k = 0; k < Columns::count; ++k) p[k] = const_cast<double*>(columns_[k].data()) + c;
+    return Columns::load(p, 0);
   }
-  void set(std::size_t c, const History& h) {
-    x_[c] = h.spring.x, y_[c] = h.spring.y, z_[c] = h.spring.z;
-    if constexpr (keeps_stiffness) stiffness_[c] = h.stiffness;
-  }
+  void set(std::size_t c, const History& h) { Columns::store(columns(c), 0, false, h, h); }
 
-  // The columns, for the vectorised pass (stiffness: null when the law keeps none).
-  double* x() { return x_.data(); }
-  double* y() { return y_.data(); }
-  double* z() { return z_.data(); }
-  double* stiffness() { return keeps_stiffness ? stiffness_.data() : nullptr; }
+  // The columns from row `first` on, for the vectorised pass.
+  typename Columns::Pointers columns(std::size_t first) {
+    typename Columns::Pointers p;
+    for (std::size_t k = 0; k < Columns::count; ++k) p[k] = columns_[k].data() + first;
+    return p;
+  }
 
  private:
-  std::vector<double> x_, y_, z_, stiffness_;
+  std::array<std::vector<double>, Columns::count> columns_;
 };
+
+// ---- checkpoints ------------------------------------------------------------------------------
+
+// The law's name, then each field's name, transform and size, then the rows field by field.
+template <class Law>
+void save_histories(BinaryWriter& out, const std::vector<typename Law::History>& rows) {
+  out.put(std::string(Law::name));
+  out.put<std::uint32_t>(std::tuple_size_v<SchemaOf<Law>>);
+  contact::for_each_history_field<Law>([&](const auto& d) {
+    out.put(std::string(d.info.name));
+    out.put(d.info.transform);
+    out.put(d.info.bytes);
+  });
+  out.put<std::uint64_t>(rows.size());
+  for (const auto& h : rows) contact::for_each_history_field<Law>([&](const auto& d) { out.put(h.*d.member); });
+}
+
+inline std::string describe_fields(const std::vector<std::pair<std::string, std::uint32_t>>& fields) {
+  std::string out;
+  for (const auto& [name, bytes] : fields) out += fmt::format("{}{} ({} bytes)", out.empty() ? "" : ", ", name, bytes);
+  return out.empty() ? "none" : out;
+}
+
+template <class Law>
+std::vector<typename Law::History> load_histories(BinaryReader& in) {
+  const std::string law = in.get_string();
+  if (law != Law::name)
+    throw CheckpointError(fmt::format("the checkpoint's contacts follow the {} law; this case uses {}", law, Law::name));
+  const auto count = in.get<std::uint32_t>();
+  if (count > 1000) throw CheckpointError("checkpoint contact histories are corrupt");
+  std::vector<std::pair<std::string, std::uint32_t>> saved, declared;
+  std::vector<contact::HistoryTransform> saved_transforms;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    std::string name = in.get_string();
+    saved_transforms.push_back(in.get<contact::HistoryTransform>());
+    saved.emplace_back(std::move(name), in.get<std::uint32_t>());
+  }
+  bool same = saved.size() == std::tuple_size_v<SchemaOf<Law>>;
+  std::size_t k = 0;
+  contact::for_each_history_field<Law>([&](const auto& d) {
+    declared.emplace_back(std::string(d.info.name), d.info.bytes);
+    same = same && k < saved.size() && saved[k].first == d.info.name && saved[k].second == d.info.bytes &&
+           saved_transforms[k] == d.info.transform;
+    ++k;
+  });
+  if (!same)
+    throw CheckpointError(fmt::format("the checkpoint's {} contact histories hold {}; this Granite's hold {}: resume with the "
+                                      "Granite that wrote it",
+                                      law, describe_fields(saved), describe_fields(declared)));
+  const auto rows = in.get<std::uint64_t>();
+  if (rows > (std::uint64_t(1) << 40)) throw CheckpointError("checkpoint contact histories are corrupt");
+  std::vector<typename Law::History> out(rows);
+  for (auto& h : out) contact::for_each_history_field<Law>([&](const auto& d) { h.*d.member = in.get<std::decay_t<decltype(h.*d.member)>>(); });
+  return out;
+}
 
 // Replaces a sorted contact list by a fresh sorted one (a rebuild): a pair listed before keeps
 // its history and its touching flag, a new one starts from none. The histories move within
@@ -80,8 +235,9 @@ class HistoryTable<History> {
 // row that either still has to read (a row moving down reads above itself, beyond every row
 // written before it; one moving up reads below every row written before it, and below every
 // source of a row moving down).
-template <class Key, class History>
-void carry_histories(std::vector<Key>& keys, HistoryTable<History>& history, std::vector<Key>&& fresh) {
+template <class Key, class D>
+void carry_histories(std::vector<Key>& keys, HistoryTable<D>& history, std::vector<Key>&& fresh) {
+  using History = typename D::History;
   constexpr std::uint32_t unmatched = UINT32_MAX;
   std::vector<std::uint32_t> match(fresh.size(), unmatched);
   for (std::size_t c = 0, old = 0; c < fresh.size(); ++c) {
