@@ -32,6 +32,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -175,6 +176,7 @@ class Engine final : public EngineInterface {
     double friction = 0.0, contact_damping = 0.0, boundary_power = 0.0;
     Mat3 force_branch, stiffness;
     std::optional<OverlapFault> fault;
+    measure::ContactSums measured;  // on a full measuring step: fabric, counts, energies, records
   };
   struct alignas(64) MotionTotals {
     double local_damping = 0.0, body_work = 0.0;
@@ -259,20 +261,19 @@ class Engine final : public EngineInterface {
     const Frame fr = frame();
     const bool stress = sums != nullptr;
     const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
-    if (sums && sums->full) {  // the full measurements gather per contact: one thread, same arithmetic
-      for (std::ptrdiff_t b = 0; b < nb; ++b) evaluate_block(static_cast<std::size_t>(b), fr, stress, sums);
-    } else {
-      // Static, as the integration: a thread keeps the same blocks, whose particles stay in its
-      // core's caches (a dynamic schedule moved them between cores and cost a third of the speed).
+    measure::ContactSums* const full = sums && sums->full ? sums : nullptr;
+    // Static, as the integration: a thread keeps the same blocks, whose particles stay in its
+    // core's caches (a dynamic schedule moved them between cores and cost a third of the speed).
+    // A measuring step too: each block sums its own part, and the parts are added in block order.
 #pragma omp parallel for schedule(static) if (nb > 1)
-      for (std::ptrdiff_t b = 0; b < nb; ++b) evaluate_block(static_cast<std::size_t>(b), fr, stress, nullptr);
-    }
+    for (std::ptrdiff_t b = 0; b < nb; ++b) evaluate_block(static_cast<std::size_t>(b), fr, stress, full);
     double boundary_power = 0.0;
     for (const BlockTotals& t : totals_) {
       w_.energy.friction += t.friction;
       w_.energy.contact_damping += t.contact_damping;
       boundary_power += t.boundary_power;
       if (stress) sums->force_branch += t.force_branch, sums->stiffness += t.stiffness;
+      if (full) full->add_part(t.measured);
       if (t.fault && !overlap_fault_) overlap_fault_ = t.fault;
     }
     w_.energy.boundary_work += boundary_power * fr.dt;
@@ -302,7 +303,7 @@ class Engine final : public EngineInterface {
       scatter(batch, c0, count, block, fr, slot, row, t, stress, full);
     }
     row.flush(ps);
-    totals_[b] = t;
+    totals_[b] = std::move(t);
   }
 
   // Loads what a batch of pairs needs from the particles. Scalar loads: on the AMD machine these
@@ -481,15 +482,16 @@ class Engine final : public EngineInterface {
         t.force_branch += outer(-f, branch);
         measure::add_contact_stiffness(t.stiffness, s.normal.get(l), s.distance[l], s.normal_stiffness[l], s.tangential_stiffness[l]);
       }
-      if (full) {
+      if (full) {  // this block's part; the counts per particle are shared, so added atomically
+        measure::ContactSums& m = t.measured;
         const Vec3 n = s.normal.get(l);
-        full->fabric += outer(n, n);
-        ++full->contacts;
+        m.fabric += outer(n, n);
+        ++m.contacts;
         const auto energy = law_.elastic_energy(s.overlap[l], properties(s, l), history_.get(c));
-        full->add_state(s.sliding[l] != 0.0, s.normal_force[l], energy.normal, energy.tangential);
-        ++full->per_particle[i];
-        ++full->per_particle[j];
-        if (full->keep_records) full->records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch});
+        m.add_state(s.sliding[l] != 0.0, s.normal_force[l], energy.normal, energy.tangential);
+        std::atomic_ref<std::uint16_t>(full->per_particle[i]).fetch_add(1, std::memory_order_relaxed);
+        std::atomic_ref<std::uint16_t>(full->per_particle[j]).fetch_add(1, std::memory_order_relaxed);
+        if (full->keep_records) m.records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch});
       }
     }
   }

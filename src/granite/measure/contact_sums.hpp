@@ -41,6 +41,16 @@ struct ContactSums {
     force_branch = stiffness = Mat3{};
     full = false;
   }
+  // A part of the sums (a block's, summed on its own thread), added in the blocks' order.
+  void add_part(const ContactSums& part) {
+    fabric += part.fabric;
+    contacts += part.contacts;
+    sliding += part.sliding;
+    normal_force += part.normal_force;
+    elastic_normal += part.elastic_normal;
+    elastic_tangential += part.elastic_tangential;
+    records.insert(records.end(), part.records.begin(), part.records.end());
+  }
   // What every contact adds, sphere-sphere or wall.
   void add_state(bool at_coulomb_limit, double total_normal_force, double energy_normal, double energy_tangential) {
     sliding += at_coulomb_limit;
