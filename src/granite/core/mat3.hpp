@@ -40,7 +40,9 @@ struct Mat3 {
         for (int k = 0; k < 3; ++k) r.m[i][j] += a.m[i][k] * b.m[k][j];
     return r;
   }
-  friend constexpr Vec3 operator*(const Mat3& a, const Vec3& v) {
+  // Always inlined: the integration and the contact pass call it per particle and per contact,
+  // and GCC's heuristics left it out of line there once the engines shared one translation unit.
+  [[gnu::always_inline]] friend constexpr Vec3 operator*(const Mat3& a, const Vec3& v) {
     return {a.m[0][0] * v.x + a.m[0][1] * v.y + a.m[0][2] * v.z, a.m[1][0] * v.x + a.m[1][1] * v.y + a.m[1][2] * v.z,
             a.m[2][0] * v.x + a.m[2][1] * v.y + a.m[2][2] * v.z};
   }
