@@ -1,6 +1,6 @@
 #pragma once
-// A plain 3-vector for contact kinematics and small per-contact algebra. The particle store keeps
-// its own structure-of-arrays layout; Vec3 is the value type passed to and from contact laws.
+// A plain 3-vector: positions, velocities, spins, forces and torques (the particle store's records
+// hold them as Vec3, engine/particles.hpp), and the value type passed to and from contact laws.
 #include <cmath>
 
 namespace granite {
@@ -30,8 +30,9 @@ inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 constexpr Vec3 select(bool c, const Vec3& a, const Vec3& b) { return {c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z}; }
 
 // Rodrigues' rotation of v about the unit axis k by angle theta (rad). Contacts turn by tiny
-// angles each step; below 1e-3 rad the series sin = t - t^3/6, 1 - cos = t^2/2 - t^4/24 are exact
-// to double precision (next terms t^5/120, t^6/720 < 1e-17) and much cheaper than sincos.
+// angles each step; below 1e-3 rad the series sin = t - t^3/6, 1 - cos = t^2/2 - t^4/24 rotate v
+// to double precision (the next terms, t^5/120 and t^6/720 < 1e-17, move it by less than half an
+// ulp of |v|) and are much cheaper than sincos.
 inline constexpr double small_rotation_limit = 1e-6;  // theta^2 below which the series is exact
 inline bool is_small_rotation(double theta) { return theta * theta < small_rotation_limit; }
 
