@@ -30,15 +30,11 @@
 #include <string>
 #include <vector>
 
-#ifdef GRANITE_BENCH_OPENMP
 #include <omp.h>
-#endif
 
 #include "granite/engine/simulation.hpp"
 #include "granite/packing/fcc.hpp"
-#ifdef GRANITE_BENCH_HAVE_RANDOM_PACKING
 #include "granite/packing/random.hpp"
-#endif
 
 #ifndef GRANITE_BENCH_DATA_DIR
 #define GRANITE_BENCH_DATA_DIR "."
@@ -224,8 +220,7 @@ struct PackingRecipe {
   std::uint64_t seed = 1;
 };
 
-[[maybe_unused]] Packing generate_b2(std::size_t count, const PackingRecipe& recipe) {
-#ifdef GRANITE_BENCH_HAVE_RANDOM_PACKING
+Packing generate_b2(std::size_t count, const PackingRecipe& recipe) {
   packing::RandomPackingSpec spec;
   spec.count = count;
   spec.sizes.min_radius = spec.sizes.max_radius = radius;
@@ -257,12 +252,6 @@ struct PackingRecipe {
       "coordination {:.3f}, {} packing steps, scaled by {:.6g}",
       p.particles.size(), spec.seed, spec.packing_friction, r.solid_fraction, r.pressure, r.coordination, r.steps, scale);
   return p;
-#else
-  (void)count, (void)recipe;
-  throw std::runtime_error(
-      "B2: packing::random_packing is not built yet (src/granite/packing/random.cpp is missing); reconfigure once it "
-      "exists, or pass --packing FILE");
-#endif
 }
 
 // Generates the packing in a child process, so that the parent's peak RSS is the benchmark's.
@@ -332,9 +321,7 @@ int run(const Options& o) {
   const long peak_start = rss_peak_kib();
   if (o.threads < 1) throw std::runtime_error("--threads must be >= 1");
   setenv("OMP_NUM_THREADS", std::to_string(o.threads).c_str(), 1);
-#ifdef GRANITE_BENCH_OPENMP
   omp_set_num_threads(o.threads);
-#endif
   if (o.steps < 1) throw std::runtime_error("--steps must be >= 1");
 
   // The starting particle list.
