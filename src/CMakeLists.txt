@@ -12,8 +12,17 @@ file(GLOB granite_app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gran
 list(FILTER granite_app_sources EXCLUDE REGEX "/main\\.cpp$")
 add_library(granite_app STATIC ${granite_app_sources})
 target_link_libraries(granite_app PUBLIC granite_core CLI11::CLI11)
-target_compile_definitions(granite_app PRIVATE GRANITE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(granite granite/app/main.cpp)
 target_link_libraries(granite PRIVATE granite_app)
 set_target_properties(granite PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# The plotting scripts, copied to <build>/share/granite: build/granite finds them there, beside
+# itself, as an installed <prefix>/bin/granite finds <prefix>/share/granite (app/plotting.hpp), and
+# neither reads the source tree. configure_file reconfigures when a script changes: no stale copy.
+set(granite_plot_scripts ${PROJECT_SOURCE_DIR}/scripts/plot_study.py ${PROJECT_SOURCE_DIR}/scripts/plot_impacts.py)
+foreach(script IN LISTS granite_plot_scripts)
+  get_filename_component(script_name ${script} NAME)
+  configure_file(${script} ${PROJECT_BINARY_DIR}/share/granite/${script_name} COPYONLY)
+endforeach()
+set(granite_plot_scripts ${granite_plot_scripts} PARENT_SCOPE)

@@ -1,15 +1,14 @@
 // `granite study paper [--out DIR] [--packing fcc|random] [--particles N]`: the paper's
 // section-3 study end to end (src/granite/study/), then comparison.png through
-// scripts/plot_study.py (matplotlib from Debian's python3-matplotlib).
+// scripts/plot_study.py (installed to share/granite; plotting.hpp finds it and a Python with matplotlib).
 // `granite study impacts [--out DIR]`: the eight Chung & Ooi impact benchmarks with every law
 // (study/chung_ooi.hpp), then test1.png ... test8.png through scripts/plot_impacts.py.
 #include <fmt/format.h>
 
-#include <cstdlib>
-#include <filesystem>
 #include <memory>
 
 #include "granite/app/commands.hpp"
+#include "granite/app/plotting.hpp"
 #include "granite/core/memory.hpp"
 #include "granite/io/output_directory.hpp"
 #include "granite/study/chung_ooi.hpp"
@@ -30,21 +29,13 @@ struct StudyOptions {
   bool force = false;
 };
 
-// A plotting script beside this installation's sources; GRANITE_SOURCE_DIR is set at build time.
-void plot(std::string_view script_name, const std::string& arguments, std::string_view what) {
-  const std::filesystem::path script = std::filesystem::path(GRANITE_SOURCE_DIR) / "scripts" / script_name;
-  const std::string command = fmt::format("/usr/bin/python3 '{}' {}", script.string(), arguments);
-  if (std::system(command.c_str()) != 0)
-    fmt::print(stderr, "granite: warning: {} not drawn ({} failed; is python3-matplotlib installed?)\n", what, command);
-}
-
 void run_impact_study(const StudyOptions& o) {
   const std::string out = o.out.empty() ? "results/impacts" : o.out;
   for (const std::string& kept : io::prepare_output_directory(out, io::OutputKind::study, o.force))
     fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", out, kept);
   const study::ImpactStudyResult result = study::run_impact_study([](const std::string& law) { fmt::print(stderr, "study: {}\n", law); });
   study::write_impact_outputs(result, out);
-  plot("plot_impacts.py", fmt::format("'{}'", out), "test1.png ... test8.png");
+  plot("plot_impacts.py", {out}, "test1.png ... test8.png");
   fmt::print("impact study: the 8 Chung & Ooi tests with {} laws, {} impacts in {:.1f} s; results in {}\n",
              study::impact_study_laws.size(), result.records.size(), result.wall_seconds, out);
 }
@@ -73,7 +64,7 @@ void run_study(const StudyOptions& given) {
   const study::StudyResult result =
       study::run_paper_study(options, [](const std::string& what) { fmt::print(stderr, "study: {}\n", what); });
   study::write_study_outputs(result, o.out);
-  plot("plot_study.py", fmt::format("'{}' {}", o.out, options.random_packing ? 100.0 * o.final_strain / 2.0 : 0.15), "comparison.png");
+  plot("plot_study.py", {o.out, fmt::format("{}", options.random_packing ? 100.0 * o.final_strain / 2.0 : 0.15)}, "comparison.png");
   fmt::print("paper study ({}): {} runs in {:.1f} s; k_t/k_n fit {:.3f}; results in {}\n", o.packing,
              result.runs.size() + result.free_runs.size(), result.wall_seconds, result.kt_over_kn_fit, o.out);
 }
