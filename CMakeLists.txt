@@ -42,6 +42,7 @@ if(GRANITE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 add_subdirectory(src)
 if(GRANITE_FUZZ)
   add_subdirectory(fuzz)
@@ -51,3 +52,21 @@ if(GRANITE_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# `cmake --install build --prefix P` (make install PREFIX=P): bin/granite, lib/libgranite.a with
+# include/granite/ (the headers but app/, which is the command line), share/granite/ (the plotting
+# scripts), and the CMake package lib/cmake/granite: find_package(granite) gives granite::granite.
+install(TARGETS granite RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS granite_core EXPORT graniteTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY src/granite/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/granite
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "app" EXCLUDE)
+install(FILES ${granite_plot_scripts} DESTINATION ${CMAKE_INSTALL_DATADIR}/granite)
+set(granite_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/granite)
+install(EXPORT graniteTargets NAMESPACE granite:: DESTINATION ${granite_cmake_dir})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/graniteConfig.cmake.in ${PROJECT_BINARY_DIR}/graniteConfig.cmake
+                              INSTALL_DESTINATION ${granite_cmake_dir})
+# 0.x: a minor version may change the API.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/graniteConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/graniteConfig.cmake ${PROJECT_BINARY_DIR}/graniteConfigVersion.cmake
+        DESTINATION ${granite_cmake_dir})

@@ -2,8 +2,10 @@
 file(GLOB_RECURSE granite_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/granite/*.cpp)
 list(FILTER granite_sources EXCLUDE REGEX "/granite/app/")
 add_library(granite_core STATIC ${granite_sources})
-set_target_properties(granite_core PROPERTIES OUTPUT_NAME granite)
-target_include_directories(granite_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Installed and exported as granite::granite (libgranite.a; the top-level CMakeLists.txt installs it).
+set_target_properties(granite_core PROPERTIES OUTPUT_NAME granite EXPORT_NAME granite)
+target_include_directories(granite_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(granite_core PUBLIC GRANITE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(granite_core PUBLIC fmt::fmt nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX)
 

@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB_RECURSE granite_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER granite_test_sources EXCLUDE REGEX "/install/consumer/")  # its own project (Install test below)
 add_executable(granite_tests ${granite_test_sources})
 target_link_libraries(granite_tests PRIVATE granite_app GTest::gtest_main GTest::gmock)
 target_include_directories(granite_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -8,3 +9,14 @@ target_compile_definitions(granite_tests PRIVATE GRANITE_BINARY="$<TARGET_FILE:g
                                                  GRANITE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(granite_tests granite)
 gtest_discover_tests(granite_tests DISCOVERY_TIMEOUT 60)
+
+# Installs this build into <build>/install-test/prefix and builds tests/install/consumer against
+# it (check_install.cmake). Not under the sanitizers: libgranite.a then needs the ASan/UBSan
+# runtimes, which a consumer built with plain flags does not link.
+if(NOT GRANITE_SANITIZE)
+  add_test(NAME Install.ConsumerFindsThePackage
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test
+                   -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+                   -DVERSION=${PROJECT_VERSION} -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
+  set_tests_properties(Install.ConsumerFindsThePackage PROPERTIES TIMEOUT 300)
+endif()
