@@ -1,18 +1,35 @@
-# Entry points: `make demo` (install, build, run the main job), `make test`, `make bench`.
+# Entry points: `make demo` (install, build, run the main job), `make test`, `make bench`,
+# `make install PREFIX=...`.
 BUILD_DIR ?= build
 CMAKE_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 JOBS ?= $(shell nproc)
+PREFIX ?= /usr/local
 
-.PHONY: deps build test demo clean sanitize fuzz
+.PHONY: deps configure build test demo clean sanitize fuzz install
 
 deps:
 	@bash scripts/install-deps.sh
 
-$(BUILD_DIR)/CMakeCache.txt:
-	cmake -S . -B $(BUILD_DIR) $(CMAKE_FLAGS)
+# Configures when the build directory has no cache yet, when CMAKE_FLAGS is given on the command
+# line, or when it differs from the flags of the last configure ($(BUILD_DIR)/.cmake-flags): a
+# cache rule alone configured once and ignored later flags. Reconfiguring keeps the build
+# incremental. The cache keeps earlier -D values the new flags do not set (`make clean` forgets
+# them). The flags reach the shell through the environment, so quotes in them compare as written.
+configure: export GRANITE_CMAKE_FLAGS = $(CMAKE_FLAGS)
+configure: export GRANITE_FLAGS_GIVEN = $(filter command line,$(origin CMAKE_FLAGS))
+configure: deps
+	@if [ -n "$$GRANITE_FLAGS_GIVEN" ] || [ ! -f $(BUILD_DIR)/CMakeCache.txt ] || \
+	    [ "$$(cat $(BUILD_DIR)/.cmake-flags 2>/dev/null)" != "$$GRANITE_CMAKE_FLAGS" ]; then \
+	  echo "cmake -S . -B $(BUILD_DIR) $$GRANITE_CMAKE_FLAGS"; \
+	  cmake -S . -B $(BUILD_DIR) $(CMAKE_FLAGS) && printf '%s\n' "$$GRANITE_CMAKE_FLAGS" > $(BUILD_DIR)/.cmake-flags; \
+	fi
 
-build: deps $(BUILD_DIR)/CMakeCache.txt
+build: deps configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
+
+# bin/granite, lib/libgranite.a, include/granite/, share/granite/ and lib/cmake/granite/ (README, Install).
+install: build
+	cmake --install $(BUILD_DIR) --prefix $(PREFIX)
 
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j $(JOBS)
