@@ -24,7 +24,7 @@ int main() {
   engine::Setup setup;
   setup.name = "consumer-impact";
   setup.materials = {rock};
-  setup.law.name = "hertz-mindlin";
+  setup.law = engine::LawSetup("hertz-mindlin");
   setup.integration.time_step = contact_time / 100.0;
   setup.particles.push_back({.position = {-radius * 1.005, 0, 0}, .velocity = {speed / 2, 0, 0}, .radius = radius});
   setup.particles.push_back({.position = {radius * 1.005, 0, 0}, .velocity = {-speed / 2, 0, 0}, .radius = radius});
