@@ -1,6 +1,7 @@
 #include "granite/io/case_file.hpp"
 #include "granite/contact/laws.hpp"
 #include "granite/core/memory.hpp"
+#include "granite/io/law_reference.hpp"
 #include "granite/io/units.hpp"
 
 #include <gmock/gmock.h>
@@ -419,6 +420,18 @@ TEST(CaseFile, DocumentedExampleReads) {
   EXPECT_EQ(s.particles.size(), 2u);
   EXPECT_EQ(s.stages.size(), 2u);
   EXPECT_TRUE(s.cell.periodic);
+}
+
+// The [law] reference of docs/case-file.md is the one the laws' schemas make (`granite laws`):
+// a law, a key, a default or a range changed in code and not in the docs fails here.
+TEST(CaseFile, LawTableOfTheDocsIsTheSchemas) {
+  const std::string text = case_file_doc();
+  const std::string begin = "<!-- law-table:begin -->\n", end = "<!-- law-table:end -->";
+  const std::size_t from = text.find(begin), to = text.find(end);
+  ASSERT_NE(from, std::string::npos);
+  ASSERT_NE(to, std::string::npos);
+  EXPECT_EQ(text.substr(from + begin.size(), to - from - begin.size()), granite::io::law_reference_table(granite::engine::builtin_laws()))
+      << "regenerate the table with `granite laws`";
 }
 
 // Every file under dir, with its modification time and size.

@@ -30,6 +30,7 @@ int run_cli(int argc, const char* const* argv) {
   add_calibrate_command(app);
   add_run_command(app);
   add_study_command(app);
+  add_laws_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

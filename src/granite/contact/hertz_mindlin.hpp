@@ -54,11 +54,11 @@ class HertzMindlinLaw {
     return std::tuple{
         restitution_parameter<Parameters>(),
         number("kt_over_kn", &Parameters::kt_over_kn, Quantity::dimensionless, positive,
-               "k_t = kt_over_kn x the tangent k_n instead of Mindlin's 8 G* a (0 or absent: Mindlin's)"),
+               "k_t = kt_over_kn x the tangent k_n (absent: Mindlin's 8 G* a)"),
         choice("tangential_update", &Parameters::update, tangential_update_names,
                "incremental (the spring S) or total-displacement (S = k_t U, as LIGGGHTS)"),
         friction_bound_parameter<Parameters>(),
-        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot with the normal one's coefficient"),
+        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot beside the spring, damped as the normal one"),
     };
   }
   static constexpr auto history_schema() {

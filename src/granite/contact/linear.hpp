@@ -50,7 +50,7 @@ class LinearLaw {
                "fraction of critical damping of the normal spring"),
         choice("friction_bound", &Parameters::friction_bound, friction_bound_names,
                "the normal force that bounds friction: the total (with the dashpot) or its elastic part"),
-        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot with the normal one's ratio"),
+        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot beside the spring, damped as the normal one"),
     };
   }
   static constexpr auto history_schema() {

@@ -56,6 +56,11 @@ std::size_t LawEntry::index_of(std::string_view key) const {
 
 const std::vector<const LawEntry*>& laws() { return registry().view; }
 
+std::vector<const LawEntry*> builtin_laws() {
+  const auto& all = laws();
+  return {all.begin(), all.begin() + std::tuple_size_v<contact::BuiltinLaws>};
+}
+
 std::vector<std::string_view> law_names() {
   std::vector<std::string_view> names;
   for (const LawEntry* e : laws()) names.push_back(e->name);

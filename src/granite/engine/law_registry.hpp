@@ -40,6 +40,8 @@ struct LawEntry {
 
 // Every registered law, the built-in ones first in the list's order.
 const std::vector<const LawEntry*>& laws();
+// contact/laws.hpp's list alone (what a programme registers comes after).
+std::vector<const LawEntry*> builtin_laws();
 std::vector<std::string_view> law_names();
 const LawEntry* find_law(std::string_view name);
 // Adds a law; throws std::invalid_argument when its name is taken.

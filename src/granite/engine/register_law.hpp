@@ -3,6 +3,7 @@
 // the maker of its engine. The built-in laws get theirs in law_registry.cpp; a programme with a
 // law of its own calls register_law<Law>() once before reading a case that names it.
 #include <any>
+#include <concepts>
 #include <memory>
 
 #include "granite/contact/law_schema.hpp"
@@ -11,7 +12,23 @@
 
 namespace granite::engine {
 
-template <contact::DescribedLaw Law>
+// What the engine asks of a law (docs/architecture.md, "Adding a contact law"): its description,
+// construction from its parameters, the force (the law may turn and update its history), and what
+// a contact's springs store, for the energy ledger and the measurements.
+template <class Law>
+concept ContactLaw =
+    contact::DescribedLaw<Law> && std::constructible_from<Law, const typename Law::Parameters&> &&
+    requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& pair, typename Law::History& h,
+             const typename Law::Parameters& p, const contact::Material& m) {
+      { law.parameters() } -> std::convertible_to<typename Law::Parameters>;
+      { law.evaluate(k, pair, h) } -> std::same_as<contact::ContactResult>;
+      { law.stored_tangential_energy(h) } -> std::convertible_to<double>;
+      { law.elastic_energy(0.0, pair, h).normal } -> std::convertible_to<double>;
+      { law.elastic_energy(0.0, pair, h).tangential } -> std::convertible_to<double>;
+      { Law::critical_time_step(p, 0.0, 0.0, m) } -> std::convertible_to<double>;
+    };
+
+template <ContactLaw Law>
 LawEntry describe_law() {
   using P = typename Law::Parameters;
   static_assert(contact::history_fully_declared<Law>(), "every byte of the history must be a declared field");
@@ -46,7 +63,7 @@ LawEntry describe_law() {
   return e;
 }
 
-template <contact::DescribedLaw Law>
+template <ContactLaw Law>
 void register_law() {
   if (find_law(Law::name) == nullptr) add_law(describe_law<Law>());
 }
