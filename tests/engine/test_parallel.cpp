@@ -54,6 +54,7 @@ struct Outcome {
   std::vector<Vec3> position, spin;  // by particle id
   EnergyLedger energy;
   double sliding_fraction = 0.0, p = 0.0;
+  measure::Measurement measured;  // the measuring step, summed block by block on every thread
   std::size_t listed = 0, active = 0;
   std::int64_t rebuilds = 0, activations = 0;
 };
@@ -73,6 +74,7 @@ Outcome run(const Setup& s, int threads, std::int64_t rebuild_every, std::int64_
   for (std::size_t p = 0; p < ps.size(); ++p) r.position[ps.id(p)] = ps.body[p].x, r.spin[ps.id(p)] = ps.body[p].w;
   r.energy = sim.world().energy;
   r.sliding_fraction = m.sliding_fraction;
+  r.measured = m;
   r.p = m.p;
   r.listed = sim.listed_pairs(), r.active = sim.active_pairs();
   r.rebuilds = sim.rebuilds(), r.activations = sim.activations();
@@ -88,6 +90,14 @@ void expect_identical(const Outcome& a, const Outcome& b, const std::string& wha
   EXPECT_EQ(a.energy.contact_damping, b.energy.contact_damping) << what;
   EXPECT_EQ(a.energy.boundary_work, b.energy.boundary_work) << what;
   EXPECT_EQ(a.p, b.p) << what;
+  EXPECT_EQ(a.measured.fabric, b.measured.fabric) << what;
+  EXPECT_EQ(a.measured.coordination, b.measured.coordination) << what;
+  EXPECT_EQ(a.measured.mechanical_coordination, b.measured.mechanical_coordination) << what;
+  EXPECT_EQ(a.measured.mean_normal_force, b.measured.mean_normal_force) << what;
+  EXPECT_EQ(a.measured.unbalanced_force, b.measured.unbalanced_force) << what;
+  EXPECT_EQ(a.measured.energy.elastic_normal, b.measured.energy.elastic_normal) << what;
+  EXPECT_EQ(a.measured.energy.elastic_tangential, b.measured.energy.elastic_tangential) << what;
+  EXPECT_EQ(a.measured.energy.balance_error, b.measured.energy.balance_error) << what;
 }
 }  // namespace
 

@@ -19,8 +19,9 @@
 // vectorised pass for the kinematics and the law, then the forces are added to the block's own
 // particles; a force on a particle of another block goes to that pair's export slot instead. Once
 // every block is done, each block adds its imports in slot order. So every particle sums the same
-// terms in the same order whatever the number of threads, and energies and stress sums are summed
-// per block, then over the blocks in order: 1 and 2 threads give the same bits.
+// terms in the same order whatever the number of threads, and energies, stress sums and a measuring
+// step's measurements are summed per block, then over the blocks in order: 1 and 2 threads give the
+// same bits.
 //
 // Inner list. Of the listed pairs (surfaces closer than the skin at the last rebuild), only the
 // active ones are evaluated at each step: those closer than the inner skin (a tenth of the skin,
