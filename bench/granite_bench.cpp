@@ -1,4 +1,4 @@
-// granite_bench: the benchmarks of the design note benchmarks.md (B1 FCC lattice, B2 random dense
+// granite_bench: the benchmarks of bench/README.md (B1 FCC lattice, B2 random dense
 // packing), timed as a plain loop: particle-steps per second over the stepping loop only (setup
 // and the two measuring steps around it excluded), peak resident set size per particle, and the
 // mean number of contacts per sphere.

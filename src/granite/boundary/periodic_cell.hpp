@@ -2,9 +2,65 @@
 // The periodic deformable cell: edge vectors are the columns of H, deformed by a velocity
 // gradient L as dH/dt = L H. Particles carry velocities relative to the homogeneous flow L x,
 // so the relative velocity of a pair across the boundary gains the affine part -L (branch).
+// The cell's geometry at one instant (CellGeometry) is the one place for the periodic-image
+// arithmetic: the shift of an image, fractional coordinates, wrapping, the minimum image.
+#include <array>
+#include <cmath>
+
 #include "granite/core/mat3.hpp"
 
 namespace granite::boundary {
+
+// The shift H n of periodic image n = (n1, n2, n3), m. H zero (no cell) shifts by exact zeros,
+// which lets the contact pass use one expression with and without a cell.
+[[gnu::always_inline]] inline Vec3 image_shift(const Mat3& edges, int n1, int n2, int n3) {
+  return edges * Vec3{double(n1), double(n2), double(n3)};
+}
+
+// The cell's geometry for the edges it has now (the inverse computed once).
+class CellGeometry {
+ public:
+  explicit CellGeometry(const Mat3& edges) : h_(edges), inverse_(inverse(edges)) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (i != j && h_(i, j) != 0.0) orthogonal_ = false;
+  }
+  Vec3 fractional(const Vec3& x) const { return inverse_ * x; }
+  // The fractional coordinates split into the whole number of cells and the part in [0, 1).
+  void split(const Vec3& x, std::array<int, 3>& whole, std::array<double, 3>& inside) const {
+    const Vec3 s = fractional(x);
+    const double f[3] = {s.x, s.y, s.z};
+    for (int k = 0; k < 3; ++k) {
+      const double w = std::floor(f[k]);
+      whole[k] = static_cast<int>(w);
+      inside[k] = f[k] - w;
+    }
+  }
+  // The image of x inside the cell.
+  Vec3 wrap(const Vec3& x) const {
+    const Vec3 s = fractional(x);
+    return h_ * Vec3{s.x - std::floor(s.x), s.y - std::floor(s.y), s.z - std::floor(s.z)};
+  }
+  // The shortest among the periodic images of a separation d (a skewed cell also tries the
+  // neighbouring images of the rounded one).
+  Vec3 minimum_image(const Vec3& d) const {
+    Vec3 s = fractional(d);
+    s = {s.x - std::round(s.x), s.y - std::round(s.y), s.z - std::round(s.z)};
+    Vec3 best = h_ * s;
+    if (orthogonal_) return best;
+    for (int a = -1; a <= 1; ++a)
+      for (int b = -1; b <= 1; ++b)
+        for (int c = -1; c <= 1; ++c) {
+          const Vec3 candidate = h_ * (s + Vec3{double(a), double(b), double(c)});
+          if (dot(candidate, candidate) < dot(best, best)) best = candidate;
+        }
+    return best;
+  }
+
+ private:
+  Mat3 h_, inverse_;
+  bool orthogonal_ = true;
+};
 
 struct PeriodicCell {
   Mat3 edges = Mat3::identity();  // H, m
@@ -22,6 +78,9 @@ struct PeriodicCell {
   // First-order update, consistent with x += L x dt for the particles (fractional coordinates
   // of a particle with no fluctuating motion stay exactly fixed).
   void advance(double dt) { edges += velocity_gradient * edges * dt; }
+  CellGeometry geometry() const { return CellGeometry(edges); }
+  // The velocity of the homogeneous flow at x, L x, m/s.
+  Vec3 affine_velocity(const Vec3& x) const { return velocity_gradient * x; }
 };
 
 }  // namespace granite::boundary

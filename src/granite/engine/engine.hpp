@@ -59,11 +59,11 @@ namespace granite::engine {
 // Below this many particles the store is not re-sorted: it fits in the caches anyway.
 inline constexpr std::size_t spatial_sort_threshold = 4096;
 inline constexpr std::int64_t default_spatial_sort_interval = 1000;  // steps
-// The inner skin, as a fraction of the skin: 0.1 (a quarter fewer pairs in a dense random
-// packing) when the lists last well, more when they do not. An activation costs about one step
-// (B2, 32,000 spheres), and the surfaces close at about the same rate from one rebuild to the
-// next, so 50 / (steps between the last two rebuilds) keeps the activations near one per 50
-// steps (2% of the run); from 1 on (lists rebuilt within 50 steps) every listed pair is active.
+// The inner skin, as a fraction of the skin: 0.1 when the lists last well, more when they do not.
+// An activation costs about one step, and the surfaces close at about the same rate from one
+// rebuild to the next, so 50 / (steps between the last two rebuilds) keeps the activations near
+// one per 50 steps; from 1 on (lists rebuilt within 50 steps) every listed pair is active. The
+// measurements behind these constants: bench/README.md, "The engine's constants".
 inline constexpr double smallest_inner_skin_fraction = 0.1;
 inline constexpr double steps_per_activation = 50.0;
 
@@ -141,10 +141,9 @@ class Engine final : public EngineInterface {
 
  private:
   static constexpr std::size_t batch_size = 64;
-  // Pairs ahead: with one record (two lines) per neighbour, 32 beats 16 by 4-6% at 256,000
-  // spheres and equals it at 32,000 (16 was best when a neighbour was five arrays' lines).
+  // Pairs ahead, and imports ahead (about 20 particles' worth), as measured best
+  // (bench/README.md, "The engine's constants").
   static constexpr std::size_t prefetch_distance = 32;
-  // Imports ahead (about 20 particles' worth: 0.8 imports a particle at 256,000 spheres).
   static constexpr std::size_t import_prefetch_distance = 16;
 
   struct WallPair {
@@ -339,7 +338,7 @@ class Engine final : public EngineInterface {
   // From i's centre to j's: x_j - x_i + H image. H is zero without a cell: the image shift then
   // adds exact zeros.
   [[gnu::always_inline]] static Vec3 branch(const Body& i, const Body& j, const Pair& p, const Mat3& H) {
-    return j.x - i.x + H * Vec3{double(p.image_x), double(p.image_y), double(p.image_z)};
+    return j.x - i.x + boundary::image_shift(H, p.image_x, p.image_y, p.image_z);
   }
 
   struct LaneKinematics {
@@ -760,7 +759,7 @@ class Engine final : public EngineInterface {
 
   // Blocks of consecutive particles, as many as N allows up to 64 (about 2,000 particles each):
   // enough to share among the threads, few enough that most pairs stay inside one block. From 4
-  // on, a multiple of 4, so that 2 or 4 threads get equal shares (15 blocks cost 2 threads 7%).
+  // on, a multiple of 4, so that 2 or 4 threads get equal shares.
   // The list must be in key order; each block's active pairs are then put first.
   void make_blocks() {
     const std::size_t n = w_.particles.size();
@@ -815,11 +814,9 @@ class Engine final : public EngineInterface {
         import_target_[at] = j;
       }
     }
-    // Within a block, by target (stable: a particle still adds its imports in slot order). One
-    // array of (target, slot) sorted at once gives the same order in fewer lines, but raised the
-    // peak RSS of B1 256,000 with rebuilds every 50 steps from 643 to 646-714 bytes per sphere,
-    // and without rebuilds from 527 to 530-537 (by where glibc then placed the lists, depending
-    // on the order of allocation), so the two arrays and this order stay.
+    // Within a block, by target (stable: a particle still adds its imports in slot order). Two
+    // arrays sorted through a scratch vector of pairs, not one array of (target, slot): the
+    // latter raised the peak memory (bench/README.md, "The engine's constants").
     std::vector<std::pair<std::uint32_t, std::uint32_t>> by_target;
     for (std::size_t b = 0; b < count; ++b) {
       by_target.clear();

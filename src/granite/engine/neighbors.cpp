@@ -72,16 +72,8 @@ Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell
   Grid& g = b.g;
   if (cell) {
     b.H = cell->edges;
-    const Mat3 inv = inverse(b.H);
-    for (std::size_t p = 0; p < n; ++p) {
-      const Vec3 s = inv * ps.position(p);
-      const double f[3] = {s.x, s.y, s.z};
-      for (int k = 0; k < 3; ++k) {
-        const double w = std::floor(f[k]);
-        b.whole[p][k] = static_cast<int>(w);
-        b.coordinate[p][k] = f[k] - w;
-      }
-    }
+    const boundary::CellGeometry geometry = cell->geometry();
+    for (std::size_t p = 0; p < n; ++p) geometry.split(ps.position(p), b.whole[p], b.coordinate[p]);
     for (int k = 0; k < 3; ++k) {
       g.periodic[k] = true;
       const double width = cell->width(k);

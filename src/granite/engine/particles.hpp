@@ -2,8 +2,8 @@
 // The particle store: two arrays of records, one record per particle. `Body` holds what the
 // contact pass reads of a particle, `Load` what it writes. The pass reaches a neighbour j at a
 // scattered index: its position, velocity, spin, radius and mass then come from the two cache
-// lines of one 96-byte record instead of five arrays' lines (+3-4% at 256,000 spheres, B1 and B2;
-// bench/README.md), and its force and torque from one or two. The hot loops still compute on
+// lines of one 96-byte record instead of five arrays' lines (faster at large N: bench/README.md,
+// "The engine's constants"), and its force and torque from one or two. The hot loops still compute on
 // structure-of-arrays data: the engine gathers a batch of pairs into lanes (engine.hpp).
 // Velocities are measured relative to the periodic cell's homogeneous flow (v' = v - L x); without
 // a cell L = 0 and they are plain velocities. Positions are never wrapped into the periodic cell

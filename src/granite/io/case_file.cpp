@@ -25,6 +25,7 @@
 #include <utility>
 #include <vector>
 
+#include "granite/boundary/periodic_cell.hpp"
 #include "granite/engine/law_registry.hpp"
 #include "granite/control/stress_path.hpp"
 #include "granite/core/clip.hpp"
@@ -652,38 +653,17 @@ void check_keys(const Context& cx, const toml::table& root) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The periodic image of a separation, for the overlap check.
+// The periodic image of a separation, for the overlap check (the cell's geometry, when there is one).
 
 class Images {
  public:
-  explicit Images(const engine::CellSetup& cell)
-      : periodic_(cell.periodic), h_(cell.edges), h_inverse_(cell.periodic ? inverse(cell.edges) : Mat3::identity()) {
-    orthogonal_ = true;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        if (i != j && h_(i, j) != 0.0) orthogonal_ = false;
+  explicit Images(const engine::CellSetup& cell) {
+    if (cell.periodic) geometry_.emplace(cell.edges);
   }
-
-  // The shortest separation among the periodic images of d.
-  Vec3 shortest(const Vec3& d) const {
-    if (!periodic_) return d;
-    Vec3 s = h_inverse_ * d;
-    s = {s.x - std::round(s.x), s.y - std::round(s.y), s.z - std::round(s.z)};
-    Vec3 best = h_ * s;
-    if (orthogonal_) return best;
-    for (int a = -1; a <= 1; ++a)
-      for (int b = -1; b <= 1; ++b)
-        for (int c = -1; c <= 1; ++c) {
-          const Vec3 candidate = h_ * (s + Vec3{double(a), double(b), double(c)});
-          if (dot(candidate, candidate) < dot(best, best)) best = candidate;
-        }
-    return best;
-  }
+  Vec3 shortest(const Vec3& d) const { return geometry_ ? geometry_->minimum_image(d) : d; }
 
  private:
-  bool periodic_;
-  bool orthogonal_ = true;
-  Mat3 h_, h_inverse_;
+  std::optional<boundary::CellGeometry> geometry_;
 };
 
 // Round-off allowance for particles that are meant to touch exactly.

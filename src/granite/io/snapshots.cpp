@@ -11,13 +11,9 @@ namespace granite::io {
 namespace {
 Vec3 total_velocity(const engine::World& w, std::size_t p) {
   const Vec3 v = w.particles.velocity(p);
-  return w.cell ? v + w.cell->velocity_gradient * w.particles.position(p) : v;
+  return w.cell ? v + w.cell->affine_velocity(w.particles.position(p)) : v;
 }
-Vec3 wrapped(const engine::World& w, const Vec3& x) {
-  if (!w.cell) return x;
-  const Vec3 s = inverse(w.cell->edges) * x;
-  return w.cell->edges * Vec3{s.x - std::floor(s.x), s.y - std::floor(s.y), s.z - std::floor(s.z)};
-}
+Vec3 wrapped(const engine::World& w, const Vec3& x) { return w.cell ? w.cell->geometry().wrap(x) : x; }
 }  // namespace
 
 // Called just after a measuring step: the forces are those of the positions before it, so the
