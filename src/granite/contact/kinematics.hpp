@@ -35,6 +35,24 @@ struct ContactKinematics {
   Vec3 tangential_displacement() const { return (velocity - normal * normal_speed()) * dt; }
 };
 
+// The kinematics of a contact from the bodies' motion, for sphere pairs and walls alike: the
+// relative velocity at the contact point is that of the centres (i's minus j's, fluctuating parts)
+// plus the spins' moments about the contact point, sum over the bodies of w x (arm n)
+// (`spin_moment`: w_i a_i + w_j a_j, a the centre-to-contact arms), minus the cell's affine flow
+// across the branch (L l; zero for a wall); the twist is the mean spin about the normal over the
+// step (`spin_sum`: w_i + w_j; a wall does not spin).
+[[gnu::always_inline]] inline ContactKinematics contact_kinematics(const Vec3& normal, double overlap, const Vec3& centre_velocity,
+                                                                   const Vec3& spin_moment, const Vec3& affine_velocity,
+                                                                   const Vec3& spin_sum, double dt) {
+  ContactKinematics k;
+  k.normal = normal;
+  k.overlap = overlap;
+  k.velocity = centre_velocity + cross(spin_moment, normal) - affine_velocity;
+  k.twist = 0.5 * dot(spin_sum, normal) * dt;
+  k.dt = dt;
+  return k;
+}
+
 struct ContactResult {
   double normal_force = 0.0;    // N, total (elastic + damping), >= 0; acts on i along -normal
   double normal_elastic = 0.0;  // N, elastic part, >= 0

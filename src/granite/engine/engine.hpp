@@ -353,13 +353,11 @@ class Engine final : public EngineInterface {
     const double reach = s.radius_i[l] + s.radius_j[l];
     q.touching = distance2 < reach * reach;
     q.distance = std::sqrt(distance2);
-    q.k.normal = branch * (1.0 / q.distance);
-    q.k.overlap = reach - q.distance;
-    q.arm_i = s.radius_i[l] - 0.5 * q.k.overlap, q.arm_j = s.radius_j[l] - 0.5 * q.k.overlap;
+    const Vec3 normal = branch * (1.0 / q.distance);
+    const double overlap = reach - q.distance;
+    q.arm_i = s.radius_i[l] - 0.5 * overlap, q.arm_j = s.radius_j[l] - 0.5 * overlap;
     const Vec3 wi = s.spin_i.get(l), wj = s.spin_j.get(l);
-    q.k.velocity = s.velocity.get(l) + cross(wi * q.arm_i + wj * q.arm_j, q.k.normal) - L * branch;
-    q.k.twist = 0.5 * dot(wi + wj, q.k.normal) * dt;
-    q.k.dt = dt;
+    q.k = contact::contact_kinematics(normal, overlap, s.velocity.get(l), wi * q.arm_i + wj * q.arm_j, L * branch, wi + wj, dt);
     return q;
   }
 
@@ -513,16 +511,12 @@ class Engine final : public EngineInterface {
         continue;
       }
       wall_pairs_[c].touching = 1;
-      contact::ContactKinematics k;
-      k.normal = -wall.normal;
-      k.overlap = ps.radius(i) - gap;
-      if (k.overlap > w_.overlap_limit * ps.radius(i) && !overlap_fault_)
-        overlap_fault_ = OverlapFault{i, UINT32_MAX, wall_pairs_[c].wall, k.overlap / ps.radius(i)};
-      k.dt = dt;
       const double arm = gap;  // centre to the contact point on the plane
       const Vec3 wi = ps.spin(i);
-      k.velocity = ps.velocity(i) - wall.velocity + cross(wi * arm, k.normal);
-      k.twist = 0.5 * dot(wi, k.normal) * dt;
+      const contact::ContactKinematics k =
+          contact::contact_kinematics(-wall.normal, ps.radius(i) - gap, ps.velocity(i) - wall.velocity, wi * arm, Vec3{}, wi, dt);
+      if (k.overlap > w_.overlap_limit * ps.radius(i) && !overlap_fault_)
+        overlap_fault_ = OverlapFault{i, UINT32_MAX, wall_pairs_[c].wall, k.overlap / ps.radius(i)};
       const contact::PairProperties props =
           contact::reduce(w_.elastic_wall(ps.material(i), wall_pairs_[c].wall), 1.0 / ps.radius(i), 1.0 / ps.mass(i));
       History h = wall_history_.get(c);
