@@ -45,10 +45,10 @@ class HealingFrictionLaw {
   static constexpr auto parameter_schema() {
     using contact::number;
     using contact::required_number;
-    return std::tuple{required_number("normal_stiffness", &Parameters::normal_stiffness, Quantity::stiffness, positive, "k_n, N/m"),
-                      required_number("tangential_stiffness", &Parameters::tangential_stiffness, Quantity::stiffness, positive,
-                                      "k_t, N/m"),
-                      number("healing_time", &Parameters::healing_time, Quantity::time, positive, "s, until friction is whole")};
+    return std::tuple{
+        required_number("normal_stiffness", &Parameters::normal_stiffness, Quantity::stiffness, positive, "k_n, N/m"),
+        required_number("tangential_stiffness", &Parameters::tangential_stiffness, Quantity::stiffness, positive, "k_t, N/m"),
+        number("healing_time", &Parameters::healing_time, Quantity::time, positive, "s, until friction is whole")};
   }
   static constexpr auto history_schema() {
     using contact::history_field;
@@ -210,10 +210,10 @@ TEST(ToyLaw, RunsThroughTheCommandLineAndItsSummary) {
   const char* const argv[] = {"granite", "run", case_file.c_str(), "--out", out.c_str()};
   ASSERT_EQ(app::run_cli(5, argv), 0);
   const nlohmann::json summary = nlohmann::json::parse(std::ifstream(dir / "out" / "summary.json"));
-  EXPECT_EQ(summary["law"], (nlohmann::json{{"name", "toy-healing-friction"},
-                                            {"normal_stiffness", 1e5},
-                                            {"tangential_stiffness", 7e4},
-                                            {"healing_time", 2e-6}}));
+  EXPECT_EQ(
+      summary["law"],
+      (nlohmann::json{
+          {"name", "toy-healing-friction"}, {"normal_stiffness", 1e5}, {"tangential_stiffness", 7e4}, {"healing_time", 2e-6}}));
   // The ledger closes as the built-in linear law's does on this impact (1.4e-4: the leapfrog's
   // first-order error where the force starts and stops between steps), friction booked.
   EXPECT_LT(std::abs(summary["final"]["energy"]["balance_error"].get<double>()), 3e-4);

@@ -1,3 +1,8 @@
+// The case-file reader against its documentation: every section read into the Setup, units and
+// defaults, every error with its file, line and key (and the corpus of malformed cases under
+// tests/data/malformed), the docs' example and [law] table, and what the reader refuses to
+// touch. Past 500 lines because it follows the reader's one schema (io/case_file.cpp) section by
+// section; it splits with that schema.
 #include "granite/io/case_file.hpp"
 #include "granite/contact/laws.hpp"
 #include "granite/core/memory.hpp"
@@ -430,7 +435,8 @@ TEST(CaseFile, LawTableOfTheDocsIsTheSchemas) {
   const std::size_t from = text.find(begin), to = text.find(end);
   ASSERT_NE(from, std::string::npos);
   ASSERT_NE(to, std::string::npos);
-  EXPECT_EQ(text.substr(from + begin.size(), to - from - begin.size()), granite::io::law_reference_table(granite::engine::builtin_laws()))
+  EXPECT_EQ(text.substr(from + begin.size(), to - from - begin.size()),
+            granite::io::law_reference_table(granite::engine::builtin_laws()))
       << "regenerate the table with `granite laws`";
 }
 

@@ -36,8 +36,9 @@ TEST(PaperStudy, RunsEveryLawOnTheIsotropicState) {
     EXPECT_EQ(r.name, expected[k]);
     EXPECT_TRUE(r.affine);
     // Isotropic state: every contact carries p l^2 / (2 sqrt2), l the centre distance (0.1%).
-    const double l = 2 * s.paper.radius - (r.law.name() == "linear" ? r.mean_normal_force_isotropic / r.law.get("normal_stiffness").number
-                                                                   : 1.5 * s.calibration.overlap);
+    const double linear_kn = r.law.name() == "linear" ? r.law.get("normal_stiffness").number : 0.0;
+    const double l =
+        2 * s.paper.radius - (linear_kn > 0.0 ? r.mean_normal_force_isotropic / linear_kn : 1.5 * s.calibration.overlap);
     EXPECT_NEAR(r.mean_normal_force_isotropic / (s.paper.mean_stress * l * l / (2 * std::numbers::sqrt2)), 1.0, 1e-3) << r.name;
     // The servo held the stress path (affine runs: quasi-static by construction).
     EXPECT_LT(r.shear_stage.mean_stress_drift, 0.005) << r.name;

@@ -58,7 +58,8 @@ class HertzMindlinLaw {
         choice("tangential_update", &Parameters::update, tangential_update_names,
                "incremental (the spring S) or total-displacement (S = k_t U, as LIGGGHTS)"),
         friction_bound_parameter<Parameters>(),
-        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot beside the spring, damped as the normal one"),
+        flag("tangential_damping", &Parameters::tangential_damping,
+             "a tangential dashpot beside the spring, damped as the normal one"),
     };
   }
   static constexpr auto history_schema() {

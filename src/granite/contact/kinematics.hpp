@@ -41,9 +41,9 @@ struct ContactKinematics {
 // (`spin_moment`: w_i a_i + w_j a_j, a the centre-to-contact arms), minus the cell's affine flow
 // across the branch (L l; zero for a wall); the twist is the mean spin about the normal over the
 // step (`spin_sum`: w_i + w_j; a wall does not spin).
-[[gnu::always_inline]] inline ContactKinematics contact_kinematics(const Vec3& normal, double overlap, const Vec3& centre_velocity,
-                                                                   const Vec3& spin_moment, const Vec3& affine_velocity,
-                                                                   const Vec3& spin_sum, double dt) {
+[[gnu::always_inline]] inline ContactKinematics contact_kinematics(const Vec3& normal, double overlap,
+                                                                   const Vec3& centre_velocity, const Vec3& spin_moment,
+                                                                   const Vec3& affine_velocity, const Vec3& spin_sum, double dt) {
   ContactKinematics k;
   k.normal = normal;
   k.overlap = overlap;

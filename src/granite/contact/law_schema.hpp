@@ -79,8 +79,9 @@ constexpr FlagParameter<P> flag(std::string_view key, bool P::*member, std::stri
 template <class P, class Enum, std::size_t N>
 constexpr ChoiceParameter<P, Enum> choice(std::string_view key, Enum P::*member, const std::array<std::string_view, N>& names,
                                           std::string_view doc) {
-  return {{key, ParameterKind::choice, Quantity::dimensionless, any_value, std::span<const std::string_view>(names), false, {}, doc},
-          member};
+  return {
+      {key, ParameterKind::choice, Quantity::dimensionless, any_value, std::span<const std::string_view>(names), false, {}, doc},
+      member};
 }
 
 // A parameter's value without its type: a number, a flag, or the index of a choice.
@@ -139,7 +140,8 @@ struct HistoryField {
 };
 
 template <class H, class T>
-constexpr HistoryField<H, T> history_field(std::string_view name, T H::*member, HistoryTransform transform, std::string_view doc) {
+constexpr HistoryField<H, T> history_field(std::string_view name, T H::*member, HistoryTransform transform,
+                                           std::string_view doc) {
   return {{name, transform, static_cast<std::uint32_t>(sizeof(T)), doc}, member};
 }
 
@@ -152,7 +154,8 @@ concept DescribedLaw = requires {
   typename Law::History;
   Law::parameter_schema();
   Law::history_schema();
-} && std::is_trivially_copyable_v<typename Law::History>;
+}
+&&std::is_trivially_copyable_v<typename Law::History>;
 
 template <class Law, class F>
 constexpr void for_each_parameter(F&& f) {
@@ -181,7 +184,10 @@ void rotate_history(typename Law::History& h, const Rotate& rotate) {
     using T = std::decay_t<decltype(field)>;
     if constexpr (std::is_same_v<T, Vec3>) {
       if (d.info.transform == HistoryTransform::tangent_vector) field = rotate(field);
-    } else if constexpr (requires { field[0]; std::size(field); }) {
+    } else if constexpr (requires {
+                           field[0];
+                           std::size(field);
+                         }) {
       if constexpr (std::is_same_v<std::decay_t<decltype(field[0])>, Vec3>)
         if (d.info.transform == HistoryTransform::tangent_vectors)
           for (Vec3& v : field) v = rotate(v);

@@ -50,11 +50,13 @@ class LinearLaw {
                "fraction of critical damping of the normal spring"),
         choice("friction_bound", &Parameters::friction_bound, friction_bound_names,
                "the normal force that bounds friction: the total (with the dashpot) or its elastic part"),
-        flag("tangential_damping", &Parameters::tangential_damping, "a tangential dashpot beside the spring, damped as the normal one"),
+        flag("tangential_damping", &Parameters::tangential_damping,
+             "a tangential dashpot beside the spring, damped as the normal one"),
     };
   }
   static constexpr auto history_schema() {
-    return std::tuple{history_field("spring", &History::spring, HistoryTransform::tangent_vector, "N, the tangential spring force")};
+    return std::tuple{
+        history_field("spring", &History::spring, HistoryTransform::tangent_vector, "N, the tangential spring force")};
   }
   // The period of the stiffest spring k on the lightest pair (m* = m/2), with the 12 contacts an
   // equal sphere has at most: 2 pi sqrt(m* / (12 k)). A single-spring period would put 0.2 of it

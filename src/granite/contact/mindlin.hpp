@@ -29,12 +29,7 @@ class MindlinLaw {
     return std::tuple{restitution_parameter<Parameters>(), friction_bound_parameter<Parameters>()};
   }
   static constexpr auto history_schema() {
-    return std::tuple{history_field("spring", &ProjectedSpring::spring, HistoryTransform::tangent_vector, "N, the tangential spring force"),
-                      history_field("axis", &ProjectedSpring::axis, HistoryTransform::tangent_vector, "the unit loading axis"),
-                      history_field("normal_force", &ProjectedSpring::normal_force, HistoryTransform::scalar,
-                                    "N, the elastic normal force at the previous step"),
-                      history_field("limit", &ProjectedSpring::limit, HistoryTransform::scalar, "N, mu N at the previous step"),
-                      history_field("stiffness", &ProjectedSpring::stiffness, HistoryTransform::scalar, "N/m, k_t0 at the previous step")};
+    return projected_spring_schema();
   }
   static double critical_time_step(const Parameters&, double radius, double mass, const Material& m) {
     return rayleigh_time_step(radius, mass, m);

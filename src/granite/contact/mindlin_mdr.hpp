@@ -51,7 +51,8 @@ class MindlinMdrLaw {
     return std::tuple{restitution_parameter<Parameters>(), friction_bound_parameter<Parameters>()};
   }
   static constexpr auto history_schema() {
-    return std::tuple{history_field("force", &History::force, HistoryTransform::tangent_vectors, "N, each spring's tangential force"),
+    return std::tuple{history_field("force", &History::force, HistoryTransform::tangent_vectors,
+                                    "N, each spring's tangential force"),
                       history_field("spacing", &History::spacing, HistoryTransform::scalar, "m, between springs"),
                       history_field("stiffness", &History::stiffness, HistoryTransform::scalar, "N/m, one spring's stiffness")};
   }

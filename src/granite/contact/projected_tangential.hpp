@@ -32,6 +32,7 @@
 
 #include "granite/contact/damping.hpp"
 #include "granite/contact/kinematics.hpp"
+#include "granite/contact/law_schema.hpp"
 #include "granite/contact/masing.hpp"
 #include "granite/contact/pair.hpp"
 
@@ -47,6 +48,17 @@ struct ProjectedSpring {
   // What the spring stores, |S|^2 / (2 k_t0), J.
   double stored_energy() const { return stiffness > 0.0 ? dot(spring, spring) / (2.0 * stiffness) : 0.0; }
 };
+
+// Its fields (law_schema.hpp), for the laws whose history is or begins with it.
+constexpr auto projected_spring_schema() {
+  return std::tuple{
+      history_field("spring", &ProjectedSpring::spring, HistoryTransform::tangent_vector, "N, the tangential spring force"),
+      history_field("axis", &ProjectedSpring::axis, HistoryTransform::tangent_vector, "the unit loading axis"),
+      history_field("normal_force", &ProjectedSpring::normal_force, HistoryTransform::scalar,
+                    "N, the elastic normal force at the previous step"),
+      history_field("limit", &ProjectedSpring::limit, HistoryTransform::scalar, "N, mu N at the previous step"),
+      history_field("stiffness", &ProjectedSpring::stiffness, HistoryTransform::scalar, "N/m, k_t0 at the previous step")};
+}
 
 // Memory is the 1-D curve with its turning points: it provides
 //   void scale(double factor)                     multiply every stored turning point

@@ -42,8 +42,9 @@ using FieldTypeOf = typename std::tuple_element_t<I, SchemaOf<D>>::type;
 template <HistoryDescription D>
 constexpr bool columnar_history() {
   return []<std::size_t... I>(std::index_sequence<I...>) {
-    return ((std::is_same_v<FieldTypeOf<D, I>, Vec3> || std::is_same_v<FieldTypeOf<D, I>, double>) && ...);
-  }(std::make_index_sequence<std::tuple_size_v<SchemaOf<D>>>{});
+    return ((std::is_same_v<FieldTypeOf<D, I>, Vec3> || std::is_same_v<FieldTypeOf<D, I>, double>)&&...);
+  }
+  (std::make_index_sequence<std::tuple_size_v<SchemaOf<D>>>{});
 }
 
 // A law whose per-contact work after the twist turn is branch-free (evaluate_turned), so the
@@ -61,16 +62,15 @@ consteval std::size_t tangent_field_index() {
 }
 
 template <class Law>
-concept VectorisableLaw = HistoryDescription<Law> && columnar_history<Law>() && tangent_field_index<Law>() < std::tuple_size_v<SchemaOf<Law>> &&
-                          requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& p,
-                                   typename Law::History& h) {
-                            { law.evaluate_turned(k, p, h, 0.0) } -> std::same_as<contact::ContactResult>;
-                          };
+concept VectorisableLaw = HistoryDescription<Law> && columnar_history<Law>() && tangent_field_index<Law>()
+< std::tuple_size_v<SchemaOf<Law>>&& requires(const Law& law, const contact::ContactKinematics& k,
+                                              const contact::PairProperties& p, typename Law::History& h) {
+  { law.evaluate_turned(k, p, h, 0.0) } -> std::same_as<contact::ContactResult>;
+};
 
 // The columns of a columnar history: field I starts at column offset<I>, a Vec3 takes three.
 template <HistoryDescription D>
-  requires(columnar_history<D>())
-struct HistoryColumns {
+requires(columnar_history<D>()) struct HistoryColumns {
   using History = typename D::History;
   static constexpr SchemaOf<D> schema = D::history_schema();
   static constexpr std::size_t fields = std::tuple_size_v<SchemaOf<D>>;
@@ -79,7 +79,8 @@ struct HistoryColumns {
   template <std::size_t I>
   static constexpr std::size_t offset = [] {
     std::size_t o = 0;
-    [&]<std::size_t... K>(std::index_sequence<K...>) { ((o += K < I ? width<K> : 0), ...); }(std::make_index_sequence<fields>{});
+    [&]<std::size_t... K>(std::index_sequence<K...>) { ((o += K < I ? width<K> : 0), ...); }
+    (std::make_index_sequence<fields>{});
     return o;
   }();
   static constexpr std::size_t count = offset<fields - 1> + width<fields - 1>;
@@ -114,7 +115,8 @@ struct HistoryColumns {
  private:
   template <class F>
   [[gnu::always_inline]] static void each(F&& f) {
-    [&]<std::size_t... I>(std::index_sequence<I...>) { (f.template operator()<I>(), ...); }(std::make_index_sequence<fields>{});
+    [&]<std::size_t... I>(std::index_sequence<I...>) { (f.template operator()<I>(), ...); }
+    (std::make_index_sequence<fields>{});
   }
 };
 
@@ -143,7 +145,7 @@ class HistoryTable {
 // Columns pay off in the vectorised pass, which loads whole vectors from them; a law evaluated one
 // contact at a time reads its history as one struct (one or two cache lines).
 template <HistoryDescription D>
-  requires VectorisableLaw<D>
+requires VectorisableLaw<D>
 class HistoryTable<D> {
  public:
   using History = typename D::History;
@@ -217,13 +219,15 @@ std::vector<typename Law::History> load_histories(BinaryReader& in) {
     ++k;
   });
   if (!same)
-    throw CheckpointError(fmt::format("the checkpoint's {} contact histories hold {}; this Granite's hold {}: resume with the "
-                                      "Granite that wrote it",
-                                      law, describe_fields(saved), describe_fields(declared)));
+    throw CheckpointError(
+        fmt::format("the checkpoint's {} contact histories hold {}; this Granite's hold {}: resume with the "
+                    "Granite that wrote it",
+                    law, describe_fields(saved), describe_fields(declared)));
   const auto rows = in.get<std::uint64_t>();
   if (rows > (std::uint64_t(1) << 40)) throw CheckpointError("checkpoint contact histories are corrupt");
   std::vector<typename Law::History> out(rows);
-  for (auto& h : out) contact::for_each_history_field<Law>([&](const auto& d) { h.*d.member = in.get<std::decay_t<decltype(h.*d.member)>>(); });
+  for (auto& h : out)
+    contact::for_each_history_field<Law>([&](const auto& d) { h.*d.member = in.get<std::decay_t<decltype(h.*d.member)>>(); });
   return out;
 }
 

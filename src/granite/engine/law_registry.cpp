@@ -39,9 +39,12 @@ Registry& registry() {
 
 const char* kind_name(contact::ParameterKind k) {
   switch (k) {
-    case contact::ParameterKind::number: return "a number";
-    case contact::ParameterKind::flag: return "true or false";
-    case contact::ParameterKind::choice: return "a choice";
+    case contact::ParameterKind::number:
+      return "a number";
+    case contact::ParameterKind::flag:
+      return "true or false";
+    case contact::ParameterKind::choice:
+      return "a choice";
   }
   return "";
 }
@@ -74,7 +77,8 @@ const LawEntry* find_law(std::string_view name) {
 }
 
 void add_law(LawEntry entry) {
-  if (find_law(entry.name) != nullptr) throw std::invalid_argument(std::string("a law named '") + std::string(entry.name) + "' exists");
+  if (find_law(entry.name) != nullptr)
+    throw std::invalid_argument(std::string("a law named '") + std::string(entry.name) + "' exists");
   registry().add(std::move(entry));
 }
 

@@ -16,17 +16,16 @@ namespace granite::engine {
 // construction from its parameters, the force (the law may turn and update its history), and what
 // a contact's springs store, for the energy ledger and the measurements.
 template <class Law>
-concept ContactLaw =
-    contact::DescribedLaw<Law> && std::constructible_from<Law, const typename Law::Parameters&> &&
+concept ContactLaw = contact::DescribedLaw<Law> && std::constructible_from<Law, const typename Law::Parameters&> &&
     requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& pair, typename Law::History& h,
              const typename Law::Parameters& p, const contact::Material& m) {
-      { law.parameters() } -> std::convertible_to<typename Law::Parameters>;
-      { law.evaluate(k, pair, h) } -> std::same_as<contact::ContactResult>;
-      { law.stored_tangential_energy(h) } -> std::convertible_to<double>;
-      { law.elastic_energy(0.0, pair, h).normal } -> std::convertible_to<double>;
-      { law.elastic_energy(0.0, pair, h).tangential } -> std::convertible_to<double>;
-      { Law::critical_time_step(p, 0.0, 0.0, m) } -> std::convertible_to<double>;
-    };
+  { law.parameters() } -> std::convertible_to<typename Law::Parameters>;
+  { law.evaluate(k, pair, h) } -> std::same_as<contact::ContactResult>;
+  { law.stored_tangential_energy(h) } -> std::convertible_to<double>;
+  { law.elastic_energy(0.0, pair, h).normal } -> std::convertible_to<double>;
+  { law.elastic_energy(0.0, pair, h).tangential } -> std::convertible_to<double>;
+  { Law::critical_time_step(p, 0.0, 0.0, m) } -> std::convertible_to<double>;
+};
 
 template <ContactLaw Law>
 LawEntry describe_law() {

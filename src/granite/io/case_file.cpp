@@ -825,7 +825,8 @@ class Reader {
     const std::optional<std::string> name = law->string("name");
     if (!name) law->fail_missing("name", "one of " + join(names));
     const engine::LawEntry* entry = engine::find_law(*name);
-    if (entry == nullptr) law->fail("name", fmt::format("unknown law \"{}\"{}", clipped(*name), hint(*name, names, "the laws are")));
+    if (entry == nullptr)
+      law->fail("name", fmt::format("unknown law \"{}\"{}", clipped(*name), hint(*name, names, "the laws are")));
     reject_other_laws_keys(*law, *entry);
     s_.law = engine::LawSetup(*entry);
     for (std::size_t i = 0; i < entry->parameters.size(); ++i) {
@@ -891,9 +892,10 @@ class Reader {
     for (const engine::LawEntry* other : engine::laws())
       if (other->index_of(misplaced) != engine::LawEntry::npos) owners.push_back(other->name);
     std::string list(owners.front());
-    for (std::size_t i = 1; i < owners.size(); ++i) list += fmt::format("{}{}", i + 1 == owners.size() ? " and " : ", ", owners[i]);
-    cx_.fail(law.line(misplaced), fmt::format("key '{}' applies to the {} law{} only; this case uses '{}'", law.key_path(misplaced),
-                                              list, owners.size() > 1 ? "s" : "", entry.name));
+    for (std::size_t i = 1; i < owners.size(); ++i)
+      list += fmt::format("{}{}", i + 1 == owners.size() ? " and " : ", ", owners[i]);
+    cx_.fail(law.line(misplaced), fmt::format("key '{}' applies to the {} law{} only; this case uses '{}'",
+                                              law.key_path(misplaced), list, owners.size() > 1 ? "s" : "", entry.name));
   }
 
   // A key that belongs to another kind of `what` (a packing, a control): the first in the file.

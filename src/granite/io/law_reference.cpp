@@ -29,8 +29,10 @@ std::string kind_of(const contact::ParameterInfo& p) {
   switch (p.kind) {
     case contact::ParameterKind::number:
       return p.quantity == Quantity::dimensionless ? "number" : std::string(quantity_name(p.quantity));
-    case contact::ParameterKind::flag: return "boolean";
-    case contact::ParameterKind::choice: return "string";
+    case contact::ParameterKind::flag:
+      return "boolean";
+    case contact::ParameterKind::choice:
+      return "string";
   }
   return "";
 }
@@ -41,9 +43,12 @@ std::string default_of(const engine::LawEntry& law, std::size_t index) {
   if (!p.alternative.empty()) return "—";
   const contact::ParameterValue v = law.get(law.defaults(), index);
   switch (p.kind) {
-    case contact::ParameterKind::number: return v.number == 0.0 && !p.range.contains(0.0) ? "— (unset)" : fmt::format("{}", v.number);
-    case contact::ParameterKind::flag: return v.flag ? "true" : "false";
-    case contact::ParameterKind::choice: return fmt::format("`{}`", p.choices[v.choice]);
+    case contact::ParameterKind::number:
+      return v.number == 0.0 && !p.range.contains(0.0) ? "— (unset)" : fmt::format("{}", v.number);
+    case contact::ParameterKind::flag:
+      return v.flag ? "true" : "false";
+    case contact::ParameterKind::choice:
+      return fmt::format("`{}`", p.choices[v.choice]);
   }
   return "";
 }

@@ -118,7 +118,8 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   // The elastic bound: a packing is a starting state, not an experiment, and this bound keeps every
   // seed's packing what earlier versions made (near jamming the growth is chaotic, so any change
   // of the friction model moves every sphere).
-  setup.law = engine::LawSetup::of<contact::HertzMindlinLaw>({.restitution = 0.3, .friction_bound = contact::FrictionBound::elastic});
+  setup.law =
+      engine::LawSetup::of<contact::HertzMindlinLaw>({.restitution = 0.3, .friction_bound = contact::FrictionBound::elastic});
   setup.particles = ps;
   setup.cell.periodic = true;
   setup.cell.edges = Mat3::diagonal(edge, edge, edge);

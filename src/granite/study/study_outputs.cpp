@@ -153,7 +153,9 @@ void write_study_outputs(const StudyResult& s, const std::filesystem::path& dir)
   t += "\n## Findings\n";
   const RunResult* best_linear = nullptr;
   for (const RunResult& r : s.runs)
-    if (r.law.name() == contact::LinearLaw::name && (!best_linear || r.rms_vs_mindlin_deresiewicz < best_linear->rms_vs_mindlin_deresiewicz)) best_linear = &r;
+    if (r.law.name() == contact::LinearLaw::name &&
+        (!best_linear || r.rms_vs_mindlin_deresiewicz < best_linear->rms_vs_mindlin_deresiewicz))
+      best_linear = &r;
   if (best_linear)
     t += fmt::format("- Of the constant-stiffness linear runs, {} comes closest to Mindlin-Deresiewicz (RMS difference of q/p "
                      "{:.4f}).\n",
