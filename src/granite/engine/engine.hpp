@@ -866,7 +866,6 @@ class Engine final : public EngineInterface {
     ps.permute(order);
     apply_order(w_.initial_positions, order);
     if (!displacement_.empty()) apply_order(displacement_, order);
-    for (std::uint32_t& p : w_.tracked) p = index_of[p];
     for (Pair& p : pairs_) p.i = index_of[p.i], p.j = index_of[p.j];
     sort_in_place(pairs_, history_);  // list order; make_blocks puts the active pairs first again
     for (WallPair& p : wall_pairs_) p.particle = index_of[p.particle];

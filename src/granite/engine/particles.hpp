@@ -58,12 +58,18 @@ struct ParticleStore {
   void reserve(std::size_t n) { body.reserve(n), load.reserve(n); }
 
   void add(const Vec3& position, const Vec3& velocity, const Vec3& spin, double r, double m, std::uint32_t mat) {
+    index_.push_back(static_cast<std::uint32_t>(body.size()));
     body.push_back({position, r, velocity, m, spin, mat, static_cast<std::uint32_t>(body.size())});
     load.emplace_back();
   }
 
   // Reorders the store: new index k holds the particle at old index order[k].
-  void permute(const std::vector<std::uint32_t>& order) { apply_order(body, order), apply_order(load, order); }
+  void permute(const std::vector<std::uint32_t>& order) {
+    apply_order(body, order), apply_order(load, order);
+    index_ids();
+  }
+  // Where the particle with this id (its index in the case) is now.
+  std::uint32_t index_of(std::uint32_t id) const { return index_[id]; }
 
   // Checkpoints: the records as they are (no padding inside them).
   template <class Writer>
@@ -73,8 +79,15 @@ struct ParticleStore {
   template <class Reader>
   void restore(Reader& in) {
     in.get(body), in.get(load);
+    index_ids();
   }
   bool consistent() const { return load.size() == body.size(); }
+  // The ids are 0 .. n-1, each once (a checkpoint's store is checked for it).
+  bool ids_valid() const {
+    for (std::size_t k = 0; k < body.size(); ++k)
+      if (body[k].id >= body.size() || index_[body[k].id] != k) return false;
+    return true;
+  }
 
   // kg m2: a solid sphere's 2/5 m r^2, from the mass after scaling (computed, not stored: it
   // follows the radius when a packing grows the spheres).
@@ -93,6 +106,14 @@ struct ParticleStore {
   void set_position(std::size_t i, const Vec3& p) { body[i].x = p; }
   void set_velocity(std::size_t i, const Vec3& u) { body[i].v = u; }
   void set_spin(std::size_t i, const Vec3& u) { body[i].w = u; }
+
+ private:
+  void index_ids() {
+    index_.assign(body.size(), 0);
+    for (std::size_t k = 0; k < body.size(); ++k)
+      if (body[k].id < body.size()) index_[body[k].id] = static_cast<std::uint32_t>(k);
+  }
+  std::vector<std::uint32_t> index_;  // by id: the particle's index in the store
 };
 
 }  // namespace granite::engine

@@ -135,8 +135,9 @@ void load_state(World& w, BinaryReader& in) {
   if (w.initial_positions.size() != n || w.tracked.size() != tracked) throw CheckpointError("checkpoint particle tables are corrupt");
   for (std::size_t p = 0; p < n; ++p)
     if (ps.id(p) >= n || ps.material(p) >= w.materials.size()) throw CheckpointError("checkpoint particle tables are corrupt");
-  for (std::uint32_t p : w.tracked)
-    if (p >= n) throw CheckpointError("checkpoint particle tables are corrupt");
+  if (!ps.ids_valid()) throw CheckpointError("checkpoint particle tables are corrupt");
+  for (std::uint32_t id : w.tracked)
+    if (id >= n) throw CheckpointError("checkpoint particle tables are corrupt");
   if (in.get<bool>() != w.cell.has_value()) throw CheckpointError("checkpoint and case disagree on the periodic cell");
   if (w.cell) *w.cell = in.get<boundary::PeriodicCell>();
   if (in.get<std::uint64_t>() != w.walls.size()) throw CheckpointError("checkpoint holds another number of walls than the case");

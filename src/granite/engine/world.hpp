@@ -27,7 +27,7 @@ struct World {
   std::string name;
   std::vector<contact::Material> materials;
   ParticleStore particles;
-  std::vector<std::uint32_t> tracked;  // particle indices written to particles.csv
+  std::vector<std::uint32_t> tracked;  // ids of the particles written to particles.csv (ParticleStore::index_of)
   std::vector<Vec3> initial_positions;  // m, to measure departures from the cell's affine motion
   std::optional<boundary::PeriodicCell> cell;
   std::vector<boundary::Wall> walls;

@@ -24,7 +24,8 @@ void ParticlesCsv::write(const engine::World& w) {
   const double dt = w.time_step;
   const Mat3 back = w.cell ? inverse(Mat3::identity() + w.cell->velocity_gradient * dt) : Mat3::identity();
   std::string rows;
-  for (std::uint32_t p : w.tracked) {
+  for (const std::uint32_t id : w.tracked) {
+    const std::uint32_t p = ps.index_of(id);
     const Vec3 f = ps.force(p);
     const Vec3 x = back * (ps.position(p) - ps.velocity(p) * dt);
     const bool driven = ps.fixed(p) || w.affine;  // moved by their own velocity or the cell, not by forces
