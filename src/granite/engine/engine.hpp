@@ -1,9 +1,10 @@
 #pragma once
 // Past 500 lines: one class template holds the pair pass, the wall pass, the integrator, the
 // list rebuild and activation policy, the block and export schedule and the spatial sort, all
-// compiled per law; only the two passes depend on the law. Separating the law-free parts into
-// their own files is the planned next step of the architecture work; until then they share the
-// template's private state, which a split would have to pass around.
+// compiled per law; only the two passes depend on the law. The law-free pieces that needed no
+// shared state are out already (the history layout, history_table.hpp; the contact kinematics;
+// the periodic geometry); the rest share the template's private state (lists, blocks, exports),
+// and separating them into a non-template engine with a per-law contact pass is the next step.
 //
 // The time-stepping kernel for one contact law, statically dispatched: Engine<Law> holds the
 // Verlet list with each pair's history and advances the world by leapfrog steps:

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <optional>
 
 #include "granite/io/files.hpp"
 
@@ -13,7 +14,6 @@ Vec3 total_velocity(const engine::World& w, std::size_t p) {
   const Vec3 v = w.particles.velocity(p);
   return w.cell ? v + w.cell->affine_velocity(w.particles.position(p)) : v;
 }
-Vec3 wrapped(const engine::World& w, const Vec3& x) { return w.cell ? w.cell->geometry().wrap(x) : x; }
 }  // namespace
 
 // Called just after a measuring step: the forces are those of the positions before it, so the
@@ -48,11 +48,14 @@ void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) 
   // Piece 1: particles as vertices. Piece 2: contacts as lines between the two centres (the
   // second centre is j's periodic image, so a line never spans the cell).
   const std::size_t n = ps.size(), c = sums.records.size();
+  // Positions in the cell: its geometry (the inverse of H) once for the snapshot.
+  const std::optional<boundary::CellGeometry> cell = w.cell ? std::optional(w.cell->geometry()) : std::nullopt;
+  const auto wrapped = [&cell](const Vec3& x) { return cell ? cell->wrap(x) : x; };
   std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n";
   s += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n, n);
   s += "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
   for (std::size_t p = 0; p < n; ++p) {
-    const Vec3 x = wrapped(w, ps.position(p));
+    const Vec3 x = wrapped(ps.position(p));
     s += fmt::format("{:.9g} {:.9g} {:.9g}\n", x.x, x.y, x.z);
   }
   s += "</DataArray></Points>\n<PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
@@ -83,7 +86,7 @@ void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) 
   s += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", 2 * c, c);
   s += "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
   for (const auto& r : sums.records) {
-    const Vec3 a = wrapped(w, ps.position(r.i)), b = a + r.branch;
+    const Vec3 a = wrapped(ps.position(r.i)), b = a + r.branch;
     s += fmt::format("{:.9g} {:.9g} {:.9g}\n{:.9g} {:.9g} {:.9g}\n", a.x, a.y, a.z, b.x, b.y, b.z);
   }
   s += "</DataArray></Points>\n<CellData Scalars=\"normal_force\" Vectors=\"force\">\n";
