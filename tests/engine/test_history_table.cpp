@@ -2,16 +2,21 @@
 // old and fresh lists that share part of their pairs, dense and sparse in alternate stretches,
 // so that kept rows move up, then down, then up, for a table in columns (hertz-mindlin's spring
 // and stiffness) and one as an array of structs (mindlin-deresiewicz's, with its turning points);
-// and the checkpoint of a history, which refuses one of another law or other fields.
+// the checkpoint of a history, which refuses one of another law or other fields; and the contact
+// table, which keeps keys and histories together.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
+#include <memory>
+#include <numeric>
 #include <random>
 #include <tuple>
 #include <type_traits>
 
 #include "granite/contact/laws.hpp"
+#include "granite/engine/contact_table.hpp"
 #include "granite/engine/history_table.hpp"
 #include "granite/engine/neighbors.hpp"
 
@@ -88,9 +93,11 @@ void check_carry(std::uint64_t seed) {
   // The old list is sparse in rows [0, 100), dense in [100, 300) and sparse again after, the
   // fresh one the other way round: kept pairs move up at first, then down, then up again.
   auto middle = [](std::uint32_t i) { return i >= 100 && i < 300; };
-  std::vector<Pair> keys = random_list(rng, rows, [&](std::uint32_t i) { return middle(i) ? 0.9 : 0.2; });
+  ContactTable<Pair> list(std::make_unique<LawHistories<Law>>());
+  std::vector<Pair>& keys = list.keys();
+  keys = random_list(rng, rows, [&](std::uint32_t i) { return middle(i) ? 0.9 : 0.2; });
   std::vector<Pair> fresh = random_list(rng, rows, [&](std::uint32_t i) { return middle(i) ? 0.2 : 0.9; });
-  HistoryTable<Law> table;
+  HistoryTable<Law>& table = list.histories_of<Law>();
   table.resize(keys.size());
   struct Old {
     History history;
@@ -110,7 +117,7 @@ void check_carry(std::uint64_t seed) {
   ASSERT_GT(up, 50u);
   ASSERT_GT(down, 50u);
 
-  carry_histories(keys, table, std::move(fresh));
+  list.replace(std::move(fresh));
   ASSERT_EQ(table.size(), keys.size());
   std::size_t carried = 0;
   for (std::size_t c = 0; c < keys.size(); ++c) {
@@ -149,15 +156,16 @@ TEST(HistoryTable, RebuildCarriesHistoriesInPlaceAsRows) {
 
 TEST(HistoryTable, RebuildToAnEmptyListAndBack) {
   std::mt19937_64 rng(9);
-  std::vector<Pair> keys = random_list(rng, 50, [](std::uint32_t) { return 0.5; });
-  HistoryTable<ColumnLaw> table;
-  table.resize(keys.size());
-  for (std::size_t c = 0; c < keys.size(); ++c) table.set(c, random_history<ColumnLaw>(rng));
-  carry_histories(keys, table, std::vector<Pair>{});
+  ContactTable<Pair> list(std::make_unique<LawHistories<ColumnLaw>>());
+  list.keys() = random_list(rng, 50, [](std::uint32_t) { return 0.5; });
+  HistoryTable<ColumnLaw>& table = list.histories_of<ColumnLaw>();
+  table.resize(list.size());
+  for (std::size_t c = 0; c < list.size(); ++c) table.set(c, random_history<ColumnLaw>(rng));
+  list.replace(std::vector<Pair>{});
   EXPECT_EQ(table.size(), 0u);
   std::vector<Pair> fresh = random_list(rng, 50, [](std::uint32_t) { return 0.5; });
   const std::size_t n = fresh.size();
-  carry_histories(keys, table, std::move(fresh));
+  list.replace(std::move(fresh));
   ASSERT_EQ(table.size(), n);
   for (std::size_t c = 0; c < n; ++c) EXPECT_EQ(table.get(c).spring, Vec3{});  // rows of a shrunk table come back empty
 }
@@ -194,4 +202,55 @@ TEST(HistoryTable, CheckpointKeepsEveryFieldAndRefusesAnotherLayout) {
     EXPECT_THAT(std::string(e.what()), ::testing::StartsWith("the checkpoint's mindlin-deresiewicz contact histories hold spring "
                                                              "(24 bytes); this Granite's hold spring (24 bytes), axis (24 bytes)"));
   }
+}
+
+// A contact table keeps each key with its history through a reorder (the inner list's
+// active-first order, a re-sort) and through a checkpoint, which holds the touching contacts'
+// histories alone and gives the others none.
+template <class Law>
+void check_table_reorder_and_checkpoint(std::uint64_t seed) {
+  using History = typename Law::History;
+  std::mt19937_64 rng(seed);
+  ContactTable<Pair> list(std::make_unique<LawHistories<Law>>());
+  list.keys() = random_list(rng, 200, [](std::uint32_t) { return 0.5; });
+  HistoryTable<Law>& table = list.histories_of<Law>();
+  table.resize(list.size());
+  std::map<Key, History> by_key;
+  for (std::size_t c = 0; c < list.size(); ++c) {
+    list[c].touching = rng() % 3 != 0;
+    const History h = list[c].touching ? random_history<Law>(rng) : History{};
+    table.set(c, h);
+    by_key[key_of(list[c])] = h;
+  }
+  std::vector<std::uint32_t> from(list.size());
+  std::iota(from.begin(), from.end(), 0u);
+  std::shuffle(from.begin(), from.end(), rng);
+  const std::vector<std::uint32_t> shuffled = from;
+  const std::vector<Pair> before = list.keys();
+  list.permute(from);
+  for (std::size_t c = 0; c < list.size(); ++c) {
+    EXPECT_TRUE(same_contact(list[c], before[shuffled[c]])) << c;
+    EXPECT_TRUE(same_history<Law>(table.get(c), by_key.at(key_of(list[c])))) << c;
+  }
+
+  BinaryWriter out;
+  list.save(out);
+  ContactTable<Pair> back(std::make_unique<LawHistories<Law>>());
+  BinaryReader in(out.bytes());
+  back.load(in, [](const Pair&) { return true; });
+  EXPECT_TRUE(in.done());
+  ASSERT_EQ(back.size(), list.size());
+  for (std::size_t c = 0; c < back.size(); ++c) {
+    if (c > 0) {
+      EXPECT_TRUE(back[c - 1] < back[c]) << "a checkpoint's list is in key order";
+    }
+    EXPECT_TRUE(same_history<Law>(back.histories_of<Law>().get(c), by_key.at(key_of(back[c])))) << c;
+  }
+  list.sort_by_key();
+  for (std::size_t c = 0; c < list.size(); ++c) EXPECT_TRUE(same_contact(list[c], back[c]) && list[c].touching == back[c].touching) << c;
+}
+
+TEST(ContactTable, KeepsKeysWithTheirHistoriesThroughReordersAndCheckpoints) {
+  check_table_reorder_and_checkpoint<ColumnLaw>(21);
+  check_table_reorder_and_checkpoint<RowLaw>(22);
 }

@@ -231,35 +231,4 @@ std::vector<typename Law::History> load_histories(BinaryReader& in) {
   return out;
 }
 
-// Replaces a sorted contact list by a fresh sorted one (a rebuild): a pair listed before keeps
-// its history and its touching flag, a new one starts from none. The histories move within
-// their own table, so a rebuild holds no second table: old row match[c] goes to row c, and
-// since both lists are sorted the matches increase with c. Rows moving to a lower index go in
-// increasing order, those moving to a higher index in decreasing order: neither overwrites a
-// row that either still has to read (a row moving down reads above itself, beyond every row
-// written before it; one moving up reads below every row written before it, and below every
-// source of a row moving down).
-template <class Key, class D>
-void carry_histories(std::vector<Key>& keys, HistoryTable<D>& history, std::vector<Key>&& fresh) {
-  using History = typename D::History;
-  constexpr std::uint32_t unmatched = UINT32_MAX;
-  std::vector<std::uint32_t> match(fresh.size(), unmatched);
-  for (std::size_t c = 0, old = 0; c < fresh.size(); ++c) {
-    while (old < keys.size() && keys[old] < fresh[c]) ++old;
-    if (old < keys.size() && same_contact(keys[old], fresh[c]))
-      match[c] = static_cast<std::uint32_t>(old), fresh[c].touching = keys[old].touching;
-  }
-  std::vector<Key>().swap(keys);
-  keys = std::move(fresh);
-  const std::size_t n = keys.size();
-  if (n > history.size()) history.resize(n);
-  for (std::size_t c = 0; c < n; ++c)
-    if (match[c] != unmatched && match[c] > c) history.set(c, history.get(match[c]));
-  for (std::size_t c = n; c-- > 0;)
-    if (match[c] != unmatched && match[c] < c) history.set(c, history.get(match[c]));
-  for (std::size_t c = 0; c < n; ++c)
-    if (match[c] == unmatched) history.set(c, History{});
-  history.resize(n);
-}
-
 }  // namespace granite::engine

@@ -1,4 +1,4 @@
-// The registry's storage, the built-in laws (the engines of contact/laws.hpp's list are
+// The registry's storage, the built-in laws (the contact passes of contact/laws.hpp's list are
 // instantiated here), and LawSetup.
 #include "granite/engine/law_registry.hpp"
 

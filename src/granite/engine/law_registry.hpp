@@ -2,7 +2,7 @@
 // The contact laws a run may use, found by name. Each entry is made from a law's own description
 // (contact/law_schema.hpp) by describe_law<Law>: its parameters and history fields without their
 // types, the functions that read and write its parameters, its critical time step, and the maker
-// of its engine. The built-in laws are contact/laws.hpp's list; a programme may register more
+// of its contact pass. The built-in laws are contact/laws.hpp's list; a programme may register more
 // (register_law.hpp; the tests add a toy law that way).
 #include <any>
 #include <cstddef>
@@ -18,8 +18,7 @@
 
 namespace granite::engine {
 
-class EngineInterface;
-struct World;
+class ContactPassInterface;
 
 struct LawEntry {
   std::string_view name;
@@ -32,7 +31,8 @@ struct LawEntry {
   // in (the linear law's k_t from kt_over_kn). Throws std::invalid_argument when they are not valid.
   std::any (*resolved)(const std::any& parameters) = nullptr;
   double (*critical_time_step)(const std::any& parameters, double radius, double mass, const contact::Material& m) = nullptr;
-  std::unique_ptr<EngineInterface> (*make_engine)(const std::any& parameters, World& world) = nullptr;
+  // The law's part of the engine's step (contact_pass.hpp).
+  std::unique_ptr<ContactPassInterface> (*make_pass)(const std::any& parameters) = nullptr;
 
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
   std::size_t index_of(std::string_view key) const;

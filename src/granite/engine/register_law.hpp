@@ -1,13 +1,13 @@
 #pragma once
 // describe_law<Law>: a law's registry entry, made from its own description (law_schema.hpp), with
-// the maker of its engine. The built-in laws get theirs in law_registry.cpp; a programme with a
-// law of its own calls register_law<Law>() once before reading a case that names it.
+// the maker of its contact pass. The built-in laws get theirs in law_registry.cpp; a programme
+// with a law of its own calls register_law<Law>() once before reading a case that names it.
 #include <any>
 #include <concepts>
 #include <memory>
 
 #include "granite/contact/law_schema.hpp"
-#include "granite/engine/engine.hpp"
+#include "granite/engine/contact_pass.hpp"
 #include "granite/engine/law_registry.hpp"
 
 namespace granite::engine {
@@ -56,8 +56,8 @@ LawEntry describe_law() {
   e.critical_time_step = [](const std::any& values, double radius, double mass, const contact::Material& m) {
     return Law::critical_time_step(std::any_cast<const P&>(values), radius, mass, m);
   };
-  e.make_engine = [](const std::any& values, World& world) -> std::unique_ptr<EngineInterface> {
-    return std::make_unique<Engine<Law>>(Law(std::any_cast<const P&>(values)), world);
+  e.make_pass = [](const std::any& values) -> std::unique_ptr<ContactPassInterface> {
+    return std::make_unique<ContactPass<Law>>(Law(std::any_cast<const P&>(values)));
   };
   return e;
 }

@@ -18,7 +18,7 @@ Simulation::Simulation(const Setup& setup, Warn warn) : Simulation(build_world(s
 Simulation::Simulation(Setup&& setup, Warn warn) : Simulation(release_particles(build_world(setup, warn), setup), setup.law) {}
 
 Simulation::Simulation(World world, const LawSetup& law)
-    : world_(std::make_unique<World>(std::move(world))), engine_(law.entry().make_engine(law.values(), *world_)) {}
+    : world_(std::make_unique<World>(std::move(world))), engine_(std::make_unique<Engine>(law.entry().make_pass(law.values()), *world_)) {}
 
 std::string_view Simulation::law_name() const { return engine_->law_name(); }
 std::int64_t Simulation::rebuilds() const { return engine_->rebuilds(); }

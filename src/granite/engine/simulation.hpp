@@ -1,11 +1,11 @@
 #pragma once
-// The engine behind one interface: builds the world from a Setup and the engine of its contact
-// law (law_registry.hpp). The law is chosen once: a virtual call per step, never per contact.
+// A run's world and engine: builds the world from a Setup, and the engine with the contact pass of
+// its law (law_registry.hpp). The law is chosen once: a virtual call per block, never per contact.
 #include <memory>
 #include <string>
 #include <string_view>
 
-#include "granite/engine/engine_interface.hpp"
+#include "granite/engine/engine.hpp"
 #include "granite/engine/setup.hpp"
 #include "granite/measure/measurement.hpp"
 
@@ -48,7 +48,7 @@ class Simulation {
  private:
   Simulation(World world, const LawSetup& law);
   std::unique_ptr<World> world_;  // the engine keeps a reference: the world must not move
-  std::unique_ptr<EngineInterface> engine_;
+  std::unique_ptr<Engine> engine_;
   measure::ContactSums sums_;
   bool initial_energy_set_ = false;
 };

@@ -266,7 +266,7 @@ std::vector<ImpactRecord> run_impact_case(const ImpactCase& c) {
   }
   const double energy_error = sim.step_and_measure().energy.balance_error;
   locate();
-  const double m1 = sphere_mass(m, t.radius), inertia1 = 0.4 * m1 * t.radius * t.radius;
+  const double m1 = sphere_mass(m, t.radius);
   for (std::size_t k = 0; k < t.points.size(); ++k) {
     const ImpactPoint& p = t.points[k];
     ImpactRecord& r = out[k];

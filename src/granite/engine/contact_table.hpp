@@ -1,0 +1,192 @@
+#pragma once
+// A contact list: each listed contact's key (its particles, or a particle and a wall, and the
+// flags the engine keeps with it) and its history, kept in step through every reorder. The keys
+// are the same for every law; the histories are the law's (history_table.hpp), behind
+// HistoryStore, so the engine's list operations (rebuild, inner-list update, re-sort,
+// checkpoint) are written once for every law, with one virtual call per operation, not per
+// contact. The contact pass reads and writes the histories typed, through histories_of<Law>.
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+#include "granite/core/binary.hpp"
+#include "granite/core/permute.hpp"
+#include "granite/engine/history_table.hpp"
+#include "granite/engine/neighbors.hpp"
+
+namespace granite::engine {
+
+// A particle listed against a wall.
+struct WallPair {
+  std::uint32_t particle, wall;
+  std::uint8_t touching = 0;  // in contact at the last force evaluation (not part of the key)
+  friend bool operator<(const WallPair& a, const WallPair& b) { return a.particle != b.particle ? a.particle < b.particle : a.wall < b.wall; }
+  friend bool same_contact(const WallPair& a, const WallPair& b) { return a.particle == b.particle && a.wall == b.wall; }
+};
+
+inline constexpr std::uint32_t unmatched_contact = UINT32_MAX;
+
+// For a rebuild from the sorted list `keys` to the sorted list `fresh`: match[c] is the row of
+// fresh[c] in `keys`, or unmatched_contact for a contact not listed before; a matched fresh key
+// takes its touching flag. Both lists are sorted, so the matches increase with c.
+template <class Key>
+std::vector<std::uint32_t> match_contacts(const std::vector<Key>& keys, std::vector<Key>& fresh) {
+  std::vector<std::uint32_t> match(fresh.size(), unmatched_contact);
+  for (std::size_t c = 0, old = 0; c < fresh.size(); ++c) {
+    while (old < keys.size() && keys[old] < fresh[c]) ++old;
+    if (old < keys.size() && same_contact(keys[old], fresh[c]))
+      match[c] = static_cast<std::uint32_t>(old), fresh[c].touching = keys[old].touching;
+  }
+  return match;
+}
+
+// Row c of the table receives old row match[c], or no history where it is unmatched, in place:
+// the table holds no second copy during a rebuild. Rows moving to a lower index go in increasing
+// order, those moving to a higher index in decreasing order: neither overwrites a row that either
+// still has to read (a row moving down reads above itself, beyond every row written before it; one
+// moving up reads below every row written before it, and below every source of a row moving down).
+template <HistoryDescription D>
+void carry_rows(HistoryTable<D>& history, const std::vector<std::uint32_t>& match) {
+  using History = typename D::History;
+  const std::size_t n = match.size();
+  if (n > history.size()) history.resize(n);
+  for (std::size_t c = 0; c < n; ++c)
+    if (match[c] != unmatched_contact && match[c] > c) history.set(c, history.get(match[c]));
+  for (std::size_t c = n; c-- > 0;)
+    if (match[c] != unmatched_contact && match[c] < c) history.set(c, history.get(match[c]));
+  for (std::size_t c = 0; c < n; ++c)
+    if (match[c] == unmatched_contact) history.set(c, History{});
+  history.resize(n);
+}
+
+// What the list operations ask of a table of histories, whatever the law.
+class HistoryStore {
+ public:
+  virtual ~HistoryStore() = default;
+  virtual std::size_t size() const = 0;
+  virtual void clear(std::size_t row) = 0;  // no history: the contact is open
+  // Row c receives row from[c]; `from` is used up (core/permute.hpp).
+  virtual void permute(std::vector<std::uint32_t>& from) = 0;
+  virtual void carry(const std::vector<std::uint32_t>& match) = 0;  // carry_rows
+  // Checkpoints: the given rows' histories, in that order (save_histories); `load` reads them
+  // back into a table of `size` rows, every other row without a history.
+  virtual void save(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const = 0;
+  virtual void load(BinaryReader& in, std::size_t size, const std::vector<std::uint32_t>& rows) = 0;
+};
+
+template <HistoryDescription D>
+class LawHistories final : public HistoryStore {
+ public:
+  using History = typename D::History;
+  HistoryTable<D> table;
+
+  std::size_t size() const override { return table.size(); }
+  void clear(std::size_t row) override { table.set(row, History{}); }
+  void permute(std::vector<std::uint32_t>& from) override {
+    permute_by_cycles(
+        from, [this](std::size_t c) { return table.get(c); }, [this](std::size_t c, const History& h) { table.set(c, h); });
+  }
+  void carry(const std::vector<std::uint32_t>& match) override { carry_rows(table, match); }
+  void save(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const override {
+    std::vector<History> kept;
+    kept.reserve(rows.size());
+    for (const std::uint32_t c : rows) kept.push_back(table.get(c));
+    save_histories<D>(out, kept);
+  }
+  void load(BinaryReader& in, std::size_t size, const std::vector<std::uint32_t>& rows) override {
+    const std::vector<History> kept = load_histories<D>(in);
+    if (kept.size() != rows.size()) throw CheckpointError("checkpoint contact tables are corrupt");
+    table.resize(size);
+    for (std::size_t c = 0; c < size; ++c) table.set(c, History{});
+    for (std::size_t k = 0; k < rows.size(); ++k) table.set(rows[k], kept[k]);
+  }
+};
+
+template <class Key>
+class ContactTable {
+ public:
+  explicit ContactTable(std::unique_ptr<HistoryStore> histories) : histories_(std::move(histories)) {}
+
+  std::size_t size() const { return keys_.size(); }
+  std::vector<Key>& keys() { return keys_; }
+  const std::vector<Key>& keys() const { return keys_; }
+  Key& operator[](std::size_t c) { return keys_[c]; }
+  const Key& operator[](std::size_t c) const { return keys_[c]; }
+  HistoryStore& histories() { return *histories_; }
+  // The histories typed, for the law's contact pass (a table made for another law is a bug).
+  template <HistoryDescription D>
+  HistoryTable<D>& histories_of() {
+    return static_cast<LawHistories<D>&>(*histories_).table;
+  }
+  template <HistoryDescription D>
+  const HistoryTable<D>& histories_of() const {
+    return static_cast<const LawHistories<D>&>(*histories_).table;
+  }
+
+  // A rebuild: the sorted fresh list replaces the sorted list; a contact listed before keeps its
+  // history and touching flag, a new one starts from none.
+  void replace(std::vector<Key>&& fresh) {
+    const std::vector<std::uint32_t> match = match_contacts(keys_, fresh);
+    std::vector<Key>().swap(keys_);
+    keys_ = std::move(fresh);
+    histories_->carry(match);
+  }
+
+  // Moves keys and histories together so that row c holds what was at from[c], in place; `from`
+  // is used up.
+  void permute(std::vector<std::uint32_t>& from) {
+    std::vector<std::uint32_t> for_keys = from;
+    permute_by_cycles(
+        for_keys, [this](std::size_t c) { return keys_[c]; }, [this](std::size_t c, const Key& k) { keys_[c] = k; });
+    histories_->permute(from);
+  }
+  void sort_by_key() {
+    std::vector<std::uint32_t> from = key_order();
+    permute(from);
+  }
+
+  // In key order (the engine keeps its list in blocks' active-first order): every key, then the
+  // touching ones' histories.
+  void save(BinaryWriter& out) const {
+    std::vector<Key> sorted;
+    std::vector<std::uint32_t> touching;
+    sorted.reserve(keys_.size());
+    for (const std::uint32_t c : key_order()) {
+      sorted.push_back(keys_[c]);
+      if (keys_[c].touching) touching.push_back(c);
+    }
+    out.put(sorted);
+    histories_->save(out, touching);
+  }
+  // The list as saved (key order), each key checked by `valid`.
+  template <class Valid>
+  void load(BinaryReader& in, Valid valid) {
+    std::vector<Key> saved;
+    in.get(saved);
+    std::vector<std::uint32_t> touching;
+    for (std::size_t c = 0; c < saved.size(); ++c) {
+      if (!valid(saved[c]) || (c > 0 && !(saved[c - 1] < saved[c]))) throw CheckpointError("checkpoint contact lists are corrupt");
+      if (saved[c].touching) touching.push_back(static_cast<std::uint32_t>(c));
+    }
+    histories_->load(in, saved.size(), touching);
+    std::vector<Key>().swap(keys_);
+    keys_ = std::move(saved);
+  }
+
+ private:
+  std::vector<Key> keys_;
+  std::unique_ptr<HistoryStore> histories_;
+
+  std::vector<std::uint32_t> key_order() const {
+    std::vector<std::uint32_t> order(keys_.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::sort(order.begin(), order.end(), [this](std::uint32_t a, std::uint32_t b) { return keys_[a] < keys_[b]; });
+    return order;
+  }
+};
+
+}  // namespace granite::engine

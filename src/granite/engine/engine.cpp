@@ -1,0 +1,440 @@
+// The engine's law-free parts (engine.hpp says what a step does): the step's schedule, the
+// integrator, the rebuild and activation criteria, the lists' blocks and export slots, the
+// spatial re-sort and the checkpoint.
+#include "granite/engine/engine.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <tuple>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "granite/engine/fault.hpp"
+#include "granite/engine/neighbors.hpp"
+
+namespace granite::engine {
+
+namespace {
+
+// Imports ahead (about 20 particles' worth), as measured best (bench/README.md, "The engine's
+// constants").
+constexpr std::size_t import_prefetch_distance = 16;
+
+// Cundall's local damping: -alpha |F| sign(v), per component.
+Vec3 local_damping_force(const Vec3& f, const Vec3& v, double alpha) {
+  auto component = [alpha](double fk, double vk) { return vk == 0.0 ? 0.0 : -alpha * std::abs(fk) * (vk > 0 ? 1.0 : -1.0); };
+  return {component(f.x, v.x), component(f.y, v.y), component(f.z, v.z)};
+}
+
+// Adds particle p's imports, which start at import k, in slot order. The imports are in the order
+// of their targets, so the loads are read in sequence; their export slots are scattered over the
+// neighbouring blocks' ranges (a cache miss each beyond the caches): asked for early.
+[[gnu::always_inline]] inline void add_imports(Load& load, std::uint32_t p, std::size_t& k, std::size_t end,
+                                               const std::vector<Export>& exports, const std::vector<std::uint32_t>& import_slot,
+                                               const std::vector<std::uint32_t>& import_target) {
+  for (; k < end && import_target[k] == p; ++k) {
+    __builtin_prefetch(&exports[import_slot[std::min(k + import_prefetch_distance, end - 1)]]);
+    const Export& e = exports[import_slot[k]];
+    load.f += e.force;
+    load.t += e.torque;
+  }
+}
+
+Vec3 branch(const Body& i, const Body& j, const Pair& p, const Mat3& H) {
+  return j.x - i.x + boundary::image_shift(H, p.image_x, p.image_y, p.image_z);
+}
+
+}  // namespace
+
+Engine::Engine(std::unique_ptr<ContactPassInterface> pass, World& world)
+    : pass_(std::move(pass)), w_(world), pairs_(pass_->make_histories()), wall_pairs_(pass_->make_histories()) {
+  sort_interval_ = w_.particles.size() >= spatial_sort_threshold ? default_spatial_sort_interval : 0;
+  if (sort_interval_ > 0) sort_particles();
+  rebuild();
+}
+
+void Engine::set_rebuild_every(std::int64_t steps) {
+  rebuild_every_ = steps;
+  if (steps > 0 && inactive_pairs_ > 0) activate(false);
+}
+
+void Engine::step(measure::ContactSums* sums) {
+  pair_forces(sums);
+  pass_->wall_forces(w_, wall_pairs_, sums, overlap_fault_);
+  if (overlap_fault_) report_overlap_fault();
+  integrate();
+  ++w_.step;
+  w_.time += w_.time_step;
+  if (sort_interval_ > 0 && w_.step % sort_interval_ == 0) sort_particles();
+  if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild())
+    rebuild();
+  else if (inactive_pairs_ > 0 && needs_activation())
+    activate(false);
+}
+
+void Engine::save(BinaryWriter& out) const {
+  pairs_.save(out);
+  wall_pairs_.save(out);
+  out.put(displacement_), out.put(wall_points_at_rebuild_);
+  out.put(largest_displacement_), out.put(largest_radius_), out.put(moved_before_activation_), out.put(inner_fraction_);
+  out.put(edges_at_rebuild_), out.put(edges_at_activation_);
+  out.put(step_at_rebuild_), out.put(rebuilds_), out.put(activations_);
+}
+
+void Engine::load(BinaryReader& in) {
+  const std::size_t n = w_.particles.size(), walls = w_.walls.size();
+  pairs_.load(in, [n](const Pair& p) { return p.i < n && p.j < n; });
+  wall_pairs_.load(in, [n, walls](const WallPair& p) { return p.particle < n && p.wall < walls; });
+  in.get(displacement_), in.get(wall_points_at_rebuild_);
+  if (displacement_.size() != n || wall_points_at_rebuild_.size() != walls) throw CheckpointError("checkpoint list state is corrupt");
+  largest_displacement_ = in.get<double>(), largest_radius_ = in.get<double>();
+  moved_before_activation_ = in.get<double>(), inner_fraction_ = in.get<double>();
+  edges_at_rebuild_ = in.get<Mat3>(), edges_at_activation_ = in.get<Mat3>();
+  step_at_rebuild_ = in.get<std::int64_t>(), rebuilds_ = in.get<std::int64_t>(), activations_ = in.get<std::int64_t>();
+  make_blocks();
+}
+
+void Engine::report_overlap_fault() const {
+  const OverlapFault& f = *overlap_fault_;
+  const ParticleStore& ps = w_.particles;
+  const std::string what = f.j == UINT32_MAX ? fmt::format("particle {} and wall '{}'", ps.id(f.i), w_.walls[f.wall].name)
+                                             : fmt::format("particles {} and {}", ps.id(f.i), ps.id(f.j));
+  if (w_.step == 0)
+    throw NumericalFault(fmt::format("{} start overlapping by {:.3g}% of the smaller radius (limit {:.3g}%): move them apart, "
+                                     "or raise integration.max_overlap if the overlap is intended",
+                                     what, 100.0 * f.ratio, 100.0 * w_.overlap_limit));
+  throw NumericalFault(fmt::format(
+      "runaway overlap: {} overlap by {:.3g}% of the smaller radius (limit {:.3g}%) at step {} (t = {:.6g} s). The "
+      "time step ({:.4g} s; critical estimate {:.4g} s) is too large for the impact speeds, or the loading too fast "
+      "for the contact stiffness: lower integration.time_step_fraction or the loading rate, or raise "
+      "integration.max_overlap if such overlaps are intended",
+      what, 100.0 * f.ratio, 100.0 * w_.overlap_limit, w_.step, w_.time, w_.time_step, w_.critical_time_step));
+}
+
+// ---- pair forces ------------------------------------------------------------------------------
+
+void Engine::pair_forces(measure::ContactSums* sums) {
+  const bool periodic = w_.cell.has_value();
+  const bool stress = sums != nullptr;
+  measure::ContactSums* const full = sums && sums->full ? sums : nullptr;
+  const PairPassContext step{w_,
+                             pairs_,
+                             exports_,
+                             periodic,
+                             periodic ? w_.cell->edges : Mat3{},
+                             periodic ? w_.cell->velocity_gradient : Mat3{},
+                             w_.time_step,
+                             stress,
+                             full};
+  const ContactPassInterface& pass = *pass_;
+  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
+  // Static, as the integration: a thread keeps the same blocks, whose particles stay in its
+  // core's caches (a dynamic schedule moved them between cores and cost a third of the speed).
+  // A measuring step too: each block sums its own part, and the parts are added in block order.
+#pragma omp parallel for schedule(static) if (nb > 1)
+  for (std::ptrdiff_t b = 0; b < nb; ++b) pass.evaluate_block(step, blocks_[b], totals_[b]);
+  double boundary_power = 0.0;
+  for (const BlockTotals& t : totals_) {
+    w_.energy.friction += t.friction;
+    w_.energy.contact_damping += t.contact_damping;
+    boundary_power += t.boundary_power;
+    if (stress) sums->force_branch += t.force_branch, sums->stiffness += t.stiffness;
+    if (full) full->add_part(t.measured);
+    if (t.fault && !overlap_fault_) overlap_fault_ = t.fault;
+  }
+  w_.energy.boundary_work += boundary_power * step.dt;
+}
+
+// ---- integration ------------------------------------------------------------------------------
+
+// Each block adds its imports (the forces its particles got from other blocks' pairs) as it moves
+// its particles: one parallel pass, one barrier.
+void Engine::integrate() {
+  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
+#pragma omp parallel for schedule(static) if (nb > 1)
+  for (std::ptrdiff_t b = 0; b < nb; ++b) integrate_block(static_cast<std::size_t>(b));
+  double largest = 0.0;
+  largest_radius_ = 0.0;
+  for (const MotionTotals& t : motion_totals_) {
+    w_.energy.local_damping += t.local_damping;
+    w_.energy.body_work += t.body_work;
+    w_.energy.boundary_work += t.driven_work;
+    largest = std::max(largest, t.largest_displacement2);
+    largest_radius_ = std::max(largest_radius_, t.largest_radius);
+  }
+  largest_displacement_ = std::sqrt(largest);
+  if (w_.cell) w_.cell->advance(w_.time_step);
+  for (auto& wall : w_.walls) wall.point += wall.velocity * w_.time_step;
+}
+
+void Engine::integrate_block(std::size_t b) {
+  ParticleStore& ps = w_.particles;
+  const Block& block = blocks_[b];
+  const double dt = w_.time_step, alpha = w_.local_damping;
+  const bool periodic = w_.cell.has_value();
+  const Mat3 L = periodic ? w_.cell->velocity_gradient : Mat3{};
+  const Vec3 g = w_.gravity;
+  double largest = 0.0, largest_radius = 0.0;
+  std::size_t import = block.first_import;
+  if (w_.affine) {
+    for (std::uint32_t p = block.first; p < block.end; ++p) {
+      add_imports(ps.load[p], p, import, block.end_import, exports_, import_slot_, import_target_);
+      ps.set_velocity(p, {});
+      ps.set_spin(p, {});
+      ps.set_position(p, ps.position(p) + L * ps.position(p) * dt);
+      largest = std::max(largest, dot(displacement_[p], displacement_[p]));
+      largest_radius = std::max(largest_radius, ps.radius(p));
+    }
+    motion_totals_[b] = {0.0, 0.0, 0.0, largest, largest_radius};
+    return;
+  }
+  double damping = 0.0, body = 0.0, driven = 0.0;
+  for (std::uint32_t p = block.first; p < block.end; ++p) {
+    add_imports(ps.load[p], p, import, block.end_import, exports_, import_slot_, import_target_);
+    const Vec3 x = ps.position(p);
+    if (ps.fixed(p)) [[unlikely]] {  // moves at its own velocity; works on what it pushes
+      const Vec3 dx = (ps.velocity(p) + L * x) * dt;
+      driven -= dot(ps.force(p), ps.velocity(p)) * dt;
+      ps.set_position(p, x + dx);
+      displacement_[p] += ps.velocity(p) * dt;
+      largest = std::max(largest, dot(displacement_[p], displacement_[p]));
+      largest_radius = std::max(largest_radius, ps.radius(p));
+      continue;
+    }
+    Vec3 f = ps.force(p) + g * ps.mass(p);
+    Vec3 t = ps.torque(p);
+    Vec3 v = ps.velocity(p), w = ps.spin(p);
+    if (alpha > 0.0) {
+      const Vec3 fd = local_damping_force(f, v, alpha), td = local_damping_force(t, w, alpha);
+      damping -= (dot(fd, v) + dot(td, w)) * dt;
+      f += fd;
+      t += td;
+    }
+    v += f * (dt / ps.mass(p));
+    w += t * (dt / ps.inertia(p));
+    const Vec3 dx = (v + L * x) * dt;
+    body += ps.mass(p) * dot(g, dx);
+    ps.set_velocity(p, v);
+    ps.set_spin(p, w);
+    ps.set_position(p, x + dx);
+    displacement_[p] += v * dt;
+    largest = std::max(largest, dot(displacement_[p], displacement_[p]));
+    largest_radius = std::max(largest_radius, ps.radius(p));
+  }
+  motion_totals_[b] = {damping, body, driven, largest, largest_radius};
+}
+
+// ---- rebuild and activation criteria ------------------------------------------------------------
+
+// How much two surfaces may have closed since a list was made, when no particle has moved (its
+// fluctuating part) by more than `moved` since: twice that, plus what the cell's deformation since
+// then does to the longest listed branch. The largest displacement and radius come from this
+// step's integration (a re-sort since only permutes them).
+double Engine::pair_closing(double moved, const Mat3& edges_then) const {
+  double closing = 2.0 * moved;
+  if (w_.cell) {
+    const Mat3 strain = w_.cell->edges * inverse(edges_then) - Mat3::identity();
+    closing += frobenius(strain) * (2.0 * largest_radius_ + w_.skin);
+  }
+  return closing;
+}
+
+// Rebuild when two surfaces may have closed by more than the skin since the last rebuild, or a
+// wall travelled that far (the displacement since the rebuild is bounded by the sum of the largest
+// displacements between activations).
+bool Engine::needs_rebuild() const {
+  const double moved = moved_before_activation_ + largest_displacement_;
+  double wall_travel = 0.0;
+  for (std::size_t k = 0; k < w_.walls.size(); ++k) wall_travel = std::max(wall_travel, norm(w_.walls[k].point - wall_points_at_rebuild_[k]));
+  return std::max(pair_closing(moved, edges_at_rebuild_), moved + wall_travel) > w_.skin;
+}
+
+bool Engine::needs_activation() const { return pair_closing(largest_displacement_, edges_at_activation_) > inner_skin(); }
+
+double Engine::inner_skin() const {
+  return rebuild_every_ > 0 || inner_fraction_ >= 1.0 ? std::numeric_limits<double>::infinity() : inner_fraction_ * w_.skin;
+}
+
+// ---- lists, blocks, sorting ---------------------------------------------------------------------
+
+void Engine::rebuild() {
+  if (rebuilds_++ > 0 && w_.step > step_at_rebuild_)
+    inner_fraction_ = std::max(smallest_inner_skin_fraction, steps_per_activation / double(w_.step - step_at_rebuild_));
+  step_at_rebuild_ = w_.step;
+  const ParticleStore& ps = w_.particles;
+  list_order();
+  pairs_.replace(find_pairs(ps, w_.cell ? &*w_.cell : nullptr, w_.skin));
+  std::vector<WallPair> fresh_walls;
+  for (std::uint32_t p = 0; p < ps.size(); ++p)
+    for (std::uint32_t k = 0; k < w_.walls.size(); ++k)
+      if (w_.walls[k].distance(ps.position(p)) < ps.radius(p) + w_.skin) fresh_walls.push_back({p, k, 0});
+  wall_pairs_.replace(std::move(fresh_walls));
+  if (w_.cell) edges_at_rebuild_ = w_.cell->edges;
+  wall_points_at_rebuild_.clear();
+  for (const auto& wall : w_.walls) wall_points_at_rebuild_.push_back(wall.point);
+  moved_before_activation_ = 0.0;
+  largest_displacement_ = 0.0;
+  activate(true);
+}
+
+// Marks the pairs whose surfaces are now closer than the inner skin active; an inactive pair is not
+// touching, so its history is cleared as the law would clear it. Then the blocks (made afresh for a
+// fresh list, which is in key order).
+void Engine::activate(bool fresh_list) {
+  ++activations_;
+  const ParticleStore& ps = w_.particles;
+  const Mat3 H = w_.cell ? w_.cell->edges : Mat3{};
+  const double inner = inner_skin();
+  HistoryStore& histories = pairs_.histories();
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pairs_.size());
+#pragma omp parallel for schedule(static) if (n > 65536)
+  for (std::ptrdiff_t c = 0; c < n; ++c) {
+    Pair& p = pairs_[static_cast<std::size_t>(c)];
+    const Body& bi = ps.body[p.i];
+    const Body& bj = ps.body[p.j];
+    const double gap = norm(branch(bi, bj, p, H)) - bi.radius - bj.radius;
+    p.active = gap < inner;
+    if (!p.active) histories.clear(static_cast<std::size_t>(c)), p.touching = 0;
+  }
+  if (fresh_list) {
+    make_blocks();
+  } else {
+    put_active_first();
+    make_exports();
+  }
+  moved_before_activation_ += largest_displacement_;
+  largest_displacement_ = 0.0;
+  displacement_.assign(ps.size(), Vec3{});
+  if (w_.cell) edges_at_activation_ = w_.cell->edges;
+}
+
+// Blocks of consecutive particles, as many as N allows up to 64 (about 2,000 particles each):
+// enough to share among the threads, few enough that most pairs stay inside one block. From 4 on,
+// a multiple of 4, so that 2 or 4 threads get equal shares.
+// The list must be in key order; each block's active pairs are then put first.
+void Engine::make_blocks() {
+  const std::size_t n = w_.particles.size();
+  const std::size_t about = n / 2048;
+  const std::size_t count = about < 4 ? std::max<std::size_t>(about, 1) : std::min<std::size_t>((about + 2) / 4 * 4, 64);
+  blocks_.assign(count, Block{});
+  totals_.assign(count, BlockTotals{});
+  motion_totals_.assign(count, MotionTotals{});
+  for (std::size_t b = 0; b < count; ++b) {
+    blocks_[b].first = static_cast<std::uint32_t>(b * n / count);
+    blocks_[b].end = static_cast<std::uint32_t>((b + 1) * n / count);
+  }
+  // Pairs are grouped by i: each block's pairs are one range.
+  std::size_t c = 0;
+  for (Block& block : blocks_) {
+    block.first_pair = c;
+    while (c < pairs_.size() && pairs_[c].i < block.end) ++c;
+    block.end_pair = block.end_active = c;
+  }
+  put_active_first();
+  make_exports();
+}
+
+// Export slots in the evaluation order (the active pairs), and each block's imports.
+void Engine::make_exports() {
+  const std::size_t count = blocks_.size();
+  std::vector<std::uint32_t> firsts(count);
+  for (std::size_t b = 0; b < count; ++b) firsts[b] = blocks_[b].first;
+  auto block_of = [&firsts](std::uint32_t p) {
+    return static_cast<std::size_t>(std::upper_bound(firsts.begin(), firsts.end(), p) - firsts.begin()) - 1;
+  };
+  std::vector<std::size_t> imports(count + 1, 0);
+  std::size_t slots = 0;
+  for (Block& block : blocks_) {
+    block.first_export = slots;
+    for (std::size_t k = block.first_pair; k < block.end_active; ++k)
+      if (!block.holds(pairs_[k].j)) ++slots, ++imports[block_of(pairs_[k].j) + 1];
+  }
+  for (std::size_t b = 0; b < count; ++b) imports[b + 1] += imports[b];
+  exports_.assign(slots, Export{});
+  import_slot_.resize(slots);
+  import_target_.resize(slots);
+  std::vector<std::size_t> fill(imports.begin(), imports.end() - 1);
+  slots = 0;
+  for (std::size_t b = 0; b < count; ++b) {
+    const Block& block = blocks_[b];
+    for (std::size_t k = block.first_pair; k < block.end_active; ++k) {
+      const std::uint32_t j = pairs_[k].j;
+      if (block.holds(j)) continue;
+      const std::size_t at = fill[block_of(j)]++;
+      import_slot_[at] = static_cast<std::uint32_t>(slots++);
+      import_target_[at] = j;
+    }
+  }
+  // Within a block, by target (stable: a particle still adds its imports in slot order). Two
+  // arrays sorted through a scratch vector of pairs, not one array of (target, slot): the latter
+  // raised the peak memory (bench/README.md, "The engine's constants").
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> by_target;
+  for (std::size_t b = 0; b < count; ++b) {
+    by_target.clear();
+    for (std::size_t k = imports[b]; k < imports[b + 1]; ++k) by_target.emplace_back(import_target_[k], import_slot_[k]);
+    std::sort(by_target.begin(), by_target.end());
+    for (std::size_t k = imports[b]; k < imports[b + 1]; ++k) std::tie(import_target_[k], import_slot_[k]) = by_target[k - imports[b]];
+  }
+  for (std::size_t b = 0; b < count; ++b) blocks_[b].first_import = imports[b], blocks_[b].end_import = imports[b + 1];
+}
+
+// Back to list (key) order.
+void Engine::list_order() {
+  if (inactive_pairs_ > 0) arrange(false);
+}
+
+// Each block's pairs, taken in list order, in a stable partition by the flags: the active ones
+// first (or all in list order). A block is [first_pair, end_active) and [end_active, end_pair),
+// each in list order (the second empty after make_blocks), so list order is their merge. One
+// permutation.
+void Engine::arrange(bool active_first) {
+  std::vector<std::uint32_t> from(pairs_.size()), active, inactive, in_order;
+  const std::vector<Pair>& keys = pairs_.keys();
+  const auto by_key = [&keys](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; };
+  bool moved = false;
+  inactive_pairs_ = 0;
+  for (Block& block : blocks_) {
+    active.resize(block.end_active - block.first_pair), inactive.resize(block.end_pair - block.end_active);
+    std::iota(active.begin(), active.end(), static_cast<std::uint32_t>(block.first_pair));
+    std::iota(inactive.begin(), inactive.end(), static_cast<std::uint32_t>(block.end_active));
+    in_order.resize(block.end_pair - block.first_pair);
+    std::merge(active.begin(), active.end(), inactive.begin(), inactive.end(), in_order.begin(), by_key);
+    std::size_t at = block.first_pair;
+    for (const std::uint32_t c : in_order)
+      if (!active_first || keys[c].active) moved |= at != c, from[at++] = c;
+    block.end_active = at;
+    if (active_first)
+      for (const std::uint32_t c : in_order)
+        if (!keys[c].active) moved |= at != c, from[at++] = c;
+    inactive_pairs_ += block.end_pair - block.end_active;
+  }
+  if (moved) pairs_.permute(from);
+}
+
+// Re-sorts the store along the space-filling curve. The lists follow the particles: keys are
+// renumbered (their roles, set by the ids, do not change) and re-sorted in place with their
+// histories, so no rebuild is needed and the re-sort costs little memory.
+void Engine::sort_particles() {
+  ParticleStore& ps = w_.particles;
+  const std::vector<std::uint32_t> order = spatial_order(ps, w_.cell ? &*w_.cell : nullptr, w_.skin);
+  std::vector<std::uint32_t> index_of(order.size());
+  bool moved = false;
+  for (std::size_t k = 0; k < order.size(); ++k) index_of[order[k]] = static_cast<std::uint32_t>(k), moved |= order[k] != k;
+  if (!moved) return;
+  ps.permute(order);
+  apply_order(w_.initial_positions, order);
+  if (!displacement_.empty()) apply_order(displacement_, order);
+  for (Pair& p : pairs_.keys()) p.i = index_of[p.i], p.j = index_of[p.j];
+  pairs_.sort_by_key();  // list order; make_blocks puts the active pairs first again
+  for (WallPair& p : wall_pairs_.keys()) p.particle = index_of[p.particle];
+  wall_pairs_.sort_by_key();
+  make_blocks();
+}
+
+}  // namespace granite::engine
