@@ -9,6 +9,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "granite/engine/stress_control.hpp"
+
 namespace granite::engine {
 
 double strain_component(const Mat3& e, int c) {
@@ -132,6 +134,20 @@ void check_strain_target(const World& w, const StageSetup& stage, double start) 
 }  // namespace
 
 namespace {
+// Attaches a control to the simulation for a scope: detached when the scope ends however it ends
+// (a fault, an interrupt), or before by detach().
+class ControlAttachment {
+ public:
+  ControlAttachment(Simulation& sim, StepControl* control) : sim_(sim) { sim_.set_control(control); }
+  ~ControlAttachment() { detach(); }
+  ControlAttachment(const ControlAttachment&) = delete;
+  ControlAttachment& operator=(const ControlAttachment&) = delete;
+  void detach() { sim_.set_control(nullptr); }
+
+ private:
+  Simulation& sim_;
+};
+
 RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& out, RunObserver& observer,
                    RunState& state) {
   const auto started = std::chrono::steady_clock::now();
@@ -169,12 +185,16 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     const std::int64_t steps_wanted = limit.steps;
     const bool capped = !stage.end.steps && !stage.end.duration;  // the default cap, not the user's
     const bool last_stage = state.stage + 1 == stages.size();
-    std::optional<control::CellServo> servo;
+    std::optional<StressPathControl> control;
     if (stage.control) {
       if (!w.cell) throw std::invalid_argument("stage '" + stage.name + "': a stress-path control needs a periodic cell");
-      servo.emplace(*stage.control);
+      control.emplace(*stage.control, StressPathControl::Ending{stage.end.stress_reached, stage.end.unbalanced_force}, state.unbalanced);
       r.inertial_number = inertial_number(w, *stage.control);
     }
+    const control::CellServo* const servo = control ? &control->servo() : nullptr;
+    // The control drives the cell at every step of the stage's loop; the closing measurement
+    // sees the cell as the loop left it.
+    ControlAttachment attached(sim, control ? &*control : nullptr);
     for (;;) {
       if (interrupt_requested) {
         observer.checkpoint(sim, state);
@@ -193,10 +213,8 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
           break;
         }
       }
-      const measure::ContactSums* sums = nullptr;
       if (w.step % out.interval == 0) {
         const measure::Measurement m = measure_and_report(stage, false);
-        sums = &sim.last_sums();
         state.unbalanced = m.unbalanced_force;
         if (servo) track_drift(r, *servo, m);
         if (!servo && stage.end.unbalanced_force && m.contacts > 0 && m.unbalanced_force < *stage.end.unbalanced_force) {
@@ -213,22 +231,15 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
           fraction = std::max(fraction, (current_strain(w, stage.end.strain->component) - state.strain_start) /
                                             (stage.end.strain->value - state.strain_start));
         observer.progress(stage, fraction, w.step);
-      } else if (servo) {
-        sums = &sim.step_with_stress();
       } else {
         sim.advance(1);
       }
-      if (servo) {
-        const double volume = w.cell->volume();
-        const Mat3 stress = sums->force_branch * (1.0 / volume);
-        if (stage.end.stress_reached && servo->stress_error(stress) < stage.control->stress_tolerance &&
-            (!stage.end.unbalanced_force || state.unbalanced < *stage.end.unbalanced_force)) {
-          r.ended_by = "stress_reached";
-          break;
-        }
-        w.cell->velocity_gradient = servo->velocity_gradient(stress, sums->stiffness * (1.0 / volume), w.time_step);
+      if (control && control->reached()) {
+        r.ended_by = "stress_reached";
+        break;
       }
     }
+    attached.detach();
     report.final = measure_and_report(stage, last_stage);
     if (servo) track_drift(r, *servo, report.final);
     if (r.ended_by == "step_cap" && !stage.end.stress_reached)

@@ -32,10 +32,18 @@ void Simulation::set_rebuild_every(std::int64_t steps) { engine_->set_rebuild_ev
 
 void Simulation::advance(std::int64_t steps) {
   if (!initial_energy_set_) {
-    step_and_measure();
+    measured_step(false, false);
     --steps;
   }
-  for (std::int64_t s = 0; s < steps; ++s) engine_->step(nullptr);
+  for (std::int64_t s = 0; s < steps; ++s) {
+    if (control_) {
+      sums_.reset_stress_only();
+      engine_->step(&sums_);
+      control_->after_step(*world_, sums_, nullptr);
+    } else {
+      engine_->step(nullptr);
+    }
+  }
 }
 
 void Simulation::save(BinaryWriter& out) const {
@@ -50,17 +58,9 @@ void Simulation::load(BinaryReader& in) {
   engine_->load(in);
 }
 
-const measure::ContactSums& Simulation::step_with_stress() {
-  if (!initial_energy_set_) {
-    step_and_measure();
-    return sums_;
-  }
-  sums_.reset_stress_only();
-  engine_->step(&sums_);
-  return sums_;
-}
+measure::Measurement Simulation::step_and_measure(bool keep_contact_records) { return measured_step(true, keep_contact_records); }
 
-measure::Measurement Simulation::step_and_measure(bool keep_contact_records) {
+measure::Measurement Simulation::measured_step(bool measuring, bool keep_contact_records) {
   sums_.reset(world_->particles.size(), keep_contact_records);
   if (!initial_energy_set_) {
     // The energy reference: kinetic energy before the first step plus what the contacts store.
@@ -75,7 +75,9 @@ measure::Measurement Simulation::step_and_measure(bool keep_contact_records) {
   } else {
     engine_->step(&sums_);
   }
-  return measure::measure(*world_, sums_);
+  const measure::Measurement m = measure::measure(*world_, sums_);
+  if (control_) control_->after_step(*world_, sums_, measuring ? &m : nullptr);
+  return m;
 }
 
 }  // namespace granite::engine

@@ -7,6 +7,7 @@
 
 #include "granite/engine/engine.hpp"
 #include "granite/engine/setup.hpp"
+#include "granite/engine/step_control.hpp"
 #include "granite/measure/measurement.hpp"
 
 namespace granite::engine {
@@ -37,8 +38,9 @@ class Simulation {
   // One step that also measures the state (at the step's force evaluation).
   measure::Measurement step_and_measure(bool keep_contact_records = false);
   const measure::ContactSums& last_sums() const { return sums_; }
-  // One step that sums only what a stress servo needs (contact stress and stiffness).
-  const measure::ContactSums& step_with_stress();
+  // A control called after every step (step_control.hpp); null detaches it. Not owned: it must
+  // outlive its attachment.
+  void set_control(StepControl* control) { control_ = control; }
 
   // Checkpoints: the world's changing state and the contact histories. `load` needs a simulation
   // built from the same case.
@@ -47,10 +49,14 @@ class Simulation {
 
  private:
   Simulation(World world, const LawSetup& law);
+  // `measuring`: a measuring step of the caller's, whose measurement the control sees (the
+  // first step's measurement, the energy reference, is the simulation's own).
+  measure::Measurement measured_step(bool measuring, bool keep_contact_records);
   std::unique_ptr<World> world_;  // the engine keeps a reference: the world must not move
   std::unique_ptr<Engine> engine_;
   measure::ContactSums sums_;
   bool initial_energy_set_ = false;
+  StepControl* control_ = nullptr;
 };
 
 }  // namespace granite::engine
