@@ -1,12 +1,12 @@
 // The case-file reader against its documentation: every section read into the Setup, units and
 // defaults, every error with its file, line and key (and the corpus of malformed cases under
-// tests/data/malformed), the docs' example and [law] table, and what the reader refuses to
-// touch. Past 500 lines because it follows the reader's one schema (io/case_file.cpp) section by
-// section; it splits with that schema.
+// tests/data/malformed), the docs' example and reference tables, and what the reader refuses to
+// touch. Past 500 lines because it follows the case schema (io/case_schema.cpp) section by
+// section, and the reader's cross-key checks with it.
 #include "granite/io/case_file.hpp"
 #include "granite/contact/laws.hpp"
 #include "granite/core/memory.hpp"
-#include "granite/io/law_reference.hpp"
+#include "granite/io/case_reference.hpp"
 #include "granite/io/units.hpp"
 
 #include <gmock/gmock.h>
@@ -427,17 +427,25 @@ TEST(CaseFile, DocumentedExampleReads) {
   EXPECT_TRUE(s.cell.periodic);
 }
 
-// The [law] reference of docs/case-file.md is the one the laws' schemas make (`granite laws`):
-// a law, a key, a default or a range changed in code and not in the docs fails here.
-TEST(CaseFile, LawTableOfTheDocsIsTheSchemas) {
+// The reference tables of docs/case-file.md are the ones the schemas make (`granite keys`): a key,
+// a default or a range changed in a schema (a section's or a law's) and not in the docs fails here.
+TEST(CaseFile, ReferenceTablesOfTheDocsAreTheSchemas) {
   const std::string text = case_file_doc();
-  const std::string begin = "<!-- law-table:begin -->\n", end = "<!-- law-table:end -->";
-  const std::size_t from = text.find(begin), to = text.find(end);
-  ASSERT_NE(from, std::string::npos);
-  ASSERT_NE(to, std::string::npos);
-  EXPECT_EQ(text.substr(from + begin.size(), to - from - begin.size()),
-            granite::io::law_reference_table(granite::engine::builtin_laws()))
-      << "regenerate the table with `granite laws`";
+  ASSERT_FALSE(text.empty()) << "docs/case-file.md";
+  const std::vector<granite::io::ReferenceTable> tables = granite::io::case_reference_tables(granite::engine::builtin_laws());
+  for (const granite::io::ReferenceTable& t : tables) {
+    SCOPED_TRACE(t.id);
+    const std::string begin = t.begin_marker() + "\n", end = t.end_marker();
+    const std::size_t from = text.find(begin), to = text.find(end);
+    ASSERT_NE(from, std::string::npos) << "docs/case-file.md has no " << begin;
+    ASSERT_NE(to, std::string::npos) << "docs/case-file.md has no " << end;
+    EXPECT_EQ(text.substr(from + begin.size(), to - from - begin.size()), t.markdown)
+        << "regenerate the table with `granite keys`";
+  }
+  // And no table of the docs is left over from a section that is gone.
+  std::size_t markers = 0;
+  for (std::size_t at = text.find("<!-- keys:"); at != std::string::npos; at = text.find("<!-- keys:", at + 1)) ++markers;
+  EXPECT_EQ(markers, 2 * tables.size());
 }
 
 // Every file under dir, with its modification time and size.

@@ -31,6 +31,7 @@ int run_cli(int argc, const char* const* argv) {
   add_run_command(app);
   add_study_command(app);
   add_laws_command(app);
+  add_keys_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

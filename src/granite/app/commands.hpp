@@ -21,6 +21,7 @@ void add_calibrate_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_study_command(CLI::App& app);
 void add_laws_command(CLI::App& app);
+void add_keys_command(CLI::App& app);
 
 // Runs the full command line (main() and tests share it); returns the exit code.
 int run_cli(int argc, const char* const* argv);

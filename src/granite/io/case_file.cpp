@@ -1,8 +1,10 @@
-// The case-file reader (case_file.hpp says what it does). Past 500 lines because the whole schema
-// lives here: the key lists, the per-section readers and the checks that need more than one key
-// (the time step against the particles, strain targets against the loading, the initial-overlap
-// check). It is meant to become one declared schema that the reader, the docs and a Python
-// module share; splitting it by section before then would spread one table over several files.
+// The case-file reader (case_file.hpp says what it does). The keys are declared in case_schema.cpp,
+// which gives this reader its unknown-key and other-kind checks and each value's unit and bounds;
+// what stays here is what a declaration cannot say: the messages, the per-section readers with
+// the checks that need more than one key (alternatives such as friction or friction_angle, the
+// time step against the particles, strain targets against the loading, the initial-overlap check).
+// Past 500 lines because those readers share one Table and one set of messages; split by section,
+// each file would repeat them.
 #include "granite/io/case_file.hpp"
 
 #include <fmt/format.h>
@@ -14,7 +16,6 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
-#include <limits>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -32,6 +33,7 @@
 #include "granite/core/memory.hpp"
 #include "granite/engine/runner.hpp"
 #include "granite/engine/world.hpp"
+#include "granite/io/case_schema.hpp"
 #include "granite/io/units.hpp"
 #include "granite/packing/fcc.hpp"
 #include "granite/packing/random.hpp"
@@ -43,46 +45,7 @@ namespace {
 using Line = std::uint32_t;
 using Keys = std::span<const std::string_view>;
 
-constexpr double inf = std::numeric_limits<double>::infinity();
 constexpr double pi = std::numbers::pi;
-
-// ---------------------------------------------------------------------------------------------
-// The schema: the keys each table may hold. Unknown keys are reported before any value is read.
-
-constexpr std::array<std::string_view, 10> root_keys{"name", "material",    "law",   "particle", "packing",
-                                                     "wall", "cell",        "integration", "stage", "output"};
-constexpr std::array<std::string_view, 6> material_keys{"name",    "young",    "poisson",
-                                                        "density", "friction", "friction_angle"};
-constexpr std::array<std::string_view, 7> particle_keys{"position", "velocity", "angular_velocity", "radius",
-                                                        "material", "track",    "fixed"};
-constexpr std::array<std::string_view, 6> wall_keys{"name", "point", "normal", "velocity", "material", "rigid"};
-constexpr std::array<std::string_view, 4> cell_keys{"periodic", "size", "edges", "velocity_gradient"};
-constexpr std::array<std::string_view, 11> integration_keys{"time_step",          "time_step_fraction",
-                                                            "local_damping",      "mass_scaling",
-                                                            "gravity",            "skin",
-                                                            "affine",             "allow_initial_overlap",
-                                                            "max_overlap",        "allow_unstable_time_step",
-                                                            "energy_error_limit"};
-constexpr std::array<std::string_view, 10> stage_keys{"name",          "duration",          "steps",
-                                                      "unbalanced_force", "strain",          "stress_reached",
-                                                      "velocity_gradient", "gravity",        "wall_velocity",
-                                                      "control"};
-constexpr std::array<std::string_view, 2> strain_keys{"component", "value"};
-constexpr std::array<std::string_view, 13> control_keys{"kind",           "mean_stress",      "lode",
-                                                        "axial_strain_rate", "max_strain_rate", "relaxation_steps",
-                                                        "stress_tolerance", "xx",             "yy",
-                                                        "zz",             "xy",               "yz",
-                                                        "xz"};
-constexpr std::array<std::string_view, 2> control_component_keys{"stress", "strain_rate"};
-constexpr std::array<std::string_view, 15> packing_keys{"kind",      "material",       "cubes",          "radius",
-                                                        "overlap",   "count",          "min_radius",     "max_radius",
-                                                        "radii",     "fractions",      "seed",           "solid_fraction",
-                                                        "pressure",  "packing_friction", "unbalanced_force"};
-constexpr std::array<std::string_view, 5> output_keys{"interval", "vtk_interval", "vtk", "progress", "checkpoint_interval"};
-
-constexpr std::array<std::string_view, 6> strain_components{"xx", "yy", "zz", "xy", "yz", "xz"};
-constexpr std::array<std::string_view, 2> packing_kinds{"fcc", "random"};
-constexpr std::array<std::string_view, 3> control_kinds{"isotropic", "lode-shear", "mixed"};
 
 // The [law] table's keys: "name" and every registered law's parameters (law_registry.hpp).
 std::vector<std::string_view> law_keys() {
@@ -92,38 +55,6 @@ std::vector<std::string_view> law_keys() {
       if (std::find(keys.begin(), keys.end(), p.key) == keys.end()) keys.push_back(p.key);
   return keys;
 }
-
-// Which packing kinds read each packing key ("kind" and "material" are read by both), and which
-// control kinds read each control key (the six components: mixed only).
-struct KindKey {
-  std::string_view key;
-  std::array<std::string_view, 2> kinds;  // empty entries unused
-};
-constexpr std::array<KindKey, 13> packing_key_owners{
-    KindKey{"cubes", {"fcc", {}}},
-    KindKey{"radius", {"fcc", {}}},
-    KindKey{"overlap", {"fcc", {}}},
-    KindKey{"count", {"random", {}}},
-    KindKey{"min_radius", {"random", {}}},
-    KindKey{"max_radius", {"random", {}}},
-    KindKey{"radii", {"random", {}}},
-    KindKey{"fractions", {"random", {}}},
-    KindKey{"seed", {"random", {}}},
-    KindKey{"solid_fraction", {"random", {}}},
-    KindKey{"pressure", {"random", {}}},
-    KindKey{"packing_friction", {"random", {}}},
-    KindKey{"unbalanced_force", {"random", {}}},
-};
-constexpr std::array<KindKey, 8> control_key_owners{
-    KindKey{"lode", {"lode-shear", {}}},
-    KindKey{"axial_strain_rate", {"lode-shear", {}}},
-    KindKey{"xx", {"mixed", {}}},
-    KindKey{"yy", {"mixed", {}}},
-    KindKey{"zz", {"mixed", {}}},
-    KindKey{"xy", {"mixed", {}}},
-    KindKey{"yz", {"mixed", {}}},
-    KindKey{"xz", {"mixed", {}}},
-};
 
 // ---------------------------------------------------------------------------------------------
 // Words for messages.
@@ -257,36 +188,6 @@ std::string name_problem(std::string_view name, NameUse use) {
 // ---------------------------------------------------------------------------------------------
 // Units and bounds.
 
-// How a value is read: a Quantity through parse_quantity, or an angle whose bare numbers are degrees.
-struct Unit {
-  enum Mode { normal, degrees };
-  Quantity quantity;
-  Mode mode;
-  std::string_view one;   // "a length"
-  std::string_view many;  // "lengths"
-  std::string_view si;    // "m"; empty for dimensionless
-};
-
-constexpr Unit number_unit{Quantity::dimensionless, Unit::normal, "a number", "numbers", ""};
-constexpr Unit length_unit{Quantity::length, Unit::normal, "a length", "lengths", "m"};
-constexpr Unit pressure_unit{Quantity::pressure, Unit::normal, "a pressure", "pressures", "Pa"};
-constexpr Unit density_unit{Quantity::density, Unit::normal, "a density", "densities", "kg/m3"};
-constexpr Unit stiffness_unit{Quantity::stiffness, Unit::normal, "a stiffness", "stiffnesses", "N/m"};
-constexpr Unit time_unit{Quantity::time, Unit::normal, "a time", "times", "s"};
-constexpr Unit velocity_unit{Quantity::velocity, Unit::normal, "a velocity", "velocities", "m/s"};
-constexpr Unit rate_unit{Quantity::rate, Unit::normal, "a rate", "rates", "1/s"};
-constexpr Unit angle_unit{Quantity::angle, Unit::degrees, "an angle", "angles", "deg"};
-constexpr Unit acceleration_unit{Quantity::acceleration, Unit::normal, "an acceleration", "accelerations", "m/s2"};
-
-// The unit a law parameter of quantity q is read in (contact/law_schema.hpp).
-const Unit& unit_of(Quantity q) {
-  static constexpr std::array<const Unit*, 8> units{&number_unit,   &length_unit, &pressure_unit, &density_unit,
-                                                    &stiffness_unit, &time_unit,   &velocity_unit, &rate_unit};
-  for (const Unit* u : units)
-    if (u->quantity == q) return *u;
-  throw std::logic_error(fmt::format("a law parameter of quantity {} has no unit to be read in", quantity_name(q)));
-}
-
 std::string expectation(const Unit& u) {
   switch (u.mode) {
     case Unit::degrees:
@@ -296,29 +197,6 @@ std::string expectation(const Unit& u) {
   if (u.si.empty()) return fmt::format("{} (or a string such as \"10%\")", u.one);
   return fmt::format("{} (a number in {}, or a string with a unit: {})", u.one, u.si, accepted_units(u.quantity));
 }
-
-using Bounds = Range;
-
-// A radius whose cube neither underflows nor overflows, with every mass and time step derived
-// from it: a picometre to a billion kilometres.
-constexpr Bounds radius_bounds{1e-12, 1e12, false, false, "in [1e-12, 1e12] m"};
-constexpr Bounds unit_interval_open_closed{0.0, 1.0, true, false, "in (0, 1]"};
-constexpr Bounds unit_interval_open{0.0, 1.0, true, true, "in (0, 1)"};
-constexpr Bounds poisson_bounds{-1.0, 0.5, true, true, "in (-1, 0.5)"};
-constexpr Bounds at_least_one{1.0, inf, false, false, ">= 1"};
-constexpr Bounds lode_bounds{-1.0, 1.0, false, false, "in [-1, 1]"};
-// The densest packing of equal spheres is pi / (3 sqrt 2) = 0.7405; a random one stays well below.
-constexpr Bounds solid_fraction_bounds{0.0, 0.74, true, true, "in (0, 0.74)"};
-// 90 degrees excluded whatever the rounding of "90deg" to radians.
-constexpr Bounds friction_angle_bounds{0.0, pi / 2 * (1.0 - 1e-12), false, true, "in [0, 90) deg"};
-
-struct IntBounds {
-  std::int64_t min;
-  std::string_view text;
-};
-constexpr IntBounds positive_int{1, "> 0"};
-constexpr IntBounds non_negative_int{0, ">= 0"};
-constexpr IntBounds at_least_two_int{2, ">= 2"};
 
 // The widest Verlet skin, in largest diameters.
 constexpr double max_skin_diameters = 10.0;
@@ -355,7 +233,7 @@ class Context {
 // Values from nodes.
 
 double value_of(const Context& cx, const toml::node& n, const std::string& path, const Unit& u,
-                const Bounds& bounds) {
+                const Range& bounds) {
   double x = 0.0;
   if (const auto* f = n.as_floating_point()) {
     x = f->get();
@@ -384,7 +262,7 @@ double value_of(const Context& cx, const toml::node& n, const std::string& path,
 }
 
 Vec3 vector_of(const Context& cx, const toml::node& n, const std::string& path, const Unit& u,
-               const Bounds& bounds) {
+               const Range& bounds) {
   const auto* a = n.as_array();
   if (a == nullptr || a->size() != 3)
     cx.fail_key(line_of(n), path, fmt::format("expected an array of 3 {}, got {}", u.many, describe(n)));
@@ -408,7 +286,7 @@ Mat3 matrix_of(const Context& cx, const toml::node& n, const std::string& path, 
 
 // A non-empty array of values.
 std::vector<double> list_of(const Context& cx, const toml::node& n, const std::string& path, const Unit& u,
-                            const Bounds& bounds) {
+                            const Range& bounds) {
   const auto* a = n.as_array();
   if (a == nullptr || a->empty())
     cx.fail_key(line_of(n), path, fmt::format("expected a non-empty array of {}, got {}", u.many, describe(n)));
@@ -419,12 +297,15 @@ std::vector<double> list_of(const Context& cx, const toml::node& n, const std::s
 }
 
 // ---------------------------------------------------------------------------------------------
-// The schema helper: a table that records the keys read from it, so that finish() reports any
-// key nothing asked for.
+// A table of the case, read through its section's schema (case_schema.hpp): each value with its
+// key's unit and bounds. It records the keys read, so that finish() reports any key nothing asked
+// for.
 
 class Table {
  public:
-  Table(const Context& cx, const toml::table& t, std::string path) : cx_(&cx), t_(&t), path_(std::move(path)) {}
+  // `schema` null: a table whose keys the reader checks itself ([law], a stage's wall_velocity).
+  Table(const Context& cx, const toml::table& t, std::string path, const SectionSchema* schema)
+      : cx_(&cx), t_(&t), path_(std::move(path)), schema_(schema) {}
 
   const std::string& path() const { return path_; }
   const toml::table& raw() const { return *t_; }
@@ -437,8 +318,19 @@ class Table {
     return n != nullptr ? line_of(*n) : line();
   }
   bool has(std::string_view key) const { return t_->contains(key); }
+  const SectionSchema& schema() const {
+    if (schema_ == nullptr) throw std::logic_error(fmt::format("the case reader reads '{}' without a schema", path_));
+    return *schema_;
+  }
+  // The declaration of a key the reader reads as `kind` (a bug, std::logic_error, when it is not so declared).
+  const KeySchema& declared(std::string_view key, KeyKind kind) const {
+    const KeySchema& k = schema().at(key);
+    if (k.kind != kind) throw std::logic_error(fmt::format("the case reader reads '{}' as another kind than declared", key));
+    return k;
+  }
 
   const toml::node* get(std::string_view key) {
+    if (schema_ != nullptr) schema_->at(key);
     read_.insert(std::string(key));
     return t_->get(key);
   }
@@ -450,30 +342,31 @@ class Table {
     cx_->fail_key(line(), key_path(key), fmt::format("missing ({})", why));
   }
 
-  std::optional<double> number(std::string_view key, const Unit& u, const Bounds& bounds = any_value) {
-    const toml::node* n = get(key);
-    if (n == nullptr) return std::nullopt;
-    return value_of(*cx_, *n, key_path(key), u, bounds);
+  std::optional<double> number(std::string_view key) {
+    const KeySchema& k = declared(key, KeyKind::number);
+    return number(key, unit_of(k.quantity), k.range);
   }
-  double number_or(std::string_view key, const Unit& u, const Bounds& bounds, double fallback) {
-    return number(key, u, bounds).value_or(fallback);
-  }
-  double required_number(std::string_view key, const Unit& u, const Bounds& bounds) {
-    const std::optional<double> x = number(key, u, bounds);
+  // A law's parameter, read from the law's own schema (contact/law_schema.hpp).
+  std::optional<double> number(const contact::ParameterInfo& p) { return number(p.key, unit_of(p.quantity), p.range); }
+  double number_or(std::string_view key, double fallback) { return number(key).value_or(fallback); }
+  double required_number(std::string_view key) {
+    const std::optional<double> x = number(key);
     if (!x) fail_missing(key);
     return *x;
   }
 
-  std::optional<std::int64_t> integer(std::string_view key, const IntBounds& bounds) {
+  std::optional<std::int64_t> integer(std::string_view key) {
+    const Range& bounds = declared(key, KeyKind::integer).range;
     const toml::node* n = get(key);
     if (n == nullptr) return std::nullopt;
     const auto* i = n->as_integer();
-    if (i == nullptr || i->get() < bounds.min)
+    if (i == nullptr || !bounds.contains(static_cast<double>(i->get())))
       fail(key, fmt::format("expected an integer {}, got {}", bounds.text, describe(*n)));
     return i->get();
   }
 
   std::optional<bool> boolean(std::string_view key) {
+    if (schema_ != nullptr) declared(key, KeyKind::boolean);
     const toml::node* n = get(key);
     if (n == nullptr) return std::nullopt;
     const auto* b = n->as_boolean();
@@ -482,6 +375,7 @@ class Table {
   }
 
   std::optional<std::string> string(std::string_view key) {
+    if (schema_ != nullptr) declared(key, KeyKind::string);
     const toml::node* n = get(key);
     if (n == nullptr) return std::nullopt;
     const auto* s = n->as_string();
@@ -497,34 +391,39 @@ class Table {
     return *s;
   }
 
-  std::optional<Vec3> vector(std::string_view key, const Unit& u, const Bounds& bounds = any_value) {
+  std::optional<Vec3> vector(std::string_view key) {
+    const KeySchema& k = declared(key, KeyKind::vector);
     const toml::node* n = get(key);
     if (n == nullptr) return std::nullopt;
-    return vector_of(*cx_, *n, key_path(key), u, bounds);
+    return vector_of(*cx_, *n, key_path(key), unit_of(k.quantity), k.range);
   }
-  std::optional<Mat3> matrix(std::string_view key, const Unit& u) {
+  std::optional<Mat3> matrix(std::string_view key) {
+    const KeySchema& k = declared(key, KeyKind::matrix);
     const toml::node* n = get(key);
     if (n == nullptr) return std::nullopt;
-    return matrix_of(*cx_, *n, key_path(key), u);
+    return matrix_of(*cx_, *n, key_path(key), unit_of(k.quantity));
   }
 
-  std::optional<std::vector<double>> list(std::string_view key, const Unit& u, const Bounds& bounds = any_value) {
+  std::optional<std::vector<double>> list(std::string_view key) {
+    const KeySchema& k = declared(key, KeyKind::list);
     const toml::node* n = get(key);
     if (n == nullptr) return std::nullopt;
-    return list_of(*cx_, *n, key_path(key), u, bounds);
+    return list_of(*cx_, *n, key_path(key), unit_of(k.quantity), k.range);
   }
 
   std::optional<Table> table(std::string_view key) {
+    const SectionSchema* section = declared(key, KeyKind::table).section;
     const toml::node* n = get(key);
     if (n == nullptr) return std::nullopt;
     const auto* t = n->as_table();
     if (t == nullptr) fail(key, fmt::format("expected a table, got {}", describe(*n)));
-    return Table(*cx_, *t, key_path(key));
+    return Table(*cx_, *t, key_path(key), section);
   }
 
   // An array of tables ([[key]] or key = [{...}, ...]); empty when absent.
   // The array of tables at key; at most `most` of them (`why` says what the bound protects).
   std::vector<Table> tables(std::string_view key, std::size_t most, std::string_view why) {
+    const SectionSchema* section = declared(key, KeyKind::tables).section;
     const toml::node* n = get(key);
     std::vector<Table> out;
     if (n == nullptr) return out;
@@ -540,7 +439,7 @@ class Table {
       const auto* t = element.as_table();
       if (t == nullptr)
         cx_->fail_key(line_of(element), element_path, fmt::format("expected a table, got {}", describe(element)));
-      out.emplace_back(*cx_, *t, element_path);
+      out.emplace_back(*cx_, *t, element_path, section);
     }
     return out;
   }
@@ -557,10 +456,17 @@ class Table {
   }
 
  private:
+  std::optional<double> number(std::string_view key, const Unit& u, const Range& bounds) {
+    const toml::node* n = get(key);
+    if (n == nullptr) return std::nullopt;
+    return value_of(*cx_, *n, key_path(key), u, bounds);
+  }
+
   const Context* cx_;
   const toml::table* t_;
   std::string path_;
   std::set<std::string, std::less<>> read_;
+  const SectionSchema* schema_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -590,41 +496,26 @@ void collect_unknown(const toml::table& t, const std::string& path, Keys known, 
   }
 }
 
-void collect_in_tables(const toml::table& root, std::string_view key, Keys known, std::vector<Unknown>& out) {
-  const auto* a = root.get_as<toml::array>(key);
-  if (a == nullptr) return;
-  for (std::size_t i = 0; i < a->size(); ++i) {
-    const auto* t = a->get(i)->as_table();
-    if (t == nullptr) continue;  // reported as a type error when read
-    collect_unknown(*t, fmt::format("{}[{}]", key, i), known, out);
-  }
-}
-
-// Stages, with their strain and control tables and the control's components.
-void collect_in_stages(const toml::table& root, std::vector<Unknown>& out) {
-  collect_in_tables(root, "stage", stage_keys, out);
-  const auto* a = root.get_as<toml::array>("stage");
-  if (a == nullptr) return;
-  for (std::size_t i = 0; i < a->size(); ++i) {
-    const auto* t = a->get(i)->as_table();
-    if (t == nullptr) continue;
-    const std::string path = fmt::format("stage[{}]", i);
-    if (const auto* s = t->get_as<toml::table>("strain")) collect_unknown(*s, path + ".strain", strain_keys, out);
-    const auto* c = t->get_as<toml::table>("control");
-    if (c == nullptr) continue;
-    collect_unknown(*c, path + ".control", control_keys, out);
-    for (std::string_view component : strain_components)
-      if (const auto* ct = c->get_as<toml::table>(component))
-        collect_unknown(*ct, fmt::format("{}.control.{}", path, component), control_component_keys, out);
+// The keys of a table and of the tables under it that its schema declares the keys of.
+void collect_in_section(const toml::table& t, const std::string& path, const SectionSchema& schema,
+                        std::vector<Unknown>& out) {
+  collect_unknown(t, path, schema.names(), out);
+  for (const KeySchema& k : schema.keys) {
+    if (k.section == nullptr) continue;
+    const std::string sub = path.empty() ? std::string(k.key) : fmt::format("{}.{}", path, k.key);
+    if (k.kind == KeyKind::table) {
+      if (const auto* child = t.get_as<toml::table>(k.key)) collect_in_section(*child, sub, *k.section, out);
+    } else if (const auto* a = t.get_as<toml::array>(k.key)) {
+      for (std::size_t i = 0; i < a->size(); ++i)
+        if (const auto* child = a->get(i)->as_table())  // not a table: a type error when read
+          collect_in_section(*child, fmt::format("{}[{}]", sub, i), *k.section, out);
+    }
   }
 }
 
 void check_keys(const Context& cx, const toml::table& root) {
   std::vector<Unknown> found;
-  collect_unknown(root, "", root_keys, found);
-  const auto section = [&](std::string_view key, Keys known) {
-    if (const auto* t = root.get_as<toml::table>(key)) collect_unknown(*t, std::string(key), known, found);
-  };
+  collect_in_section(root, "", schema::root, found);
   if (const auto* law = root.get_as<toml::table>("law")) {
     // Any law's key is known here (read_law says which law it belongs to); a message lists the
     // keys of the law the case names.
@@ -637,14 +528,6 @@ void check_keys(const Context& cx, const toml::table& root) {
     const std::string what = entry != nullptr ? fmt::format("the {} law's keys", entry->name) : "known keys";
     collect_unknown(*law, "law", known, found, entry != nullptr ? Keys(listed) : Keys(known), what);
   }
-  section("cell", cell_keys);
-  section("integration", integration_keys);
-  section("output", output_keys);
-  section("packing", packing_keys);
-  collect_in_tables(root, "material", material_keys, found);
-  collect_in_tables(root, "particle", particle_keys, found);
-  collect_in_tables(root, "wall", wall_keys, found);
-  collect_in_stages(root, found);
   if (found.empty()) return;
   const auto first = std::min_element(found.begin(), found.end(), [](const Unknown& a, const Unknown& b) {
     return std::pair(a.line, a.column) < std::pair(b.line, b.column);
@@ -751,7 +634,7 @@ class ParticleBins {
 class Reader {
  public:
   Reader(const Context& cx, const toml::table& doc, std::string default_name)
-      : cx_(cx), root_(cx, doc, ""), default_name_(std::move(default_name)) {}
+      : cx_(cx), root_(cx, doc, "", &schema::root), default_name_(std::move(default_name)) {}
 
   engine::Setup read(bool generate_packings) {
     read_name();
@@ -793,14 +676,14 @@ class Reader {
       for (std::size_t i = 0; i < s_.materials.size(); ++i)
         if (s_.materials[i].name == mat.name)
           m.fail("name", fmt::format("duplicate material name \"{}\" (material[{}] has it)", mat.name, i));
-      mat.young = m.required_number("young", pressure_unit, positive);
-      mat.poisson = m.required_number("poisson", number_unit, poisson_bounds);
-      mat.density = m.required_number("density", density_unit, positive);
+      mat.young = m.required_number("young");
+      mat.poisson = m.required_number("poisson");
+      mat.density = m.required_number("density");
       if (m.has("friction") && m.has("friction_angle"))
         m.fail(m.line("friction") >= m.line("friction_angle") ? "friction" : "friction_angle",
                "give friction or friction_angle, not both");
-      if (const auto mu = m.number("friction", number_unit, non_negative)) mat.friction = *mu;
-      if (const auto phi = m.number("friction_angle", angle_unit, friction_angle_bounds)) mat.friction = std::tan(*phi);
+      if (const auto mu = m.number("friction")) mat.friction = *mu;
+      if (const auto phi = m.number("friction_angle")) mat.friction = std::tan(*phi);
       m.finish();
       s_.materials.push_back(std::move(mat));
     }
@@ -835,7 +718,7 @@ class Reader {
       switch (p.kind) {
         case contact::ParameterKind::number: {
           if (!p.alternative.empty() && entry->index_of(p.alternative) > i) check_alternatives(*law, *entry, p);
-          const std::optional<double> x = law->number(p.key, unit_of(p.quantity), p.range);
+          const std::optional<double> x = law->number(p);
           if (!x && p.required) law->fail_missing(p.key);
           if (!x) continue;
           v.number = *x;
@@ -898,22 +781,24 @@ class Reader {
                                               law.key_path(misplaced), list, owners.size() > 1 ? "s" : "", entry.name));
   }
 
-  // A key that belongs to another kind of `what` (a packing, a control): the first in the file.
-  template <std::size_t N>
-  void reject_other_kinds(const Table& t, const std::array<KindKey, N>& owners, std::string_view kind,
-                          std::string_view what) const {
-    const KindKey* misplaced = nullptr;
-    for (const KindKey& k : owners) {
-      if (!t.has(k.key) || std::find(k.kinds.begin(), k.kinds.end(), kind) != k.kinds.end()) continue;
+  // The kind of a section that has kinds (a packing, a control), and no key of another kind: the
+  // first such key in the file is reported, with the kinds that read it.
+  std::string read_kind(Table& t) const {
+    const SectionSchema& schema = t.schema();
+    const std::optional<std::string> kind = t.string("kind");
+    if (!kind) t.fail_missing("kind", "one of " + join(schema.kinds));
+    if (std::find(schema.kinds.begin(), schema.kinds.end(), *kind) == schema.kinds.end())
+      t.fail("kind", fmt::format("unknown {} kind \"{}\"{}", schema.what, clipped(*kind), hint(*kind, schema.kinds, "expected one of")));
+    const KeySchema* misplaced = nullptr;
+    for (const KeySchema& k : schema.keys) {
+      if (!t.has(k.key) || SectionSchema::reads(k, *kind)) continue;
       if (misplaced == nullptr || t.line(k.key) < t.line(misplaced->key)) misplaced = &k;
     }
-    if (misplaced == nullptr) return;
-    std::vector<std::string_view> kinds;
-    for (std::string_view o : misplaced->kinds)
-      if (!o.empty()) kinds.push_back(o);
-    cx_.fail(t.line(misplaced->key),
-             fmt::format("key '{}' applies to the {} {}{} only; this {} is '{}'", t.key_path(misplaced->key),
-                         join(kinds, " and "), what, kinds.size() > 1 ? "s" : "", what, kind));
+    if (misplaced != nullptr)
+      cx_.fail(t.line(misplaced->key), fmt::format("key '{}' applies to the {} {}{} only; this {} is '{}'",
+                                                   t.key_path(misplaced->key), join(misplaced->kinds, " and "), schema.what,
+                                                   misplaced->kinds.size() > 1 ? "s" : "", schema.what, *kind));
+    return *kind;
   }
 
   // Two parts of the case that exclude each other: reported at the later one, naming both.
@@ -930,13 +815,7 @@ class Reader {
     std::optional<Table> packing = root_.table("packing");
     if (!packing) return;
     packing_line_ = packing->line();
-    const std::optional<std::string> kind = packing->string("kind");
-    if (!kind) packing->fail_missing("kind", "one of " + join(packing_kinds));
-    if (std::find(packing_kinds.begin(), packing_kinds.end(), *kind) == packing_kinds.end())
-      packing->fail("kind",
-                    fmt::format("unknown packing kind \"{}\"{}", clipped(*kind), hint(*kind, packing_kinds, "expected one of")));
-    reject_other_kinds(*packing, packing_key_owners, *kind, "packing");
-    if (*kind == "fcc") {
+    if (read_kind(*packing) == "fcc") {
       read_fcc(*packing);
     } else {
       read_random(*packing);
@@ -957,26 +836,27 @@ class Reader {
 
   void read_fcc(Table& t) {
     packing::FccLattice f;
+    const Range& each = t.declared("cubes", KeyKind::integers).range;
     const toml::node* n = t.get("cubes");
-    if (n == nullptr) t.fail_missing("cubes", "an array of 3 integers >= 1, such as [2, 2, 2]");
+    if (n == nullptr) t.fail_missing("cubes", fmt::format("an array of 3 integers {}, such as [2, 2, 2]", each.text));
     const auto* a = n->as_array();
     if (a == nullptr || a->size() != 3)
-      t.fail("cubes", fmt::format("expected an array of 3 integers >= 1, got {}", describe(*n)));
+      t.fail("cubes", fmt::format("expected an array of 3 integers {}, got {}", each.text, describe(*n)));
     std::int64_t spheres = 4;
     for (std::size_t i = 0; i < 3; ++i) {
       const toml::node& e = *a->get(i);
       const auto* v = e.as_integer();
-      if (v == nullptr || v->get() < 1)
+      if (v == nullptr || !each.contains(static_cast<double>(v->get())))
         cx_.fail_key(line_of(e), fmt::format("{}[{}]", t.key_path("cubes"), i),
-                     fmt::format("expected an integer >= 1, got {}", describe(e)));
+                     fmt::format("expected an integer {}, got {}", each.text, describe(e)));
       if (v->get() > max_generated / spheres)
         t.fail("cubes", fmt::format("the lattice would hold more than {} spheres", max_generated));
       spheres *= v->get();
       f.cubes[i] = static_cast<int>(v->get());
     }
     check_memory(t, "cubes", spheres, "the lattice");
-    f.radius = t.required_number("radius", length_unit, radius_bounds);
-    f.overlap = t.number_or("overlap", length_unit, non_negative, 0.0);
+    f.radius = t.required_number("radius");
+    f.overlap = t.number_or("overlap", 0.0);
     if (!(f.overlap < f.radius))
       t.fail("overlap", fmt::format("expected a length in [0, radius) = [0, {}) m, got {}", format_double(f.radius),
                                     describe(*t.get("overlap"))));
@@ -986,7 +866,7 @@ class Reader {
 
   void read_random(Table& t) {
     packing::RandomPackingSpec r;
-    const std::optional<std::int64_t> count = t.integer("count", at_least_two_int);
+    const std::optional<std::int64_t> count = t.integer("count");
     if (!count) t.fail_missing("count", "the number of spheres, >= 2");
     if (*count > max_generated) t.fail("count", fmt::format("expected at most {} spheres, got {}", max_generated, *count));
     r.count = static_cast<std::size_t>(*count);
@@ -1006,9 +886,9 @@ class Reader {
     }
     packing::SizeDistribution& d = r.sizes;
     if (listed) {
-      const auto radii = t.list("radii", length_unit, radius_bounds);
+      const auto radii = t.list("radii");
       if (!radii) t.fail_missing("radii", "the listed radii go with their fractions");
-      const auto fractions = t.list("fractions", number_unit, non_negative);
+      const auto fractions = t.list("fractions");
       if (!fractions) t.fail_missing("fractions", "one number fraction per listed radius, summing to 1");
       if (fractions->size() != radii->size())
         t.fail("fractions", fmt::format("expected {} fraction{}, one per radius, got {}", radii->size(),
@@ -1021,26 +901,26 @@ class Reader {
       d.fractions = *fractions;
     } else {
       if (!uniform) t.fail_missing("min_radius", "give min_radius and max_radius, or radii and fractions");
-      d.min_radius = t.required_number("min_radius", length_unit, radius_bounds);
-      d.max_radius = t.required_number("max_radius", length_unit, radius_bounds);
+      d.min_radius = t.required_number("min_radius");
+      d.max_radius = t.required_number("max_radius");
       if (d.max_radius < d.min_radius)
         t.fail("max_radius", fmt::format("expected a length >= min_radius ({} m), got {}", format_double(d.min_radius),
                                          describe(*t.get("max_radius"))));
     }
-    r.seed = static_cast<std::uint64_t>(t.integer("seed", non_negative_int).value_or(1));
+    r.seed = static_cast<std::uint64_t>(t.integer("seed").value_or(static_cast<std::int64_t>(r.seed)));
 
     if (t.has("solid_fraction") && t.has("pressure"))
       t.fail(t.line("solid_fraction") >= t.line("pressure") ? "solid_fraction" : "pressure",
              "give solid_fraction or pressure, not both");
-    if (const auto phi = t.number("solid_fraction", number_unit, solid_fraction_bounds)) {
+    if (const auto phi = t.number("solid_fraction")) {
       r.solid_fraction = *phi;
-    } else if (const auto p = t.number("pressure", pressure_unit, positive)) {
+    } else if (const auto p = t.number("pressure")) {
       r.pressure = *p;
     } else {
       t.fail_missing("pressure", "give the target pressure or solid_fraction");
     }
-    r.packing_friction = t.number_or("packing_friction", number_unit, non_negative, 0.0);
-    r.unbalanced_force = t.number_or("unbalanced_force", number_unit, unit_interval_open, r.unbalanced_force);
+    r.packing_friction = t.number_or("packing_friction", r.packing_friction);
+    r.unbalanced_force = t.number_or("unbalanced_force", r.unbalanced_force);
     random_material_ = material_of(t);
     r.material = s_.materials[random_material_];
     random_ = r;
@@ -1062,15 +942,15 @@ class Reader {
                         "the packing sets the periodic cell; with [packing], [cell] may only give velocity_gradient");
       if (!c.periodic)
         cell->fail("periodic", "a [packing] fills a periodic cell: remove periodic = false");
-      if (const auto gradient = cell->matrix("velocity_gradient", rate_unit)) c.velocity_gradient = *gradient;
+      if (const auto gradient = cell->matrix("velocity_gradient")) c.velocity_gradient = *gradient;
       cell->finish();
       return;
     }
     if (cell->has("size") && cell->has("edges"))
       cell->fail(cell->line("size") >= cell->line("edges") ? "size" : "edges", "give size or edges, not both");
-    if (const auto size = cell->vector("size", length_unit, positive)) {
+    if (const auto size = cell->vector("size")) {
       c.edges = Mat3::diagonal(size->x, size->y, size->z);
-    } else if (const auto rows = cell->matrix("edges", length_unit)) {
+    } else if (const auto rows = cell->matrix("edges")) {
       c.edges = transpose(*rows);  // edges[k] is the k-th column of H
       const double volume = determinant(c.edges);
       const double scale = norm(c.edges.column(0)) * norm(c.edges.column(1)) * norm(c.edges.column(2));
@@ -1081,7 +961,7 @@ class Reader {
     } else {
       cell->fail_missing("size", "give size = [x, y, z] or edges = [[...], [...], [...]]");
     }
-    if (const auto gradient = cell->matrix("velocity_gradient", rate_unit)) {
+    if (const auto gradient = cell->matrix("velocity_gradient")) {
       if (!c.periodic) cell->fail("velocity_gradient", "needs a periodic cell (cell.periodic is false)");
       c.velocity_gradient = *gradient;
     }
@@ -1099,17 +979,17 @@ class Reader {
       for (std::size_t i = 0; i < s_.walls.size(); ++i)
         if (s_.walls[i].name == wall.name)
           w.fail("name", fmt::format("duplicate wall name \"{}\" (wall[{}] has it)", wall.name, i));
-      const auto point = w.vector("point", length_unit);
+      const auto point = w.vector("point");
       if (!point) w.fail_missing("point");
       wall.point = *point;
-      const auto normal = w.vector("normal", number_unit);
+      const auto normal = w.vector("normal");
       if (!normal) w.fail_missing("normal");
       // Scaled by its largest component first: a normal of 1e200s has no representable length.
       const double largest = std::max({std::abs(normal->x), std::abs(normal->y), std::abs(normal->z)});
       if (!(largest > 0.0)) w.fail("normal", "expected a non-zero vector, got [0, 0, 0]");
       const Vec3 scaled = *normal / largest;
       wall.normal = scaled / norm(scaled);
-      wall.velocity = w.vector("velocity", velocity_unit).value_or(Vec3{});
+      wall.velocity = w.vector("velocity").value_or(Vec3{});
       wall.material = material_of(w);
       wall.rigid = w.boolean("rigid").value_or(true);
       w.finish();
@@ -1124,12 +1004,12 @@ class Reader {
                     "the packing generates the particles; remove one of them");
     for (Table& p : tables) {
       engine::ParticleSetup particle;
-      const auto position = p.vector("position", length_unit);
+      const auto position = p.vector("position");
       if (!position) p.fail_missing("position");
       particle.position = *position;
-      particle.velocity = p.vector("velocity", velocity_unit).value_or(Vec3{});
-      particle.angular_velocity = p.vector("angular_velocity", rate_unit).value_or(Vec3{});
-      particle.radius = p.required_number("radius", length_unit, radius_bounds);
+      particle.velocity = p.vector("velocity").value_or(Vec3{});
+      particle.angular_velocity = p.vector("angular_velocity").value_or(Vec3{});
+      particle.radius = p.required_number("radius");
       particle.material = material_of(p);
       particle.tracked = p.boolean("track").value_or(false);
       particle.fixed = p.boolean("fixed").value_or(false);
@@ -1143,18 +1023,18 @@ class Reader {
     std::optional<Table> integration = root_.table("integration");
     if (!integration) return;
     engine::IntegrationSetup& i = s_.integration;
-    i.time_step = integration->number_or("time_step", time_unit, positive, 0.0);
+    i.time_step = integration->number_or("time_step", i.time_step);
     i.time_step_fraction =
-        integration->number_or("time_step_fraction", number_unit, unit_interval_open_closed, i.time_step_fraction);
-    i.local_damping = integration->number_or("local_damping", number_unit, unit_interval_closed_open, 0.0);
-    i.mass_scaling = integration->number_or("mass_scaling", number_unit, at_least_one, 1.0);
-    i.gravity = integration->vector("gravity", acceleration_unit).value_or(Vec3{});
-    i.skin = integration->number_or("skin", length_unit, positive, 0.0);
+        integration->number_or("time_step_fraction", i.time_step_fraction);
+    i.local_damping = integration->number_or("local_damping", i.local_damping);
+    i.mass_scaling = integration->number_or("mass_scaling", i.mass_scaling);
+    i.gravity = integration->vector("gravity").value_or(Vec3{});
+    i.skin = integration->number_or("skin", i.skin);
     i.affine = integration->boolean("affine").value_or(false);
     i.allow_initial_overlap = integration->boolean("allow_initial_overlap").value_or(false);
-    i.max_overlap = integration->number_or("max_overlap", number_unit, unit_interval_open_closed, i.max_overlap);
+    i.max_overlap = integration->number_or("max_overlap", i.max_overlap);
     i.allow_unstable_time_step = integration->boolean("allow_unstable_time_step").value_or(false);
-    i.energy_error_limit = integration->number_or("energy_error_limit", number_unit, positive, i.energy_error_limit);
+    i.energy_error_limit = integration->number_or("energy_error_limit", i.energy_error_limit);
     time_step_line_ = integration->has("time_step") ? integration->line("time_step") : 0;
     skin_line_ = integration->has("skin") ? integration->line("skin") : 0;
     integration->finish();
@@ -1179,20 +1059,21 @@ class Reader {
 
       engine::StageEnd& end = stage.end;
       Line strain_value_line = 0;
-      end.duration = t.number("duration", time_unit, positive);
-      end.steps = t.integer("steps", positive_int);
-      end.unbalanced_force = t.number("unbalanced_force", number_unit, unit_interval_open);
+      end.duration = t.number("duration");
+      end.steps = t.integer("steps");
+      end.unbalanced_force = t.number("unbalanced_force");
       end.stress_reached = t.boolean("stress_reached").value_or(false);
       if (std::optional<Table> strain = t.table("strain")) {
         engine::StageEnd::Strain st;
         const std::optional<std::string> component = strain->string("component");
         if (!component) strain->fail_missing("component", "one of xx yy zz xy yz xz");
-        const auto it = std::find(strain_components.begin(), strain_components.end(), *component);
-        if (it == strain_components.end())
+        const std::span<const std::string_view> components = strain->declared("component", KeyKind::string).choices;
+        const auto it = std::find(components.begin(), components.end(), *component);
+        if (it == components.end())
           strain->fail("component", fmt::format("unknown strain component \"{}\"{}", clipped(*component),
-                                                hint(*component, strain_components, "expected one of")));
-        st.component = static_cast<int>(it - strain_components.begin());
-        st.value = strain->required_number("value", number_unit, any_value);
+                                                hint(*component, components, "expected one of")));
+        st.component = static_cast<int>(it - components.begin());
+        st.value = strain->required_number("value");
         if (st.value == 0.0) strain->fail("value", "expected a non-zero strain, got 0");
         if (std::abs(st.value) > max_strain)
           strain->fail("value", fmt::format("expected a strain within +-{}, got {}", max_strain, format_double(st.value)));
@@ -1213,7 +1094,7 @@ class Reader {
                                        *end.duration, *end.duration / s_.integration.time_step, s_.integration.time_step,
                                        engine::max_stage_steps));
 
-      if (const auto gradient = t.matrix("velocity_gradient", rate_unit)) {
+      if (const auto gradient = t.matrix("velocity_gradient")) {
         if (!s_.cell.periodic) t.fail("velocity_gradient", "needs a periodic cell: add [cell] with periodic = true");
         stage.velocity_gradient = *gradient;
       }
@@ -1252,7 +1133,7 @@ class Reader {
                                    format_double(end.strain->value), strain_components[end.strain->component], rate,
                                    rate == 0.0 ? "" : ", away from the target: flip the sign of the target or of the rate"));
       }
-      stage.gravity = t.vector("gravity", acceleration_unit);
+      stage.gravity = t.vector("gravity");
       if (std::optional<Table> walls = t.table("wall_velocity")) read_wall_velocities(*walls, stage);
       t.finish();
       s_.stages.push_back(std::move(stage));
@@ -1267,26 +1148,22 @@ class Reader {
 
   control::StressPath read_control(Table& c) {
     control::StressPath path;
-    const std::optional<std::string> kind = c.string("kind");
-    if (!kind) c.fail_missing("kind", "one of " + join(control_kinds));
-    if (std::find(control_kinds.begin(), control_kinds.end(), *kind) == control_kinds.end())
-      c.fail("kind", fmt::format("unknown control kind \"{}\"{}", clipped(*kind), hint(*kind, control_kinds, "expected one of")));
-    reject_other_kinds(c, control_key_owners, *kind, "control");
-    if (*kind == "mixed") {
+    const std::string kind = read_kind(c);
+    if (kind == "mixed") {
       path.kind = control::StressPath::Kind::mixed;
-      path.mean_stress = c.number_or("mean_stress", pressure_unit, positive, 0.0);  // a reference only
+      path.mean_stress = c.number_or("mean_stress", 0.0);  // a reference only
     } else {
-      path.kind = *kind == "isotropic" ? control::StressPath::Kind::isotropic : control::StressPath::Kind::lode_shear;
-      path.mean_stress = c.required_number("mean_stress", pressure_unit, positive);
+      path.kind = kind == "isotropic" ? control::StressPath::Kind::isotropic : control::StressPath::Kind::lode_shear;
+      path.mean_stress = c.required_number("mean_stress");
     }
     if (path.kind == control::StressPath::Kind::lode_shear) {
-      path.lode = c.required_number("lode", number_unit, lode_bounds);
-      path.axial_strain_rate = c.required_number("axial_strain_rate", rate_unit, any_value);
+      path.lode = c.required_number("lode");
+      path.axial_strain_rate = c.required_number("axial_strain_rate");
       if (path.axial_strain_rate == 0.0) c.fail("axial_strain_rate", "expected a non-zero rate, got 0");
     }
-    path.max_strain_rate = c.number_or("max_strain_rate", rate_unit, non_negative, 0.0);
-    path.relaxation_steps = c.number_or("relaxation_steps", number_unit, at_least_one, path.relaxation_steps);
-    path.stress_tolerance = c.number_or("stress_tolerance", number_unit, unit_interval_open, path.stress_tolerance);
+    path.max_strain_rate = c.number_or("max_strain_rate", path.max_strain_rate);
+    path.relaxation_steps = c.number_or("relaxation_steps", path.relaxation_steps);
+    path.stress_tolerance = c.number_or("stress_tolerance", path.stress_tolerance);
     if (path.kind == control::StressPath::Kind::mixed)
       for (std::size_t k = 0; k < strain_components.size(); ++k) {
         const std::string_view name = strain_components[k];
@@ -1296,14 +1173,14 @@ class Reader {
         if (table == nullptr)
           c.fail(name, fmt::format("expected a table such as {{ stress = \"5kgf/cm2\" }} or {{ strain_rate = 0 }}, got {}",
                                    describe(*n)));
-        Table component(cx_, *table, c.key_path(name));
+        Table component(cx_, *table, c.key_path(name), c.declared(name, KeyKind::table).section);
         if (component.has("stress") && component.has("strain_rate"))
           component.fail(component.line("stress") >= component.line("strain_rate") ? "stress" : "strain_rate",
                          "give stress or strain_rate, not both");
         control::ComponentTarget& target = path.components[k];
-        if (const auto stress = component.number("stress", pressure_unit)) {
+        if (const auto stress = component.number("stress")) {
           target = {control::ComponentTarget::stress, *stress};
-        } else if (const auto rate = component.number("strain_rate", rate_unit)) {
+        } else if (const auto rate = component.number("strain_rate")) {
           target = {control::ComponentTarget::strain_rate, *rate};
         } else {
           component.fail_missing("stress", "give stress or strain_rate");
@@ -1327,7 +1204,7 @@ class Reader {
         cx_.fail(k.source().begin.line != 0 ? k.source().begin.line : line_of(v),
                  fmt::format("key '{}': unknown wall \"{}\"{}", clipped(walls.key_path(name)), clipped(name), known));
       }
-      const Vec3 velocity = vector_of(cx_, v, walls.key_path(name), velocity_unit, any_value);
+      const Vec3 velocity = vector_of(cx_, v, walls.key_path(name), unit_of(Quantity::velocity), any_value);
       stage.wall_velocities.emplace_back(static_cast<std::size_t>(it - names.begin()), velocity);
     }
     walls.finish();
@@ -1337,9 +1214,9 @@ class Reader {
     std::optional<Table> output = root_.table("output");
     if (!output) return;
     engine::OutputSetup& o = s_.output;
-    o.interval = output->integer("interval", positive_int).value_or(o.interval);
-    o.vtk_interval = output->integer("vtk_interval", non_negative_int).value_or(o.vtk_interval);
-    o.checkpoint_interval = output->integer("checkpoint_interval", non_negative_int).value_or(o.checkpoint_interval);
+    o.interval = output->integer("interval").value_or(o.interval);
+    o.vtk_interval = output->integer("vtk_interval").value_or(o.vtk_interval);
+    o.checkpoint_interval = output->integer("checkpoint_interval").value_or(o.checkpoint_interval);
     o.vtk = output->boolean("vtk").value_or(o.vtk);
     o.progress = output->boolean("progress").value_or(o.progress);
     output->finish();
