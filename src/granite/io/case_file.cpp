@@ -22,6 +22,7 @@
 #include <span>
 #include <unordered_map>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -330,7 +331,7 @@ class Table {
   }
 
   const toml::node* get(std::string_view key) {
-    if (schema_ != nullptr) schema_->at(key);
+    if (schema_ != nullptr) schema_->at(key);  // throws for an undeclared key
     read_.insert(std::string(key));
     return t_->get(key);
   }
