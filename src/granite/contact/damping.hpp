@@ -1,5 +1,6 @@
 #pragma once
-// Normal contact damping. Two models, each tied to the normal spring it damps:
+// Normal contact damping. Two models, each tied to the normal spring it damps (normal_force.hpp
+// composes each with its spring):
 //
 // Linear springs: a dashpot c = 2 zeta sqrt(m* k_n) with zeta the ratio to critical damping.
 //   Undamped-clamp restitution e = exp(-pi zeta / sqrt(1 - zeta^2)).
@@ -17,13 +18,8 @@
 //   e = 0 needs eta -> infinity; Granite takes the dashpot that stops the pair's approach in one
 //   step, c = m* / dt (the deadbeat dashpot of the explicit integrator), so a binary impact
 //   comes to rest at first contact and never rebounds.
-#include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include "granite/contact/hertz.hpp"
-#include "granite/contact/kinematics.hpp"
-#include "granite/contact/pair.hpp"
 
 namespace granite::contact {
 
@@ -38,34 +34,5 @@ double hertz_damping_coefficient(double restitution);
 
 // The restitution coefficient a Tsuji coefficient eta gives (the inverse of the above).
 double hertz_restitution(double damping_coefficient);
-
-// The damped normal response that the Hertz-based laws share.
-struct HertzNormal {
-  double contact_radius = 0.0;  // a, m
-  double stiffness = 0.0;       // tangent k_n = 2 E* a, N/m
-  double elastic = 0.0;         // (4/3) E* sqrt(R*) delta^(3/2), N
-  double total = 0.0;           // elastic + dashpot, clamped at zero, N
-  double damping_work = 0.0;    // J over the step
-
-  [[gnu::always_inline]] HertzNormal(const ContactKinematics& k, const PairProperties& pair, double damping_coefficient) {
-    contact_radius = hertz::contact_radius_from_overlap(pair.radius, k.overlap);
-    stiffness = hertz::normal_stiffness(pair.young, contact_radius);
-    elastic = (4.0 / 3.0) * pair.young * contact_radius * k.overlap;
-    const double rate = k.normal_speed();
-    total = std::max(0.0, elastic + dashpot_coefficient(damping_coefficient, pair.mass, stiffness, k.dt) * rate);
-    damping_work = dashpot_work(total - elastic, total, rate, pair.mass, k.dt);
-  }
-
-  // The normal part of a result, and Mindlin's no-slip k_t = 8 G* a, for the Mindlin laws.
-  ContactResult result(const PairProperties& pair) const {
-    ContactResult r;
-    r.normal_elastic = elastic;
-    r.normal_force = total;
-    r.damping_work = damping_work;
-    r.normal_stiffness = stiffness;
-    r.tangential_stiffness = hertz::tangential_stiffness(pair.shear, contact_radius);
-    return r;
-  }
-};
 
 }  // namespace granite::contact

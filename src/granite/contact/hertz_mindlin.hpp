@@ -1,7 +1,8 @@
 #pragma once
 // hertz-mindlin: Hertz normal force with Mindlin's no-slip tangential stiffness, the paper's
 // "simplified Mindlin" of section 4 (the second term of eq (5) dropped) and the "Hertz-Mindlin
-// no-slip" model of most DEM codes.
+// no-slip" model of most DEM codes: HertzNormal (normal_force.hpp) with the tangential spring of
+// tangential_spring.hpp, its stiffness Mindlin's or a ratio of the normal one.
 //   F_n = (4/3) E* sqrt(R*) delta^(3/2) + Tsuji dashpot (damping.hpp), clamped at zero
 //   k_t = 8 G* a          (Mindlin 1949; = 4 G a / (2 - nu) for equal spheres, eq (5))
 //   k_t = r k_n = r 2 E* a  when a ratio r = kt_over_kn is given (the paper's section 4 with
@@ -12,7 +13,7 @@
 // normal force, S is scaled by k_t,new / k_t,old whenever k_t falls (the contact shrinks), as
 // Thornton, Cummins & Cleary (Powder Technol. 210, 2011) show is needed: this keeps the stored
 // energy |S|^2 / (2 k_t) from growing without work, so no loading path creates energy. The energy
-// the scaling releases, |S|^2 (k_t,old - k_t,new) / (2 k_t,old k_t,new), is the microslip of the
+// the scaling releases, |S|^2 (k_t,old - k_t,new) / (2 k_t,old^2) (S before it), is the microslip of the
 // receding edge of the contact (the edge carries tangential traction while its normal pressure
 // vanishes, so it slips); it is booked as friction.
 // `total-displacement` (LIGGGHTS/LAMMPS compatibility): the history is the displacement U and
@@ -24,12 +25,11 @@
 #include "granite/contact/damping.hpp"
 #include "granite/contact/hertz_family.hpp"
 #include "granite/contact/kinematics.hpp"
+#include "granite/contact/normal_force.hpp"
 #include "granite/contact/pair.hpp"
+#include "granite/contact/tangential_spring.hpp"
 
 namespace granite::contact {
-
-enum class TangentialUpdate { incremental, total_displacement };
-inline constexpr std::array<std::string_view, 2> tangential_update_names{"incremental", "total-displacement"};
 
 class HertzMindlinLaw {
  public:
@@ -78,8 +78,7 @@ class HertzMindlinLaw {
   double damping_coefficient() const { return damping_; }
 
   [[gnu::always_inline]] double tangential_stiffness(const PairProperties& pair, double contact_radius) const {
-    return p_.kt_over_kn > 0.0 ? p_.kt_over_kn * hertz::normal_stiffness(pair.young, contact_radius)
-                               : hertz::tangential_stiffness(pair.shear, contact_radius);
+    return MindlinTangentialStiffness{p_.kt_over_kn}(pair, contact_radius);
   }
 
   ContactResult evaluate(const ContactKinematics& k, const PairProperties& pair, History& h) const {
@@ -100,41 +99,21 @@ class HertzMindlinLaw {
     const bool touching = k.overlap > 0.0;
     const HertzNormal n(k, pair, damping_);
     const double kt = tangential_stiffness(pair, n.contact_radius);
-    const double limit = pair.friction * friction_normal_force(p_.friction_bound, n.elastic, n.total);
-    const Vec3 restored = restore_in_tangent_plane(h.spring, k.normal, length2);
-    // Both updates in one branch-free form (selects, not branches, keep it vectorisable):
-    // incremental stores the force S, total-displacement stores U with S = k_t U.
-    const bool incremental = p_.update == TangentialUpdate::incremental;
-    const double inverse_old = h.stiffness > 0.0 ? 1.0 / h.stiffness : 0.0;
-    const double stored_before = incremental ? 0.5 * length2 * inverse_old : 0.5 * h.stiffness * length2;
-    const double shrink = kt < h.stiffness ? kt * inverse_old : 1.0;
-    const Vec3 du = k.tangential_displacement();
-    const Vec3 previous = select(incremental, restored, restored * h.stiffness);  // the last step's force, carried
-    const Vec3 stored = select(incremental, restored * shrink + du * kt, restored + du);
-    const Vec3 spring = select(incremental, stored, stored * kt);
-    Vec3 dashpot;
-    if constexpr (with_tangential_dashpot) dashpot = du * (dashpot_coefficient(damping_, pair.mass, kt, k.dt) / k.dt);
-    Vec3 force = spring + dashpot;
-    ContactResult r;
-    const double scale = clamp_to_coulomb(force, limit, r.sliding);
-    // Sliding: the slider carries the whole branch and the spring takes its force; else the
-    // dashpot adds its own part.
-    const Vec3 spring_after = select(r.sliding, force, spring);
-    const double stored_after = kt > 0.0 ? 0.5 * dot(spring_after, spring_after) / kt : 0.0;
-    r.tangential_force = -force;
-    // total-displacement: U = S / k_t, the stored U x the clamp's scale (no division) when the
-    // spring alone was clamped
-    const Vec3 slid = with_tangential_dashpot ? force * (kt > 0.0 ? 1.0 / kt : 0.0) : stored * scale;
-    const Vec3 history = select(incremental, spring_after, select(r.sliding, slid, stored));
-    h.spring = select(touching, history, Vec3{});
+    const double dashpot = with_tangential_dashpot ? dashpot_coefficient(damping_, pair.mass, kt, k.dt) : 0.0;
+    const TangentialStep t = tangential_spring_step<with_tangential_dashpot>(
+        restore_in_tangent_plane(h.spring, k.normal, length2), length2, PreviousStiffness{h.stiffness}, kt,
+        k.tangential_displacement(), dashpot, k.dt, pair.friction * friction_normal_force(p_.friction_bound, n.elastic, n.total),
+        p_.update);
+    h.spring = select(touching, t.history, Vec3{});
     h.stiffness = touching ? kt : 0.0;
-    r.sliding = r.sliding & touching;
+    ContactResult r;
+    r.sliding = t.sliding & touching;
     // A contact that opens releases what its spring stored.
-    r.friction_work = touching ? tangential_dissipation(stored_before, previous, spring_after, du, stored_after) : stored_before;
-    r.tangential_force = select(touching, r.tangential_force, Vec3{});
+    r.friction_work = touching ? t.friction_work : t.stored_before;
+    r.tangential_force = select(touching, -t.force, Vec3{});
     r.normal_elastic = touching ? n.elastic : 0.0;
     r.normal_force = touching ? n.total : 0.0;
-    r.damping_work = touching ? n.damping_work + (r.sliding ? 0.0 : dot(dashpot, du)) : 0.0;
+    r.damping_work = touching ? n.damping_work + t.dashpot_work : 0.0;
     r.normal_stiffness = touching ? n.stiffness : 0.0;
     r.tangential_stiffness = touching ? kt : 0.0;
     return r;

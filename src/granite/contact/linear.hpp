@@ -1,6 +1,7 @@
 #pragma once
 // linear: constant normal and tangential springs with a Coulomb slider (Cundall & Strack,
-// Geotechnique 29, 1979).
+// Geotechnique 29, 1979): LinearNormal (normal_force.hpp) with the constant tangential spring
+// (tangential_spring.hpp).
 //   F_n = k_n delta + c_n d(delta)/dt  (clamped at zero),  c_n = 2 zeta sqrt(m* k_n)
 //   dS  = k_t du_t,  |S + D| <= mu F_n   (S the tangential spring, u_t the tangential displacement,
 //   F_n the total normal force or its elastic part: FrictionBound; D the optional tangential
@@ -14,7 +15,9 @@
 #include "granite/contact/kinematics.hpp"
 #include "granite/contact/law_schema.hpp"
 #include "granite/contact/material.hpp"
+#include "granite/contact/normal_force.hpp"
 #include "granite/contact/pair.hpp"
+#include "granite/contact/tangential_spring.hpp"
 
 namespace granite::contact {
 
@@ -93,35 +96,22 @@ class LinearLaw {
   template <bool with_tangential_dashpot = false>
   [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h, double length2) const {
     const bool touching = k.overlap > 0.0;
-    ContactResult r;
-    const double rate = k.normal_speed();
-    r.normal_elastic = p_.normal_stiffness * k.overlap;
-    const double dashpot = 2.0 * p_.damping_ratio * std::sqrt(pair.mass * p_.normal_stiffness);
-    r.normal_force = std::max(0.0, r.normal_elastic + dashpot * rate);
-    r.damping_work = dashpot_work(r.normal_force - r.normal_elastic, r.normal_force, rate, pair.mass, k.dt);
-
+    const LinearNormal n(k, pair, p_.normal_stiffness, p_.damping_ratio);
     const double kt = p_.tangential_stiffness;
-    const double inverse_kt = kt > 0.0 ? 1.0 / kt : 0.0;
-    const double stored_before = 0.5 * length2 * inverse_kt;
-    const Vec3 start = restore_in_tangent_plane(h.spring, k.normal, length2);
-    const Vec3 du = k.tangential_displacement();
-    const Vec3 spring = start + du * kt;
-    Vec3 tangential_dashpot;
-    if constexpr (with_tangential_dashpot) tangential_dashpot = du * (2.0 * p_.damping_ratio * std::sqrt(pair.mass * kt) / k.dt);
-    Vec3 force = spring + tangential_dashpot;
-    clamp_to_coulomb(force, pair.friction * friction_normal_force(p_.friction_bound, r.normal_elastic, r.normal_force), r.sliding);
-    const Vec3 spring_after = select(r.sliding, force, spring);
-    h.spring = select(touching, spring_after, Vec3{});
+    const double dashpot = with_tangential_dashpot ? 2.0 * p_.damping_ratio * std::sqrt(pair.mass * kt) : 0.0;
+    const TangentialStep t = tangential_spring_step<with_tangential_dashpot>(
+        restore_in_tangent_plane(h.spring, k.normal, length2), length2, ConstantStiffness{kt}, kt, k.tangential_displacement(),
+        dashpot, k.dt, pair.friction * friction_normal_force(p_.friction_bound, n.elastic, n.total), TangentialUpdate::incremental);
+    h.spring = select(touching, t.history, Vec3{});
+    ContactResult r;
     // An opening contact releases what its spring stored.
-    const double stored_after = 0.5 * dot(spring_after, spring_after) * inverse_kt;
-    const double dissipated = tangential_dissipation(stored_before, start, spring_after, du, stored_after);
-    r.friction_work = touching ? dissipated : stored_before;
-    r.damping_work = touching ? r.damping_work + (r.sliding ? 0.0 : dot(tangential_dashpot, du)) : 0.0;
-    r.sliding = r.sliding & touching;
-    r.tangential_force = select(touching, -force, Vec3{});
-    r.normal_force = touching ? r.normal_force : 0.0;
-    r.normal_elastic = touching ? r.normal_elastic : 0.0;
-    r.normal_stiffness = touching ? p_.normal_stiffness : 0.0;
+    r.friction_work = touching ? t.friction_work : t.stored_before;
+    r.damping_work = touching ? n.damping_work + t.dashpot_work : 0.0;
+    r.sliding = t.sliding & touching;
+    r.tangential_force = select(touching, -t.force, Vec3{});
+    r.normal_force = touching ? n.total : 0.0;
+    r.normal_elastic = touching ? n.elastic : 0.0;
+    r.normal_stiffness = touching ? n.stiffness : 0.0;
     r.tangential_stiffness = touching ? kt : 0.0;
     return r;
   }

@@ -25,6 +25,7 @@
 #include "granite/contact/damping.hpp"
 #include "granite/contact/hertz_family.hpp"
 #include "granite/contact/kinematics.hpp"
+#include "granite/contact/normal_force.hpp"
 #include "granite/contact/pair.hpp"
 
 namespace granite::contact {

@@ -34,6 +34,7 @@
 #include "granite/contact/kinematics.hpp"
 #include "granite/contact/law_schema.hpp"
 #include "granite/contact/masing.hpp"
+#include "granite/contact/normal_force.hpp"
 #include "granite/contact/pair.hpp"
 
 namespace granite::contact {
