@@ -85,8 +85,10 @@ requires(columnar_history<D>()) struct HistoryColumns {
   }();
   static constexpr std::size_t count = offset<fields - 1> + width<fields - 1>;
   using Pointers = std::array<double*, count>;
+  using ConstPointers = std::array<const double*, count>;
 
-  [[gnu::always_inline]] static History load(const Pointers& c, std::size_t l) {
+  template <class P>  // Pointers or ConstPointers
+  [[gnu::always_inline]] static History load(const P& c, std::size_t l) {
     History h;
     each([&]<std::size_t I>() {
       auto& f = h.*std::get<I>(schema).member;
@@ -157,8 +159,8 @@ class HistoryTable<D> {
     for (auto& column : columns_) exact_resize(column, n);
   }
   History get(std::size_t c) const {
-    typename Columns::Pointers p;
-    for (std::size_t k = 0; k < Columns::count; ++k) p[k] = const_cast<double*>(columns_[k].data()) + c;
+    typename Columns::ConstPointers p;
+    for (std::size_t k = 0; k < Columns::count; ++k) p[k] = columns_[k].data() + c;
     return Columns::load(p, 0);
   }
   void set(std::size_t c, const History& h) { Columns::store(columns(c), 0, false, h, h); }

@@ -92,22 +92,12 @@ std::string closest(std::string_view word, const Range& candidates) {
   return best;
 }
 
-template <class Range>
-std::string join(const Range& items, std::string_view separator = ", ") {
-  std::string out;
-  for (const auto& item : items) {
-    if (!out.empty()) out += separator;
-    out += std::string_view(item);
-  }
-  return out;
-}
-
 // "; did you mean 'x'?" when a candidate is close, else "; <what>: a, b, c" (the listed ones).
 template <class Range, class Listed = Range>
 std::string hint(std::string_view word, const Range& candidates, std::string_view what, const Listed& listed) {
   const std::string best = closest(word, candidates);
   if (!best.empty()) return fmt::format("; did you mean '{}'?", best);
-  return fmt::format("; {}: {}", what, join(listed));
+  return fmt::format("; {}: {}", what, fmt::join(listed, ", "));
 }
 template <class Range>
 std::string hint(std::string_view word, const Range& candidates, std::string_view what) {
@@ -707,7 +697,7 @@ class Reader {
     if (!law) cx_.fail(1, "key 'law': missing: add a [law] table");
     const std::vector<std::string_view> names = engine::law_names();
     const std::optional<std::string> name = law->string("name");
-    if (!name) law->fail_missing("name", "one of " + join(names));
+    if (!name) law->fail_missing("name", fmt::format("one of {}", fmt::join(names, ", ")));
     const engine::LawEntry* entry = engine::find_law(*name);
     if (entry == nullptr)
       law->fail("name", fmt::format("unknown law \"{}\"{}", clipped(*name), hint(*name, names, "the laws are")));
@@ -787,7 +777,7 @@ class Reader {
   std::string read_kind(Table& t) const {
     const SectionSchema& schema = t.schema();
     const std::optional<std::string> kind = t.string("kind");
-    if (!kind) t.fail_missing("kind", "one of " + join(schema.kinds));
+    if (!kind) t.fail_missing("kind", fmt::format("one of {}", fmt::join(schema.kinds, ", ")));
     if (std::find(schema.kinds.begin(), schema.kinds.end(), *kind) == schema.kinds.end())
       t.fail("kind", fmt::format("unknown {} kind \"{}\"{}", schema.what, clipped(*kind), hint(*kind, schema.kinds, "expected one of")));
     const KeySchema* misplaced = nullptr;
@@ -797,7 +787,7 @@ class Reader {
     }
     if (misplaced != nullptr)
       cx_.fail(t.line(misplaced->key), fmt::format("key '{}' applies to the {} {}{} only; this {} is '{}'",
-                                                   t.key_path(misplaced->key), join(misplaced->kinds, " and "), schema.what,
+                                                   t.key_path(misplaced->key), fmt::join(misplaced->kinds, " and "), schema.what,
                                                    misplaced->kinds.size() > 1 ? "s" : "", schema.what, *kind));
     return *kind;
   }

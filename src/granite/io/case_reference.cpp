@@ -12,12 +12,6 @@ namespace granite::io {
 
 namespace {
 
-std::string join(std::span<const std::string_view> items, std::string_view separator, std::string_view quote = "") {
-  std::string out;
-  for (std::string_view item : items) out += fmt::format("{}{}{}{}", out.empty() ? "" : separator, quote, item, quote);
-  return out;
-}
-
 std::string kind_text(const KeySchema& k) {
   switch (k.kind) {
     case KeyKind::number:
@@ -48,7 +42,7 @@ std::string kind_text(const KeySchema& k) {
 // for an array.
 std::string range_text(const KeySchema& k) {
   if (!k.bounds.empty()) return std::string(k.bounds);
-  if (!k.choices.empty()) return join(k.choices, ", ", "`");
+  if (!k.choices.empty()) return fmt::format("`{}`", fmt::join(k.choices, "`, `"));
   std::string_view text = k.range.text;
   if (text.starts_with("in ")) text.remove_prefix(3);
   if (text.empty()) return "";
@@ -69,7 +63,7 @@ std::string key_table(const SectionSchema& s, Keep keep) {
   for (const KeySchema& k : s.keys) {
     if (!keep(k)) continue;
     std::string rest = fmt::format("| {} | {} | {} |", kind_text(k), k.fallback, range_text(k));
-    if (kinds_column) rest += fmt::format(" {} |", k.kinds.empty() ? "all" : join(k.kinds, ", "));
+    if (kinds_column) rest += fmt::format(" {} |", k.kinds.empty() ? std::string("all") : fmt::format("{}", fmt::join(k.kinds, ", ")));
     rest += fmt::format(" {} |\n", k.doc);
     // Keys alike but for their names share a row (a control's six components).
     if (rest == previous) {

@@ -13,16 +13,8 @@ namespace granite::io {
 
 namespace {
 
-std::string join(const std::vector<std::string>& items, std::string_view separator) {
-  std::string out;
-  for (const auto& item : items) out += (out.empty() ? "" : std::string(separator)) + item;
-  return out;
-}
-
 std::string quoted_choices(const contact::ParameterInfo& p) {
-  std::vector<std::string> names;
-  for (std::string_view c : p.choices) names.push_back(fmt::format("`{}`", c));
-  return join(names, ", ");
+  return fmt::format("`{}`", fmt::join(p.choices, "`, `"));
 }
 
 std::string kind_of(const contact::ParameterInfo& p) {
@@ -64,7 +56,7 @@ std::string law_reference_table(const std::vector<const engine::LawEntry*>& laws
   std::vector<Row> rows;
   std::vector<std::string> names;
   for (const engine::LawEntry* law : laws) names.push_back(fmt::format("`{}`", law->name));
-  rows.push_back({"name", "string", "required", join(names, ", "), {"all"}, {"the contact law"}});
+  rows.push_back({"name", "string", "required", fmt::format("{}", fmt::join(names, ", ")), {"all"}, {"the contact law"}});
   for (const engine::LawEntry* law : laws)
     for (std::size_t i = 0; i < law->parameters.size(); ++i) {
       const contact::ParameterInfo& p = law->parameters[i];
@@ -87,9 +79,9 @@ std::string law_reference_table(const std::vector<const engine::LawEntry*>& laws
       for (const engine::LawEntry* law : laws)
         if (const std::size_t i = law->index_of(r.key); i != engine::LawEntry::npos)
           per_law.push_back(fmt::format("{}: {}", law->name, law->parameters[i].doc));
-      meaning = join(per_law, "; ");
+      meaning = fmt::format("{}", fmt::join(per_law, "; "));
     }
-    const std::string readers = r.laws.size() == laws.size() ? "all" : join(r.laws, ", ");
+    const std::string readers = r.laws.size() == laws.size() ? "all" : fmt::format("{}", fmt::join(r.laws, ", "));
     t += fmt::format("| `{}` | {} | {} | {} | {} | {} |\n", r.key, r.kind, r.fallback, r.range, readers, meaning);
   }
   return t;
