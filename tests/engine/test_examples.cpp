@@ -1,6 +1,7 @@
 // The impact examples in examples/, run through `granite run` exactly as a user would, checked
 // against Hertz's closed forms and Coulomb's sliding impulse (docs/theory.md, "Impacts").
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -40,7 +41,7 @@ Table read_csv(const std::filesystem::path& file) {
 }
 
 std::filesystem::path run_example(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("granite-example-" + name);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("granite-example-" + name + "-" + std::to_string(getpid()));
   const std::string file = std::string(GRANITE_SOURCE_DIR) + "/examples/" + name + ".toml", out = dir.string();
   const char* argv[] = {"granite", "run", file.c_str(), "--out", out.c_str(), "--force"};
   testing::internal::CaptureStdout();

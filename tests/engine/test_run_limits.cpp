@@ -10,6 +10,7 @@
 #include <iterator>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "granite/app/commands.hpp"
 #include "granite/engine/runner.hpp"
@@ -92,6 +93,43 @@ strain = { component = "xx", value = 0.001 }
       << r.message;
   EXPECT_NE(r.message.find("flip the sign"), std::string::npos) << r.message;
   EXPECT_LT(r.seconds, 10.0);
+}
+
+// `change` counts from the stage's start: after a first stage has compressed x by about 0.25%,
+// a change of 0.1% ends the second stage 0.1% further, where `value = 0.001` would be behind it.
+TEST(RunLimits, AStrainChangeCountsFromTheStagesStart) {
+  const std::string name = "change";
+  const fs::path d = fs::temp_directory_path() / fmt::format("granite-limits-{}-{}", getpid(), name);
+  const Result r = run_text(name, "name = \"change\"\n" + lattice() + R"(
+[[stage]]
+name = "compress"
+steps = 1000
+velocity_gradient = [[-100, 0, 0], [0, 0, 0], [0, 0, 0]]
+[[stage]]
+name = "more"
+strain = { component = "xx", change = 0.001 }
+)");
+  ASSERT_EQ(r.code, 0) << r.message;
+  std::ifstream summary(d / "out" / "summary.json");
+  const std::string text((std::istreambuf_iterator<char>(summary)), std::istreambuf_iterator<char>());
+  const auto stages = nlohmann::json::parse(text).at("stages");
+  ASSERT_EQ(stages.size(), 2u);
+  EXPECT_EQ(stages[1].at("ended_by"), "strain");
+  // 0.1% at 100 /s and about 2.5e-8 s a step: about 400 steps, where a count from the run's start
+  // would have ended at once.
+  EXPECT_GT(stages[1].at("steps").get<double>(), 300.0);
+  EXPECT_LT(stages[1].at("steps").get<double>(), 500.0);
+  const Result behind = run_text("change-behind", "name = \"behind\"\n" + lattice() + R"(
+[[stage]]
+name = "compress"
+steps = 1000
+velocity_gradient = [[-100, 0, 0], [0, 0, 0], [0, 0, 0]]
+[[stage]]
+name = "back"
+strain = { component = "xx", change = -0.001 }
+)");
+  EXPECT_EQ(behind.code, app::exit_bad_input);
+  EXPECT_NE(behind.message.find("stage 'back': strain.change = -0.001 (to "), std::string::npos) << behind.message;
 }
 
 TEST(RunLimits, UnbalancedForceThatNothingCanReachIsRefused) {

@@ -2,6 +2,7 @@
 // case file's [packing] and [stage.control] tables must reach the engine and hold the path
 // (docs/case-file.md, "Particle generators" and "Stress-path control").
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -66,7 +67,7 @@ struct ExampleRun {
 
 ExampleRun run_example(const std::string& name) {
   ExampleRun r;
-  r.dir = fs::temp_directory_path() / ("granite-case-example-" + name);
+  r.dir = fs::temp_directory_path() / ("granite-case-example-" + name + "-" + std::to_string(getpid()));
   const std::string file = std::string(GRANITE_SOURCE_DIR) + "/examples/" + name + ".toml", out = r.dir.string();
   const char* argv[] = {"granite", "run", file.c_str(), "--out", out.c_str(), "--force"};
   const auto started = std::chrono::steady_clock::now();

@@ -710,8 +710,10 @@ xy = { stress = 0 }
   EXPECT_DOUBLE_EQ(c[0].value, 490332.5);
   EXPECT_EQ(c[1].kind, ComponentTarget::strain_rate);
   EXPECT_EQ(c[1].value, -0.5);
-  for (int k : {2, 4, 5}) {
-    EXPECT_EQ(c[k].kind, ComponentTarget::strain_rate) << k;  // not given: strain rate 0
+  EXPECT_EQ(c[2].kind, ComponentTarget::strain_rate);  // a normal one not given: strain rate 0
+  EXPECT_EQ(c[2].value, 0.0);
+  for (int k : {4, 5}) {
+    EXPECT_EQ(c[k].kind, ComponentTarget::stress) << k;  // a shear one not given: zero stress
     EXPECT_EQ(c[k].value, 0.0) << k;
   }
   EXPECT_EQ(c[3].kind, ComponentTarget::stress);

@@ -1,5 +1,6 @@
 // The paper's study end to end on the FCC array: what it must find and write.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -75,7 +76,7 @@ TEST(PaperStudy, FreeRunsPartFromTheAffinePathAfterSliding) {
 }
 
 TEST(PaperStudy, CommandWritesEveryOutput) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "granite-study-test";
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("granite-study-test-" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   const std::string out = dir.string();
   const char* argv[] = {"granite", "study", "paper", "--out", out.c_str()};

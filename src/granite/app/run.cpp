@@ -182,6 +182,7 @@ void run_case(const RunOptions& o) {
   std::string case_bytes;
   try {
     setup = io::read_case_file(o.case_file);
+    for (const std::string& w : setup.warnings) warn(w);
     std::ifstream in(o.case_file, std::ios::binary);
     case_bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   } catch (const io::CaseError& e) {

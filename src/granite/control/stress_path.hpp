@@ -27,7 +27,16 @@ struct ComponentTarget {
 
 struct StressPath {
   enum class Kind { mixed, isotropic, lode_shear } kind = Kind::mixed;
-  std::array<ComponentTarget, 6> components{};  // mixed
+  // mixed: by default the normal components keep their length (strain rate 0) and the shear
+  // components are held at zero stress, so that x, y, z stay the principal axes as on the named
+  // paths (a shear strain rate of 0 instead lets an irregular packing build up shear stress and
+  // drifts a true triaxial's Lode parameter).
+  std::array<ComponentTarget, 6> components{{{ComponentTarget::strain_rate, 0.0},
+                                             {ComponentTarget::strain_rate, 0.0},
+                                             {ComponentTarget::strain_rate, 0.0},
+                                             {ComponentTarget::stress, 0.0},
+                                             {ComponentTarget::stress, 0.0},
+                                             {ComponentTarget::stress, 0.0}}};
   double mean_stress = 0.0;       // Pa: isotropic, lode_shear
   double lode = 0.0;              // lode_shear, in [-1, 1]
   double axial_strain_rate = 0.0; // lode_shear: compression rate of x, 1/s

@@ -122,12 +122,19 @@ void check_strain_target(const World& w, const StageSetup& stage, double start) 
   if (!w.cell) throw std::invalid_argument(fmt::format("stage '{}': a strain end condition needs a periodic cell", stage.name));
   const double rate = driven_strain_rate(stage, w.cell->velocity_gradient, w.cell->deformation());
   static constexpr const char* names[6] = {"xx", "yy", "zz", "xy", "yz", "xz"};
-  const double target = stage.end.strain->value;
+  const StageEnd::Strain& strain = *stage.end.strain;
+  const double target = strain.target(start);
+  const std::string given = strain.change ? fmt::format("strain.change = {:.6g} (to {:.6g})", strain.value, target)
+                                          : fmt::format("strain.value = {:.6g}", target);
+  if (strain.component < 3 && target >= 1.0)
+    throw std::invalid_argument(fmt::format("stage '{}': {} ({}, compression positive) can never be reached: a normal strain of 1 "
+                                            "shrinks the cell's edge to nothing",
+                                            stage.name, given, names[strain.component]));
   if (!strain_target_reachable(rate, start, target))
     throw std::invalid_argument(fmt::format(
-        "stage '{}': strain.value = {:.6g} ({}, compression positive) can never be reached: the strain is {:.6g} at the stage's "
+        "stage '{}': {} ({}, compression positive) can never be reached: the strain is {:.6g} at the stage's "
         "start and the stage drives it at {:.3g} /s{}; the stage would not end",
-        stage.name, target, names[stage.end.strain->component], start, rate,
+        stage.name, given, names[strain.component], start, rate,
         rate == 0.0 ? "" : ", away from the target: flip the sign of the target or of the rate"));
 }
 
@@ -207,7 +214,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
         break;
       }
       if (stage.end.strain) {
-        const double now = current_strain(w, stage.end.strain->component), target = stage.end.strain->value;
+        const double now = current_strain(w, stage.end.strain->component), target = stage.end.strain->target(state.strain_start);
         if ((now - target) * (state.strain_start - target) <= 0.0) {
           r.ended_by = "strain";
           break;
@@ -227,9 +234,9 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
               "moves and nothing drives them (no gravity, no moving wall or cell)",
               stage.name, w.step));
         double fraction = capped ? 0.0 : double(done) / double(steps_wanted);  // the cap is no estimate
-        if (stage.end.strain && stage.end.strain->value != state.strain_start)
+        if (stage.end.strain && stage.end.strain->target(state.strain_start) != state.strain_start)
           fraction = std::max(fraction, (current_strain(w, stage.end.strain->component) - state.strain_start) /
-                                            (stage.end.strain->value - state.strain_start));
+                                            (stage.end.strain->target(state.strain_start) - state.strain_start));
         observer.progress(stage, fraction, w.step);
       } else {
         sim.advance(1);

@@ -50,8 +50,11 @@ struct StageEnd {
   std::optional<std::int64_t> steps;    // time steps
   std::optional<double> unbalanced_force;  // mean |resultant| / mean |contact force| below this
   struct Strain {
-    int component = 0;   // 0..5 = xx, yy, zz, xy, yz, xz (engineering, compression positive)
-    double value = 0.0;  // reached when the strain crosses this value
+    int component = 0;    // 0..5 = xx, yy, zz, xy, yz, xz (engineering, compression positive)
+    double value = 0.0;   // the strain from the run's start, or with `change` from the stage's start
+    bool change = false;
+    // The strain from the run's start that ends the stage, for a stage that starts at `start`.
+    double target(double start) const { return change ? start + value : value; }
   };
   std::optional<Strain> strain;
   // With a stress-path control: the stage may end once every servoed stress is within the
@@ -104,6 +107,9 @@ struct Setup {
   IntegrationSetup integration;
   std::vector<StageSetup> stages;
   OutputSetup output;
+  // What the case reader noticed but accepted, each "FILE:LINE: key '...': ..." (a stress given
+  // as a bare number of pascals far below any geotechnical stress).
+  std::vector<std::string> warnings;
 };
 
 }  // namespace granite::engine

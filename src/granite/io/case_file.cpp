@@ -215,10 +215,26 @@ class Context {
   [[noreturn]] void fail_key(Line line, std::string_view path, std::string_view message) const {
     fail(line, fmt::format("key '{}': {}", path, message));
   }
+  // Reading goes on; the warnings end up in the Setup.
+  void warn_key(Line line, std::string_view path, std::string_view message) const {
+    warnings_.push_back(one_line(clipped(fmt::format("{}:{}: key '{}': {}", file_, std::max<Line>(line, 1), path, message), 2000)));
+  }
+  std::vector<std::string> take_warnings() const { return std::move(warnings_); }
 
  private:
   std::string file_;
+  mutable std::vector<std::string> warnings_;
 };
+
+// A stress below this given as a bare number is most likely meant in kPa or MPa (a bare number is
+// in Pa): 100 Pa is the weight of a centimetre of sand.
+constexpr double smallest_unwarned_bare_stress = 1e3;  // Pa
+
+void warn_if_bare_small_stress(const Context& cx, const toml::node& n, const std::string& path, const Unit& u, double x) {
+  if (u.quantity != Quantity::pressure || x == 0.0 || !(std::abs(x) < smallest_unwarned_bare_stress)) return;
+  cx.warn_key(line_of(n), path,
+              fmt::format("a bare number is in pascals: {0:.6g} Pa; write \"{0:.6g}kPa\" or \"{0:.6g}MPa\" if that was meant", x));
+}
 
 // ---------------------------------------------------------------------------------------------
 // Values from nodes.
@@ -230,9 +246,11 @@ double value_of(const Context& cx, const toml::node& n, const std::string& path,
     x = f->get();
     if (!std::isfinite(x)) cx.fail_key(line_of(n), path, fmt::format("expected a finite number, got {}", describe(n)));
     if (u.mode == Unit::degrees) x *= pi / 180.0;
+    warn_if_bare_small_stress(cx, n, path, u, x);
   } else if (const auto* i = n.as_integer()) {
     x = static_cast<double>(i->get());
     if (u.mode == Unit::degrees) x *= pi / 180.0;
+    warn_if_bare_small_stress(cx, n, path, u, x);
   } else if (const auto* s = n.as_string(); s != nullptr) {
     try {
       if (u.mode == Unit::degrees && !has_unit(s->get())) {
@@ -1064,16 +1082,21 @@ class Reader {
           strain->fail("component", fmt::format("unknown strain component \"{}\"{}", clipped(*component),
                                                 hint(*component, components, "expected one of")));
         st.component = static_cast<int>(it - components.begin());
-        st.value = strain->required_number("value");
-        if (st.value == 0.0) strain->fail("value", "expected a non-zero strain, got 0");
+        if (strain->has("value") && strain->has("change"))
+          strain->fail(strain->line("value") >= strain->line("change") ? "value" : "change",
+                       "give value (the strain from the run's start) or change (from the stage's start), not both");
+        st.change = strain->has("change");
+        const char* const key = st.change ? "change" : "value";
+        st.value = st.change ? *strain->number("change") : strain->required_number("value");
+        if (st.value == 0.0) strain->fail(key, "expected a non-zero strain, got 0");
         if (std::abs(st.value) > max_strain)
-          strain->fail("value", fmt::format("expected a strain within +-{}, got {}", max_strain, format_double(st.value)));
+          strain->fail(key, fmt::format("expected a strain within +-{}, got {}", max_strain, format_double(st.value)));
         if (st.component < 3 && st.value >= 1.0)
-          strain->fail("value", fmt::format("expected a normal strain below 1 (compression positive: 1 shrinks the cell's "
-                                            "edge to nothing, so it is never reached), got {}",
-                                            format_double(st.value)));
+          strain->fail(key, fmt::format("expected a normal strain below 1 (compression positive: 1 shrinks the cell's "
+                                        "edge to nothing, so it is never reached), got {}",
+                                        format_double(st.value)));
         if (!s_.cell.periodic) t.fail("strain", "needs a periodic cell: the strain is the cell's deformation");
-        strain_value_line = strain->line("value");
+        strain_value_line = strain->line(key);
         strain->finish();
         end.strain = st;
       }
@@ -1102,8 +1125,8 @@ class Reader {
       if (end.stress_reached) {
         if (!stage.control)
           t.fail("stress_reached", "needs a stress-path control: add a control table to the stage");
-        if (!servos_stress(*stage.control))
-          t.fail("stress_reached", "the mixed control servos no stress: give at least one component a stress");
+        if (!servos_normal_stress(*stage.control))
+          t.fail("stress_reached", "the mixed control servos no normal stress: give xx, yy or zz a stress");
       }
       if (stage.control && end.unbalanced_force && !end.stress_reached)
         t.fail("unbalanced_force", "under a control, unbalanced_force only adds an equilibrium condition to "
@@ -1118,7 +1141,7 @@ class Reader {
         const Mat3 gradient = stage.velocity_gradient.value_or(s_.cell.velocity_gradient);
         const double rate = engine::driven_strain_rate(stage, gradient, Mat3::identity());
         if (!engine::strain_target_reachable(rate, 0.0, end.strain->value))
-          cx_.fail_key(strain_value_line, t.key_path("strain") + ".value",
+          cx_.fail_key(strain_value_line, t.key_path("strain") + (end.strain->change ? ".change" : ".value"),
                        fmt::format("{} can never be reached: the stage drives strain {} at {:.3g} /s (compression "
                                    "positive) from 0{}",
                                    format_double(end.strain->value), strain_components[end.strain->component], rate,
@@ -1131,9 +1154,11 @@ class Reader {
     }
   }
 
-  static bool servos_stress(const control::StressPath& path) {
+  // A stress target to reach: the named paths' stresses, or a mixed control's normal stress (its
+  // shear components are held at zero stress throughout unless given a rate).
+  static bool servos_normal_stress(const control::StressPath& path) {
     if (path.kind != control::StressPath::Kind::mixed) return true;
-    return std::any_of(path.components.begin(), path.components.end(),
+    return std::any_of(path.components.begin(), path.components.begin() + 3,
                        [](const control::ComponentTarget& c) { return c.kind == control::ComponentTarget::stress; });
   }
 
@@ -1159,7 +1184,7 @@ class Reader {
       for (std::size_t k = 0; k < strain_components.size(); ++k) {
         const std::string_view name = strain_components[k];
         const toml::node* n = c.get(name);
-        if (n == nullptr) continue;  // strain rate 0
+        if (n == nullptr) continue;  // StressPath's default: strain rate 0 (normal), stress 0 (shear)
         const auto* table = n->as_table();
         if (table == nullptr)
           c.fail(name, fmt::format("expected a table such as {{ stress = \"5kgf/cm2\" }} or {{ strain_rate = 0 }}, got {}",
@@ -1330,7 +1355,9 @@ engine::Setup read_case_text(std::string_view text, const std::string& source_na
   }
   check_keys(cx, doc);
   Reader reader(cx, doc, std::filesystem::path(source_name).stem().string());
-  return reader.read(generate_packings);
+  engine::Setup setup = reader.read(generate_packings);
+  setup.warnings = cx.take_warnings();
+  return setup;
 }
 
 engine::Setup read_case_file(const std::filesystem::path& file) {

@@ -184,9 +184,12 @@ constexpr std::array integration_keys{
 
 constexpr std::array strain_keys{
     choice("component", strain_components, "required", "engineering strain, compression positive"),
-    checked(
-        "non-zero, within +-100; below 1 for `xx` `yy` `zz`",
-        number("value", Quantity::dimensionless, any_value, "required", "the strain that ends the stage (`\"1%\"` is accepted)")),
+    checked("non-zero, within +-100; below 1 for `xx` `yy` `zz`",
+            number("value", Quantity::dimensionless, any_value, "required (or change)",
+                   "the strain from the run's start that ends the stage (`\"1%\"` is accepted)")),
+    checked("non-zero, within +-100; the target below 1 for `xx` `yy` `zz`",
+            number("change", Quantity::dimensionless, any_value, "—",
+                   "instead of value: the strain change from the stage's start that ends the stage")),
 };
 
 constexpr std::array control_component_keys{
@@ -203,10 +206,10 @@ const SectionSchema control_component{"stage.control.component", "", {}, control
 
 namespace {
 
-// The six components, alike but for their key.
-constexpr K control_component_key(std::string_view key) {
-  return only(mixed_only,
-              table(key, &schema::control_component, "strain_rate 0", "`{ stress = ... }` or `{ strain_rate = ... }`"));
+// The six components, alike but for their key and default (control::StressPath: the shear ones
+// held at zero stress).
+constexpr K control_component_key(std::string_view key, std::string_view fallback) {
+  return only(mixed_only, table(key, &schema::control_component, fallback, "`{ stress = ... }` or `{ strain_rate = ... }`"));
 }
 
 constexpr std::array control_keys{
@@ -220,12 +223,12 @@ constexpr std::array control_keys{
     number("relaxation_steps", Quantity::dimensionless, at_least_one, "100", "servo time constant, in steps"),
     number("stress_tolerance", Quantity::dimensionless, unit_interval_open, "1e-4",
            "\\|sigma - target\\| / p that counts as reached"),
-    control_component_key("xx"),
-    control_component_key("yy"),
-    control_component_key("zz"),
-    control_component_key("xy"),
-    control_component_key("yz"),
-    control_component_key("xz"),
+    control_component_key("xx", "strain_rate 0"),
+    control_component_key("yy", "strain_rate 0"),
+    control_component_key("zz", "strain_rate 0"),
+    control_component_key("xy", "stress 0"),
+    control_component_key("yz", "stress 0"),
+    control_component_key("xz", "stress 0"),
 };
 
 }  // namespace
@@ -243,7 +246,7 @@ constexpr std::array stage_keys{
     checked("(0, 10^15]", integer("steps", positive_integer, "—", "end condition: time steps")),
     number("unbalanced_force", Quantity::dimensionless, unit_interval_open, "—",
            "end condition: mean resultant / mean contact force"),
-    table("strain", &schema::strain, "—", "end condition: `{ component = \"zz\", value = 0.01 }`, below"),
+    table("strain", &schema::strain, "—", "end condition: `{ component = \"zz\", value = 0.01 }` (or `change`), below"),
     boolean("stress_reached", "false", "end condition: the control's stresses are on target; needs `control`"),
     matrix("velocity_gradient", Quantity::rate, "the cell's", "replaces L for this stage; needs a periodic cell"),
     vector("gravity", Quantity::acceleration, any_value, "integration's", "m/s2"),
