@@ -20,3 +20,11 @@ if(NOT GRANITE_SANITIZE)
                    -DVERSION=${PROJECT_VERSION} -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
   set_tests_properties(Install.ConsumerFindsThePackage PROPERTIES TIMEOUT 300)
 endif()
+
+# Runs a small case with VTK output and reads it back with VTK's own Python readers (python3-vtk9,
+# a declared dependency: the test fails, saying so, without it).
+add_test(NAME Vtk.SnapshotsReadWholeWithVtksReaders
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/vtk/check_snapshots.py $<TARGET_FILE:granite>
+                 ${CMAKE_CURRENT_BINARY_DIR}/vtk-snapshots ${CMAKE_CURRENT_SOURCE_DIR}/vtk/periodic.toml
+                 ${CMAKE_CURRENT_SOURCE_DIR}/vtk/walls.toml)
+set_tests_properties(Vtk.SnapshotsReadWholeWithVtksReaders PROPERTIES TIMEOUT 120)

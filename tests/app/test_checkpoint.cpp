@@ -228,7 +228,16 @@ TEST(Resume, MissingSnapshotsAreRefused) {
   fs::remove_all(d / "out" / "vtk");
   const Exit e = resume(d);
   EXPECT_EQ(e.code, 2);
-  EXPECT_NE(e.stderr_text.find(".vtp: missing"), std::string::npos) << e.stderr_text;
+  EXPECT_NE(e.stderr_text.find("snapshot_000000000.vtm: missing"), std::string::npos) << e.stderr_text;
+}
+
+TEST(Resume, ASnapshotMissingOneOfItsDatasetsIsRefused) {
+  const fs::path d = scratch("resume-vtk-cell");
+  interrupted_run(d);
+  ASSERT_TRUE(fs::remove(d / "out" / "vtk" / "snapshot_000000000_cell.vtu"));  // the first snapshot, listed at any checkpoint
+  const Exit e = resume(d);
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("snapshot_000000000_cell.vtu: missing"), std::string::npos) << e.stderr_text;
 }
 
 TEST(Resume, ACheckpointThatIsNoFileIsRefused) {

@@ -164,14 +164,16 @@ struct RunOptions {
 };
 
 // A resumed run appends to history.csv and particles.csv and lists the VTK snapshots: each must
-// be the file the checkpoint was written beside, or the resume is refused before anything changes.
-void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs, bool particles) {
+// be the file the checkpoint was written beside, and every file of a listed snapshot must be
+// there, or the resume is refused before anything changes.
+void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs, bool particles, bool cell) {
   io::verify_extent(dir / "history.csv", outputs.history);
   if (particles) io::verify_extent(dir / "particles.csv", outputs.particles);
   for (const auto& [time, name] : outputs.snapshots)
-    if (!std::filesystem::is_regular_file(dir / "vtk" / name))
-      throw CheckpointError(fmt::format("{}: missing; vtk/snapshots.pvd lists it (restore it, or start the run afresh)",
-                                        (dir / "vtk" / name).string()));
+    for (const std::string& file : io::snapshot_files(name, cell))
+      if (!std::filesystem::is_regular_file(dir / "vtk" / file))
+        throw CheckpointError(fmt::format("{}: missing; vtk/snapshots.pvd lists its snapshot (restore it, or start the run afresh)",
+                                          (dir / "vtk" / file).string()));
 }
 
 void run_case(const RunOptions& o) {
@@ -200,7 +202,7 @@ void run_case(const RunOptions& o) {
   if (resuming) {
     try {
       std::tie(state, outputs) = load_checkpoint(io::read_checkpoint(dir / "checkpoint.bin", fingerprint), sim);
-      verify_outputs(dir, outputs, !sim.world().tracked.empty());
+      verify_outputs(dir, outputs, !sim.world().tracked.empty(), sim.world().cell.has_value());
     } catch (const CheckpointError& e) {
       throw InputError(fmt::format("--resume: {}", e.what()));
     }

@@ -162,7 +162,7 @@ class ContactPass final : public ContactPassInterface {
         const auto energy = law_.elastic_energy(k.overlap, props, h);
         sums->add_state(r.sliding, r.normal_force, energy.normal, energy.tangential);
         ++sums->per_particle[i];
-        if (sums->keep_records) sums->records.push_back({i, UINT32_MAX, ps.position(i) + k.normal * arm, -f, k.normal * arm});
+        if (sums->keep_records) sums->records.push_back({i, UINT32_MAX, ps.position(i) + k.normal * arm, -f, k.normal * arm, pair.wall, r.sliding});
       }
     }
   }
@@ -375,7 +375,7 @@ class ContactPass final : public ContactPassInterface {
         m.add_state(s.sliding[l] != 0.0, s.normal_force[l], energy.normal, energy.tangential);
         std::atomic_ref<std::uint16_t>(full->per_particle[i]).fetch_add(1, std::memory_order_relaxed);
         std::atomic_ref<std::uint16_t>(full->per_particle[j]).fetch_add(1, std::memory_order_relaxed);
-        if (full->keep_records) m.records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch});
+        if (full->keep_records) m.records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch, 0, s.sliding[l] != 0.0});
       }
     }
   }

@@ -16,8 +16,8 @@ namespace granite::io {
 // 4: the output files' extents (bytes and hash) instead of their sizes; the whole neighbour lists
 // and their rebuild state; 5: the Mindlin laws' history holds the last limit and stiffness, and mindlin-mdr;
 // 6: contact histories field by field under the law's name and each field's tag (history_table.hpp);
-// tracked particles by id.
-inline constexpr std::uint32_t checkpoint_version = 6;
+// tracked particles by id; 7: VTK snapshots listed by their multiblock .vtm.
+inline constexpr std::uint32_t checkpoint_version = 7;
 
 void write_checkpoint(const std::filesystem::path& file, std::uint64_t case_fingerprint, const std::string& payload);
 // The payload, after checking magic, version, fingerprint, size and checksum; CheckpointError

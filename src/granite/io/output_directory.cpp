@@ -25,7 +25,10 @@ struct Owned {
 constexpr Owned run_files[] = {{"", "history.csv"},        {"", "particles.csv"},      {"", "summary.json"},
                                {"", "summary.json.tmp"},   {"", "checkpoint.bin"},     {"", "checkpoint.bin.tmp"},
                                {"", "fault.bin"},          {"", "fault.bin.tmp"},      {"vtk", "snapshots.pvd"},
-                               {"vtk", "snapshots.pvd.tmp"}, {"vtk", "snapshot_*.vtp"}, {"vtk", "snapshot_*.vtp.tmp"}};
+                               {"vtk", "snapshots.pvd.tmp"}, {"vtk", "snapshot_*.vtm"}, {"vtk", "snapshot_*.vtm.tmp"},
+                               // a snapshot's datasets and contacts table (snapshots.hpp, snapshot_files)
+                               {"vtk", "snapshot_*.vtp"},    {"vtk", "snapshot_*.vtp.tmp"}, {"vtk", "snapshot_*.vtu"},
+                               {"vtk", "snapshot_*.vtu.tmp"}, {"vtk", "snapshot_*.csv"}, {"vtk", "snapshot_*.csv.tmp"}};
 constexpr Owned study_files[] = {{"", "summary.json"},  {"", "summary.json.tmp"}, {"", "comparison.csv"},
                                  {"", "comparison.csv.tmp"}, {"", "report.md"},    {"", "report.md.tmp"},
                                  {"", "comparison.png"}, {"runs", "*.csv"},

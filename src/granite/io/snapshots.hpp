@@ -1,7 +1,9 @@
 #pragma once
-// particles.csv (the tracked particles at every output interval) and VTK PolyData snapshots
-// (particles as vertices with radius, velocity, angular velocity and force; contacts as lines
-// with their force), listed in a .pvd collection that ParaView opens as a time series.
+// particles.csv (the tracked particles at every output interval) and the VTK snapshots: per
+// snapshot a multiblock .vtm tying together the particles (.vtp, vertices), the contacts (.vtp,
+// lines between the centres) and the periodic cell (.vtu, one hexahedron), each a dataset of its
+// own so that a reader keeps every array of each, and a contacts table (.csv) for scripts; the
+// .vtm files are listed in a .pvd collection that ParaView opens as a time series.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -24,12 +26,17 @@ class ParticlesCsv {
   RowFile file_;
 };
 
+// The files of the snapshot whose .vtm is `name`, relative to the vtk folder: the .vtm first,
+// then its datasets (the cell's only with a cell), then the contacts table.
+std::vector<std::string> snapshot_files(const std::string& name, bool cell);
+
 class VtkSeries {
  public:
   explicit VtkSeries(const std::filesystem::path& directory);
+  // A snapshot of the instant of the last force evaluation, as particles.csv's rows.
   void write(const engine::World& world, const measure::ContactSums& sums);
   std::size_t count() const { return entries_.size(); }
-  // The snapshots listed so far (simulated time, file name), kept in checkpoints.
+  // The snapshots listed so far (simulated time, .vtm file name), kept in checkpoints.
   const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
   void restore(std::vector<std::pair<double, std::string>> entries) { entries_ = std::move(entries); }
 

@@ -8,11 +8,13 @@
 
 namespace granite::measure {
 
-struct ContactRecord {  // for VTK snapshots
-  std::uint32_t i = 0, j = 0;  // j = UINT32_MAX for a wall contact
+struct ContactRecord {  // for VTK snapshots and their contact tables
+  std::uint32_t i = 0, j = 0;  // store indices; j = UINT32_MAX for a wall contact
   Vec3 point;                  // contact point, m
   Vec3 force_on_j;             // N
-  Vec3 branch;                 // from i's centre to j's (image) centre, m
+  Vec3 branch;                 // from i's centre to j's (image) centre, or to the contact point on a wall, m
+  std::uint32_t wall = 0;      // the wall's index, for a wall contact
+  bool sliding = false;        // at the Coulomb limit (the law's own flag, which a force ratio cannot tell)
 };
 
 struct ContactSums {
