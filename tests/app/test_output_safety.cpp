@@ -84,12 +84,18 @@ TEST(OutputSafety, ForceReplacesOnlyAGraniteRunsOwnFiles) {
   ASSERT_TRUE(fs::exists(out / ".granite-output"));
   touch(out / "notes.md");
   touch(out / "vtk" / "my-view.pvsm");
+  // A snapshot's files that this run does not write again (a cell, another step) are its own too.
+  for (const char* own : {"snapshot_999999999.vtm", "snapshot_999999999_particles.vtp", "snapshot_999999999_cell.vtu",
+                          "snapshot_999999999_contacts.csv"})
+    touch(out / "vtk" / own);
   const std::string first = slurp(out / "history.csv");
   const Exit e = run_granite({"run", c.string(), "--out", out.string(), "--force"});
   EXPECT_EQ(e.code, 0) << e.stderr_text;
   EXPECT_NE(e.stderr_text.find("kept 2 entries"), std::string::npos) << e.stderr_text;
   EXPECT_EQ(slurp(out / "notes.md"), "a user's file\n");
   EXPECT_TRUE(fs::exists(out / "vtk" / "my-view.pvsm"));
+  EXPECT_FALSE(fs::exists(out / "vtk" / "snapshot_999999999_cell.vtu"));
+  EXPECT_FALSE(fs::exists(out / "vtk" / "snapshot_999999999_contacts.csv"));
   EXPECT_EQ(slurp(out / "history.csv"), first);  // written again, the same
 }
 
