@@ -132,6 +132,26 @@ strain = { component = "xx", change = -0.001 }
   EXPECT_NE(behind.message.find("stage 'back': strain.change = -0.001 (to "), std::string::npos) << behind.message;
 }
 
+// Without a terminal (here stderr is captured to a file, as in a batch job's log) progress comes
+// as whole lines, one each time a stage passes another tenth of its way.
+TEST(RunLimits, ProgressWithoutATerminalIsALinePerTenth) {
+  const Result r = run_text("progress", "name = \"progress\"\n" + lattice() + R"(
+[[stage]]
+name = "compress"
+steps = 2000
+velocity_gradient = [[-10, 0, 0], [0, 0, 0], [0, 0, 0]]
+[output]
+interval = 10
+)");
+  ASSERT_EQ(r.code, 0) << r.message;
+  EXPECT_EQ(r.message.find('\r'), std::string::npos);
+  int lines = 0;
+  for (std::size_t at = 0; (at = r.message.find("granite: [compress] ", at)) != std::string::npos; ++at) ++lines;
+  EXPECT_GE(lines, 9) << r.message;  // 10%, 20%, ... 90% (the closing measurement reports no progress)
+  EXPECT_LE(lines, 11) << r.message;
+  EXPECT_NE(r.message.find("granite: [compress] 50%, step "), std::string::npos) << r.message;
+}
+
 TEST(RunLimits, UnbalancedForceThatNothingCanReachIsRefused) {
   // Two spheres at rest, apart, no gravity, nothing moving: no contact will ever form.
   const Result r = run_text("unbalanced", "name = \"apart\"\n" + material + R"(

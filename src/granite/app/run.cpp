@@ -6,12 +6,14 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <string>
 
 #include "granite/app/commands.hpp"
 #include "granite/engine/runner.hpp"
@@ -65,7 +67,7 @@ class OutputWriter : public engine::RunObserver {
   OutputWriter(const std::filesystem::path& dir, const engine::World& w, bool vtk, bool progress, std::uint64_t fingerprint,
                const OutputState* resume)
       : dir_(dir), world_(w), history_(resume ? io::HistoryCsv(dir / "history.csv", resume->history) : io::HistoryCsv(dir / "history.csv")),
-        progress_(progress && isatty(fileno(stderr))), fingerprint_(fingerprint) {
+        progress_(progress), terminal_(isatty(fileno(stderr))), fingerprint_(fingerprint) {
     if (!w.tracked.empty())
       particles_ = resume ? std::make_unique<io::ParticlesCsv>(dir / "particles.csv", resume->particles)
                           : std::make_unique<io::ParticlesCsv>(dir / "particles.csv");
@@ -75,7 +77,7 @@ class OutputWriter : public engine::RunObserver {
     }
   }
   ~OutputWriter() override {
-    if (progress_) fmt::print(stderr, "\n");
+    if (progress_ && terminal_) fmt::print(stderr, "\n");
   }
 
   void measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums,
@@ -84,12 +86,25 @@ class OutputWriter : public engine::RunObserver {
     if (particles_) particles_->write(world_);
     if (snapshot && vtk_) vtk_->write(world_, sums);
   }
+  // On a terminal, one line rewritten in place. Elsewhere (a batch job's log) a line of its own
+  // each time the stage passes another tenth of its way, or a minute after the last line: the log
+  // shows where the run is without filling up.
   void progress(const engine::StageSetup& stage, double fraction, std::int64_t step) override {
     if (!progress_) return;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - started_).count();
     const double rate = elapsed > 0 ? static_cast<double>(step - first_step_) * static_cast<double>(world_.particles.size()) / elapsed : 0.0;
     const double left = fraction > 0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-    fmt::print(stderr, "\r[{}] {:5.1f}%  step {}  {:.3g} particle-steps/s  {:.0f} s left   ", stage.name, 100.0 * fraction, step,
+    if (terminal_) {
+      fmt::print(stderr, "\r[{}] {:5.1f}%  step {}  {:.3g} particle-steps/s  {:.0f} s left   ", stage.name, 100.0 * fraction, step,
+                 rate, left);
+      return;
+    }
+    if (stage.name != logged_stage_) logged_stage_ = stage.name, next_tenth_ = 0.1, last_line_ = now;
+    if (fraction < next_tenth_ && now - last_line_ < std::chrono::minutes(1)) return;
+    next_tenth_ = std::floor(fraction * 10.0 + 1e-9) / 10.0 + 0.1;
+    last_line_ = now;
+    fmt::print(stderr, "granite: [{}] {:.0f}%, step {}, {:.3g} particle-steps/s, {:.0f} s left\n", stage.name, 100.0 * fraction, step,
                rate, left);
   }
   void checkpoint(const engine::Simulation& sim, const engine::RunState& state) override {
@@ -120,7 +135,10 @@ class OutputWriter : public engine::RunObserver {
   io::HistoryCsv history_;
   std::unique_ptr<io::ParticlesCsv> particles_;
   std::unique_ptr<io::VtkSeries> vtk_;
-  bool progress_;
+  bool progress_, terminal_;
+  std::string logged_stage_;  // without a terminal: the stage of the last line, the next tenth, when
+  double next_tenth_ = 0.1;
+  std::chrono::steady_clock::time_point last_line_;
   std::uint64_t fingerprint_;
   std::int64_t first_step_ = world_.step;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
