@@ -69,6 +69,14 @@ std::string lattice() {
   return t;
 }
 
+// A first stage that compresses x by about 0.25% (1,000 steps of about 2.5e-8 s at 100 /s).
+const std::string compress_first = R"(
+[[stage]]
+name = "compress"
+steps = 1000
+velocity_gradient = [[-100, 0, 0], [0, 0, 0], [0, 0, 0]]
+)";
+
 struct Quiet : engine::RunObserver {
   void measured(const engine::StageSetup&, const measure::Measurement&, const measure::ContactSums&, bool) override {}
   void progress(const engine::StageSetup&, double, std::int64_t) override {}
@@ -79,11 +87,7 @@ struct Quiet : engine::RunObserver {
 TEST(RunLimits, ALaterStrainTargetBehindTheLoadingIsRefusedWhenItsStageStarts) {
   // Stage 1 compresses x by about 0.25% (1,000 steps of about 2.5e-8 s at 100 /s); stage 2 keeps
   // compressing towards 0.1%, which lies behind.
-  const Result r = run_text("behind", "name = \"behind\"\n" + lattice() + R"(
-[[stage]]
-name = "compress"
-steps = 1000
-velocity_gradient = [[-100, 0, 0], [0, 0, 0], [0, 0, 0]]
+  const Result r = run_text("behind", "name = \"behind\"\n" + lattice() + compress_first + R"(
 [[stage]]
 name = "more"
 strain = { component = "xx", value = 0.001 }
@@ -100,11 +104,7 @@ strain = { component = "xx", value = 0.001 }
 TEST(RunLimits, AStrainChangeCountsFromTheStagesStart) {
   const std::string name = "change";
   const fs::path d = fs::temp_directory_path() / fmt::format("granite-limits-{}-{}", getpid(), name);
-  const Result r = run_text(name, "name = \"change\"\n" + lattice() + R"(
-[[stage]]
-name = "compress"
-steps = 1000
-velocity_gradient = [[-100, 0, 0], [0, 0, 0], [0, 0, 0]]
+  const Result r = run_text(name, "name = \"change\"\n" + lattice() + compress_first + R"(
 [[stage]]
 name = "more"
 strain = { component = "xx", change = 0.001 }
@@ -119,11 +119,7 @@ strain = { component = "xx", change = 0.001 }
   // would have ended at once.
   EXPECT_GT(stages[1].at("steps").get<double>(), 300.0);
   EXPECT_LT(stages[1].at("steps").get<double>(), 500.0);
-  const Result behind = run_text("change-behind", "name = \"behind\"\n" + lattice() + R"(
-[[stage]]
-name = "compress"
-steps = 1000
-velocity_gradient = [[-100, 0, 0], [0, 0, 0], [0, 0, 0]]
+  const Result behind = run_text("change-behind", "name = \"behind\"\n" + lattice() + compress_first + R"(
 [[stage]]
 name = "back"
 strain = { component = "xx", change = -0.001 }

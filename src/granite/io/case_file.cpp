@@ -3,8 +3,9 @@
 // what stays here is what a declaration cannot say: the messages, the per-section readers with
 // the checks that need more than one key (alternatives such as friction or friction_angle, the
 // time step against the particles, strain targets against the loading, the initial-overlap check).
-// Past 500 lines because those readers share one Table and one set of messages; split by section,
-// each file would repeat them.
+// Past 500 lines: the section readers share one Table, one Context and one set of messages, which
+// live here too. The split that would pay is those shared pieces into an internal header and the
+// readers by section beside it; not done yet.
 #include "granite/io/case_file.hpp"
 
 #include <fmt/format.h>
