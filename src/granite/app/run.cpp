@@ -1,6 +1,7 @@
 // `granite run CASE.toml [--out DIR] [--force] [--resume DIR] [--checkpoint-every N]`: reads and
 // checks the whole case file, then runs its stages and writes history.csv, particles.csv, VTK
-// snapshots and summary.json to DIR, with checkpoints to continue a run that was stopped.
+// snapshots and summary.json to DIR, with checkpoints to continue a run that was stopped, and at
+// the end state.bin, the final state another case may start from ([packing] kind = "file").
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <unistd.h>
@@ -17,6 +18,7 @@
 
 #include "granite/app/commands.hpp"
 #include "granite/engine/runner.hpp"
+#include "granite/engine/start_state.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/checkpoint.hpp"
 #include "granite/io/files.hpp"
@@ -116,6 +118,7 @@ class OutputWriter : public engine::RunObserver {
  private:
   void write(const std::filesystem::path& file, const engine::Simulation& sim, const engine::RunState& state) {
     BinaryWriter w;
+    engine::write_start_state(sim, w);
     w.put(state.stage), w.put(state.stage_started), w.put(state.first_step), w.put(state.first_time), w.put(state.strain_start);
     w.put(state.last_snapshot), w.put(state.unbalanced);
     put_report(w, state.current);
@@ -126,7 +129,6 @@ class OutputWriter : public engine::RunObserver {
     const auto snapshots = vtk_ ? vtk_->entries() : std::vector<std::pair<double, std::string>>{};
     w.put<std::uint64_t>(snapshots.size());
     for (const auto& [time, name] : snapshots) w.put(time), w.put(name);
-    sim.save(w);
     io::write_checkpoint(file, fingerprint_, w.bytes());
   }
 
@@ -144,9 +146,12 @@ class OutputWriter : public engine::RunObserver {
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
 };
 
-// Reads a checkpoint's run and output state; the simulation's part is loaded into `sim`.
+// Reads a checkpoint's run and output state; the simulation's part (the section a case may also
+// start from, engine/start_state.hpp) is loaded into `sim`.
 std::pair<engine::RunState, OutputState> load_checkpoint(const std::string& payload, engine::Simulation& sim) {
   BinaryReader in(payload);
+  engine::read_start_header(in);
+  sim.load(in);
   engine::RunState s;
   s.stage = in.get<std::uint64_t>();
   s.stage_started = in.get<bool>();
@@ -168,7 +173,6 @@ std::pair<engine::RunState, OutputState> load_checkpoint(const std::string& payl
     const double time = in.get<double>();
     o.snapshots.emplace_back(time, in.get_string());
   }
-  sim.load(in);
   if (!in.done()) throw CheckpointError("checkpoint has trailing data: corrupt");
   return {s, o};
 }
@@ -192,6 +196,12 @@ void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs
       if (!std::filesystem::is_regular_file(dir / "vtk" / file))
         throw CheckpointError(fmt::format("{}: missing; vtk/snapshots.pvd lists its snapshot (restore it, or start the run afresh)",
                                           (dir / "vtk" / file).string()));
+}
+
+// Whether `dir` is the folder that holds `file` (false when either does not exist yet).
+bool same_directory(const std::filesystem::path& dir, const std::filesystem::path& file) {
+  std::error_code ec;
+  return std::filesystem::equivalent(dir, file.parent_path().empty() ? "." : file.parent_path(), ec);
 }
 
 void run_case(const RunOptions& o) {
@@ -226,6 +236,9 @@ void run_case(const RunOptions& o) {
       throw InputError(fmt::format("--resume: {}", e.what()));
     }
   } else {
+    if (setup.start && same_directory(dir, setup.start->source))
+      throw InputError(fmt::format("{}: the output directory is the one the case starts from (packing.from): give another --out",
+                                   dir.string()));
     const std::vector<std::string> kept = io::prepare_output_directory(dir, io::OutputKind::run, o.force, {o.case_file});
     if (!kept.empty())
       warn(fmt::format("{}: kept {} entr{} that an earlier run did not write: {}", dir.string(), kept.size(),
@@ -250,6 +263,9 @@ void run_case(const RunOptions& o) {
                                                  ? fmt::format("the state at the fault is in {}", state_at_fault.string())
                                                  : std::string("the state at the fault could not be written")));
   }
+  BinaryWriter final_state;
+  engine::write_start_state(sim, final_state);
+  io::write_checkpoint(dir / "state.bin", fingerprint, final_state.bytes());
   io::write_json(dir / "summary.json", io::run_summary(setup, sim, report));
   fmt::print("{}: {} particles, {} steps in {:.3g} s ({:.3g} particle-steps/s); results in {}\n", setup.name,
              sim.world().particles.size(), report.steps, report.wall_seconds,

@@ -59,6 +59,16 @@ Engine::Engine(std::unique_ptr<ContactPassInterface> pass, World& world)
   rebuild();
 }
 
+void Engine::restart_lists() {
+  pairs_.replace({});
+  wall_pairs_.replace({});
+  inactive_pairs_ = 0;  // the blocks are the old list's until the rebuild makes them
+  rebuilds_ = activations_ = 0;
+  inner_fraction_ = smallest_inner_skin_fraction;
+  if (sort_interval_ > 0) sort_particles();
+  rebuild();
+}
+
 void Engine::set_rebuild_every(std::int64_t steps) {
   rebuild_every_ = steps;
   if (steps > 0 && inactive_pairs_ > 0) activate(false);

@@ -82,6 +82,9 @@ class Engine {
   // ends with the same lists (forces never depend on when lists are built, their statistics do).
   void save(BinaryWriter& out) const;
   void load(BinaryReader& in);
+  // Lists made afresh for particles the world was given since (a saved state without its
+  // contacts), as at construction.
+  void restart_lists();
 
  private:
   struct alignas(64) MotionTotals {

@@ -2,6 +2,8 @@
 // The complete, validated description of a run: what a case file (io/case_file.hpp) or a
 // programme (the study, the benchmarks) hands to the engine. SI units throughout.
 #include <cstdint>
+#include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,6 +15,8 @@
 
 namespace granite::engine {
 
+struct StartState;  // start_state.hpp
+
 struct ParticleSetup {
   Vec3 position;          // m
   Vec3 velocity;          // m/s
@@ -22,6 +26,9 @@ struct ParticleSetup {
   bool tracked = false;   // written to particles.csv
   bool fixed = false;     // infinite mass: moves at its given velocity and spin whatever the forces
 };
+
+// The most walls a case may have: every wall is checked against every particle at each output.
+inline constexpr std::size_t max_walls = 1000;
 
 struct WallSetup {
   std::string name;
@@ -97,6 +104,15 @@ struct OutputSetup {
   std::int64_t checkpoint_interval = 100000;  // steps between checkpoints; 0 = only on SIGINT/SIGTERM
 };
 
+// A case that starts from a saved run's state ([packing] kind = "file"): `particles` then lists
+// that state's particles by id and `cell` holds its cell; the simulation puts them in the saved
+// order and, with `contacts`, takes the saved lists and contact histories (start_state.hpp).
+struct StartSetup {
+  std::shared_ptr<const StartState> state;
+  bool contacts = true;
+  std::filesystem::path source;  // the file it was read from
+};
+
 struct Setup {
   std::string name = "case";
   std::vector<contact::Material> materials;
@@ -107,6 +123,7 @@ struct Setup {
   IntegrationSetup integration;
   std::vector<StageSetup> stages;
   OutputSetup output;
+  std::optional<StartSetup> start;
   // What the case reader noticed but accepted, each "FILE:LINE: key '...': ..." (a stress given
   // as a bare number of pascals far below any geotechnical stress).
   std::vector<std::string> warnings;

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "granite/engine/law_registry.hpp"
+#include "granite/engine/start_state.hpp"
 
 namespace granite::engine {
 
@@ -13,12 +14,47 @@ World release_particles(World&& world, Setup& setup) {
 }
 }  // namespace
 
-Simulation::Simulation(const Setup& setup, Warn warn) : Simulation(build_world(setup, warn), setup.law) {}
+Simulation::Simulation(const Setup& setup, Warn warn) : Simulation(build_world(setup, warn), setup) {}
 
-Simulation::Simulation(Setup&& setup, Warn warn) : Simulation(release_particles(build_world(setup, warn), setup), setup.law) {}
+Simulation::Simulation(Setup&& setup, Warn warn) : Simulation(release_particles(build_world(setup, warn), setup), setup) {}
 
-Simulation::Simulation(World world, const LawSetup& law)
-    : world_(std::make_unique<World>(std::move(world))), engine_(std::make_unique<Engine>(law.entry().make_pass(law.values()), *world_)) {}
+Simulation::Simulation(World world, const Setup& setup)
+    : world_(std::make_unique<World>(std::move(world))),
+      engine_(std::make_unique<Engine>(setup.law.entry().make_pass(setup.law.values()), *world_)) {
+  if (setup.start) adopt(*setup.start);
+}
+
+void Simulation::adopt(const StartSetup& start) {
+  const StartState& s = *start.state;
+  ParticleStore& ps = world_->particles;
+  if (s.particles.size() != ps.size()) throw std::invalid_argument("the saved state holds another number of particles");
+  // The world holds the saved particles with the masses of this case's materials, in an order of
+  // its own: the saved order back, then the saved records but for the mass.
+  std::vector<std::uint32_t> order(ps.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = ps.index_of(s.particles.id(k));
+  ps.permute(order);
+  apply_order(world_->initial_positions, order);
+  for (std::size_t k = 0; k < ps.size(); ++k) {
+    const double mass = ps.body[k].mass;
+    ps.body[k] = s.particles.body[k];
+    ps.body[k].mass = mass;
+    ps.load[k] = s.particles.load[k];
+  }
+  world_->time = s.world.time;
+  world_->step = s.world.step;
+  // The ledger starts at zero; what the saved one held goes into the reference.
+  const EnergyLedger& e = s.world.energy;
+  world_->initial_energy =
+      s.world.initial_energy + e.boundary_work + e.body_work - e.friction - e.contact_damping - e.local_damping;
+  initial_energy_set_ = s.energy_set;
+  if (start.contacts) {
+    BinaryReader in(s.lists);
+    engine_->load(in);
+    if (!in.done()) throw CheckpointError("the saved contact lists have trailing data: corrupt");
+  } else {
+    engine_->restart_lists();
+  }
+}
 
 std::string_view Simulation::law_name() const { return engine_->law_name(); }
 std::int64_t Simulation::rebuilds() const { return engine_->rebuilds(); }
@@ -46,16 +82,23 @@ void Simulation::advance(std::int64_t steps) {
   }
 }
 
+// The engine's part as one string, so that a case starting from the state can take it whole or
+// leave it (start_state.hpp).
 void Simulation::save(BinaryWriter& out) const {
   save_state(*world_, out);
   out.put(initial_energy_set_);
-  engine_->save(out);
+  BinaryWriter lists;
+  engine_->save(lists);
+  out.put(lists.bytes());
 }
 
 void Simulation::load(BinaryReader& in) {
   load_state(*world_, in);
   initial_energy_set_ = in.get<bool>();
-  engine_->load(in);
+  const std::string lists = in.get_string();
+  BinaryReader list_reader(lists);
+  engine_->load(list_reader);
+  if (!list_reader.done()) throw CheckpointError("checkpoint contact lists have trailing data: corrupt");
 }
 
 measure::Measurement Simulation::step_and_measure(bool keep_contact_records) { return measured_step(true, keep_contact_records); }

@@ -48,7 +48,10 @@ class Simulation {
   void load(BinaryReader& in);
 
  private:
-  Simulation(World world, const LawSetup& law);
+  Simulation(World world, const Setup& setup);
+  // A case that starts from a saved state: the saved particle order, forces and clock, and with
+  // the contacts the saved lists (else lists made afresh).
+  void adopt(const StartSetup& start);
   // `measuring`: a measuring step of the caller's, whose measurement the control sees (the
   // first step's measurement, the energy reference, is the simulation's own).
   measure::Measurement measured_step(bool measuring, bool keep_contact_records);

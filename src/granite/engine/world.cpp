@@ -125,29 +125,50 @@ void save_state(const World& w, BinaryWriter& out) {
   out.put(w.time_step), out.put(w.gravity), out.put(w.time), out.put(w.step), out.put(w.energy), out.put(w.initial_energy);
 }
 
+SavedWorld read_saved_world(BinaryReader& in, ParticleStore& ps) {
+  SavedWorld s;
+  ps.restore(in);
+  if (!ps.consistent() || !ps.ids_valid()) throw CheckpointError("the saved particle tables are corrupt");
+  in.get(s.initial_positions), in.get(s.tracked);
+  if (in.get<bool>()) s.cell = in.get<boundary::PeriodicCell>();
+  const auto walls = in.get<std::uint64_t>();
+  if (walls > max_walls) throw CheckpointError("the saved wall table is corrupt");
+  for (std::uint64_t k = 0; k < walls; ++k) {
+    const Vec3 point = in.get<Vec3>();
+    s.walls.emplace_back(point, in.get<Vec3>());
+  }
+  s.time_step = in.get<double>();
+  s.gravity = in.get<Vec3>();
+  s.time = in.get<double>();
+  s.step = in.get<std::int64_t>();
+  s.energy = in.get<EnergyLedger>();
+  s.initial_energy = in.get<double>();
+  return s;
+}
+
 void load_state(World& w, BinaryReader& in) {
   ParticleStore& ps = w.particles;
   const std::size_t n = ps.size();
   const auto tracked = w.tracked.size();
-  ps.restore(in);
-  if (!ps.consistent() || ps.size() != n) throw CheckpointError("checkpoint holds another number of particles than the case");
-  in.get(w.initial_positions), in.get(w.tracked);
-  if (w.initial_positions.size() != n || w.tracked.size() != tracked) throw CheckpointError("checkpoint particle tables are corrupt");
+  SavedWorld s = read_saved_world(in, ps);
+  if (ps.size() != n) throw CheckpointError("checkpoint holds another number of particles than the case");
+  if (s.initial_positions.size() != n || s.tracked.size() != tracked) throw CheckpointError("checkpoint particle tables are corrupt");
   for (std::size_t p = 0; p < n; ++p)
-    if (ps.id(p) >= n || ps.material(p) >= w.materials.size()) throw CheckpointError("checkpoint particle tables are corrupt");
-  if (!ps.ids_valid()) throw CheckpointError("checkpoint particle tables are corrupt");
-  for (std::uint32_t id : w.tracked)
+    if (ps.material(p) >= w.materials.size()) throw CheckpointError("checkpoint particle tables are corrupt");
+  for (std::uint32_t id : s.tracked)
     if (id >= n) throw CheckpointError("checkpoint particle tables are corrupt");
-  if (in.get<bool>() != w.cell.has_value()) throw CheckpointError("checkpoint and case disagree on the periodic cell");
-  if (w.cell) *w.cell = in.get<boundary::PeriodicCell>();
-  if (in.get<std::uint64_t>() != w.walls.size()) throw CheckpointError("checkpoint holds another number of walls than the case");
-  for (auto& wall : w.walls) wall.point = in.get<Vec3>(), wall.velocity = in.get<Vec3>();
-  w.time_step = in.get<double>();
-  w.gravity = in.get<Vec3>();
-  w.time = in.get<double>();
-  w.step = in.get<std::int64_t>();
-  w.energy = in.get<EnergyLedger>();
-  w.initial_energy = in.get<double>();
+  if (s.cell.has_value() != w.cell.has_value()) throw CheckpointError("checkpoint and case disagree on the periodic cell");
+  if (s.walls.size() != w.walls.size()) throw CheckpointError("checkpoint holds another number of walls than the case");
+  w.initial_positions = std::move(s.initial_positions);
+  w.tracked = std::move(s.tracked);
+  if (w.cell) *w.cell = *s.cell;
+  for (std::size_t k = 0; k < w.walls.size(); ++k) w.walls[k].point = s.walls[k].first, w.walls[k].velocity = s.walls[k].second;
+  w.time_step = s.time_step;
+  w.gravity = s.gravity;
+  w.time = s.time;
+  w.step = s.step;
+  w.energy = s.energy;
+  w.initial_energy = s.initial_energy;
 }
 
 }  // namespace granite::engine

@@ -63,6 +63,23 @@ struct World {
 void save_state(const World& world, BinaryWriter& out);
 void load_state(World& world, BinaryReader& in);
 
+// What save_state wrote, read as it is: the particles into `particles`, the rest returned. A
+// checkpoint's load_state checks it against the case; a case that starts from a saved run's state
+// (engine/start_state.hpp) takes the particles, the cell and the clock from it.
+struct SavedWorld {
+  std::vector<Vec3> initial_positions;
+  std::vector<std::uint32_t> tracked;
+  std::optional<boundary::PeriodicCell> cell;
+  std::vector<std::pair<Vec3, Vec3>> walls;  // each wall's point and velocity
+  double time_step = 0.0;
+  Vec3 gravity;
+  double time = 0.0;
+  std::int64_t step = 0;
+  EnergyLedger energy;
+  double initial_energy = 0.0;
+};
+SavedWorld read_saved_world(BinaryReader& in, ParticleStore& particles);
+
 // Builds the world; chooses the time step (warning through `warn` when a given one exceeds the
 // critical estimate). Throws std::invalid_argument for an inconsistent setup.
 World build_world(const Setup& setup, void (*warn)(const std::string&));

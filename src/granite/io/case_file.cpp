@@ -37,6 +37,8 @@
 #include "granite/engine/world.hpp"
 #include "granite/io/case_schema.hpp"
 #include "granite/io/units.hpp"
+#include "granite/engine/start_state.hpp"
+#include "granite/io/checkpoint.hpp"
 #include "granite/packing/fcc.hpp"
 #include "granite/packing/random.hpp"
 
@@ -195,7 +197,7 @@ constexpr double max_skin_diameters = 10.0;
 // A strain target's largest magnitude (a shear strain of 100 is far past any element test).
 constexpr double max_strain = 100.0;
 // Bounds on the tables a case may list, so that no case can ask for unbounded time or memory.
-constexpr std::size_t max_materials = 256, max_walls = 1000, max_listed_particles = 1'000'000, max_stages = 10'000;
+constexpr std::size_t max_materials = 256, max_walls = engine::max_walls, max_listed_particles = 1'000'000, max_stages = 10'000;
 // Largest case file read (a listed particle takes about 100 bytes).
 constexpr std::uintmax_t max_case_file_bytes = 256ull << 20;
 // Largest sphere count a generator may be asked for (a guard against a typo's allocation).
@@ -209,6 +211,7 @@ constexpr double fraction_sum_tolerance = 1e-9;
 class Context {
  public:
   explicit Context(std::string file) : file_(std::move(file)) {}
+  const std::string& file() const { return file_; }
 
   [[noreturn]] void fail(Line line, std::string_view message) const {
     throw CaseError(one_line(clipped(fmt::format("{}:{}: {}", file_, std::max<Line>(line, 1), message), 2000)));
@@ -658,6 +661,7 @@ class Reader {
     read_stages();
     read_output();
     root_.finish();
+    check_start();
     check_particles();
     if (generate_packings) generate();  // last: a random packing runs the engine, so every key is checked before it
     check_derived();
@@ -825,12 +829,68 @@ class Reader {
     std::optional<Table> packing = root_.table("packing");
     if (!packing) return;
     packing_line_ = packing->line();
-    if (read_kind(*packing) == "fcc") {
+    const std::string kind = read_kind(*packing);
+    if (kind == "fcc") {
       read_fcc(*packing);
-    } else {
+    } else if (kind == "random") {
       read_random(*packing);
+    } else {
+      read_saved_state(*packing);
     }
     packing->finish();
+  }
+
+  // A saved run's state, read whole here (a file read, no engine run): the particles and the cell
+  // are known to every later check. What must agree with the rest of the case is checked once the
+  // rest is read (check_start).
+  void read_saved_state(Table& t) {
+    const std::optional<std::string> from = t.string("from");
+    if (!from) t.fail_missing("from", "a run's output directory (its state.bin), or a state.bin, checkpoint.bin or fault.bin");
+    std::filesystem::path file = std::filesystem::path(cx_.file()).parent_path() / *from;
+    std::error_code ec;
+    if (std::filesystem::is_directory(file, ec)) file /= "state.bin";
+    if (!std::filesystem::exists(file, ec))
+      t.fail("from", fmt::format("{}: no such file (a run writes state.bin to its output directory when it ends; a "
+                                 "relative path is from the case file's folder)",
+                                 file.string()));
+    try {
+      const std::string payload = read_checkpoint_of_any_case(file);
+      BinaryReader in(payload);
+      start_ = std::make_shared<engine::StartState>(engine::read_start_state(in));
+    } catch (const CheckpointError& e) {
+      t.fail("from", e.what());
+    }
+    start_line_ = t.has("contacts") ? t.line("contacts") : t.line("from");
+    s_.start = engine::StartSetup{start_, t.boolean("contacts").value_or(true), file};
+    s_.particles = engine::particles_by_id(*start_);
+    packing_fills_cell_ = start_->world.cell.has_value();
+    if (packing_fills_cell_) s_.cell = engine::cell_of(*start_);
+  }
+
+  // The saved state and the case: materials for every particle, and for the contacts to carry
+  // over, the saved run's law and walls.
+  void check_start() const {
+    if (!start_) return;
+    std::uint32_t used = 0;
+    for (const engine::ParticleSetup& p : s_.particles) used = std::max(used, p.material + 1);
+    if (used > s_.materials.size())
+      cx_.fail_key(start_line_, "packing.from",
+                   fmt::format("the saved particles use {} materials (by their order in the saved case); this case has {}", used,
+                               s_.materials.size()));
+    if (!s_.start->contacts) return;
+    const std::string_view law = s_.law.entry().name;
+    if (start_->header.law != law)
+      cx_.fail_key(start_line_, "packing.contacts",
+                   fmt::format("the saved contacts follow the '{}' law and this case's law is '{}', so their histories do "
+                               "not carry over: set packing.contacts = false to start every contact afresh",
+                               start_->header.law, law));
+    std::vector<std::string> walls;
+    for (const engine::WallSetup& w : s_.walls) walls.push_back(w.name);
+    if (walls != start_->header.walls)
+      cx_.fail_key(start_line_, "packing.contacts",
+                   fmt::format("the saved run's walls are [{}] and this case's are [{}], so the wall contacts do not carry "
+                               "over: give the same walls in the same order, or set packing.contacts = false",
+                               fmt::join(start_->header.walls, ", "), fmt::join(walls, ", ")));
   }
 
   // A generator asked for more spheres than this machine's memory holds fails here, at its key,
@@ -938,8 +998,12 @@ class Reader {
 
   void read_cell() {
     std::optional<Table> cell = root_.table("cell");
+    if (packing_line_ != 0 && !packing_fills_cell_) {
+      if (cell) fail_together(packing_line_, "[packing]", cell->line(), "[cell]", "the saved state has no periodic cell");
+      return;
+    }
     if (!cell) {
-      if (packing_line_ != 0) s_.cell.periodic = true;  // the packing's cell, set by generate()
+      if (packing_line_ != 0) s_.cell.periodic = true;  // the packing's cell, set by generate() or the saved state
       return;
     }
     engine::CellSetup& c = s_.cell;
@@ -980,7 +1044,7 @@ class Reader {
 
   void read_walls() {
     std::vector<Table> tables = root_.tables("wall", max_walls, "every wall is checked against every particle");
-    if (!tables.empty() && packing_line_ != 0)
+    if (!tables.empty() && packing_line_ != 0 && packing_fills_cell_)
       fail_together(packing_line_, "[packing]", tables.front().line(), "[[wall]]",
                     "the packing fills the whole periodic cell, so a wall would cut through it");
     for (Table& w : tables) {
@@ -1338,6 +1402,9 @@ class Reader {
   engine::Setup s_;
   std::vector<Line> position_lines_;
   Line packing_line_ = 0;  // the [packing] table's line; 0 without one
+  bool packing_fills_cell_ = true;  // false for a saved state without a periodic cell
+  std::shared_ptr<const engine::StartState> start_;  // a file packing's saved state
+  Line start_line_ = 0;
   Line time_step_line_ = 0, skin_line_ = 0;
   std::optional<packing::FccLattice> fcc_;
   std::optional<packing::RandomPackingSpec> random_;

@@ -33,9 +33,11 @@ constexpr Range friction_angle_bounds{0.0, std::numbers::pi / 2 * (1.0 - 1e-12),
 constexpr Range positive_integer{1.0, inf, false, false, "> 0"};
 constexpr Range at_least_two{2.0, inf, false, false, ">= 2"};
 
-constexpr std::array<std::string_view, 2> packing_kinds{"fcc", "random"};
+constexpr std::array<std::string_view, 3> packing_kinds{"fcc", "random", "file"};
 constexpr std::array<std::string_view, 1> fcc_only{"fcc"};
 constexpr std::array<std::string_view, 1> random_only{"random"};
+constexpr std::array<std::string_view, 2> generated_only{"fcc", "random"};
+constexpr std::array<std::string_view, 1> file_only{"file"};
 constexpr std::array<std::string_view, 3> control_kinds{"isotropic", "lode-shear", "mixed"};
 constexpr std::array<std::string_view, 1> lode_shear_only{"lode-shear"};
 constexpr std::array<std::string_view, 1> mixed_only{"mixed"};
@@ -126,7 +128,7 @@ constexpr std::array particle_keys{
 
 constexpr std::array packing_keys{
     choice("kind", packing_kinds, "required"),
-    checked("a material's name", string("material", "the first material", "the spheres' material")),
+    only(generated_only, checked("a material's name", string("material", "the first material", "the spheres' material"))),
     only(fcc_only, integers("cubes", at_least_one, "required", "`[nx, ny, nz]`; at most 1e8 spheres")),
     only(fcc_only, number("radius", Quantity::length, radius_bounds, "required")),
     only(fcc_only, checked("[0, radius)", number("overlap", Quantity::length, non_negative, "0",
@@ -145,6 +147,12 @@ constexpr std::array packing_keys{
          number("packing_friction", Quantity::dimensionless, non_negative, "0", "friction coefficient while packing")),
     only(random_only, number("unbalanced_force", Quantity::dimensionless, unit_interval_open, "1e-3",
                              "relaxation tolerance at the end of packing")),
+    only(file_only, string("from", "required",
+                           "a run's output directory (its `state.bin`), or a `state.bin`, `checkpoint.bin` or `fault.bin`; "
+                           "relative to the case file's folder")),
+    only(file_only, boolean("contacts", "true",
+                            "keep the saved contacts and their histories (the saved run's law and walls); false: every "
+                            "contact starts afresh")),
 };
 
 constexpr std::array wall_keys{

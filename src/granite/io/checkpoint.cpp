@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include "granite/io/files.hpp"
@@ -29,7 +30,8 @@ void write_checkpoint(const std::filesystem::path& file, std::uint64_t fingerpri
   write_file_atomically(file, bytes, "write the checkpoint", true);
 }
 
-std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t fingerprint) {
+namespace {
+std::string read_payload(const std::filesystem::path& file, std::optional<std::uint64_t> fingerprint) {
   // Only a regular file, read no further than its header says (not a device, a directory or a
   // link to /dev/zero read without bound).
   struct stat st{};
@@ -47,7 +49,7 @@ std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t fin
   if (version != checkpoint_version)
     throw CheckpointError(fmt::format("{}: checkpoint format version {}; this Granite reads version {}", file.string(), version,
                                       checkpoint_version));
-  if (r.get<std::uint64_t>() != fingerprint)
+  if (const auto written = r.get<std::uint64_t>(); fingerprint && written != *fingerprint)
     throw CheckpointError(fmt::format("{}: the checkpoint belongs to another case (the case file is not the one the run "
                                       "started from)",
                                       file.string()));
@@ -63,5 +65,10 @@ std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t fin
   if (checksum != fnv1a(payload)) throw CheckpointError(fmt::format("{}: the checkpoint is corrupt (checksum mismatch)", file.string()));
   return payload;
 }
+}  // namespace
+
+std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t fingerprint) { return read_payload(file, fingerprint); }
+
+std::string read_checkpoint_of_any_case(const std::filesystem::path& file) { return read_payload(file, std::nullopt); }
 
 }  // namespace granite::io

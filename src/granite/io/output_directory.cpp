@@ -24,7 +24,7 @@ struct Owned {
 };
 constexpr Owned run_files[] = {{"", "history.csv"},        {"", "particles.csv"},      {"", "summary.json"},
                                {"", "summary.json.tmp"},   {"", "checkpoint.bin"},     {"", "checkpoint.bin.tmp"},
-                               {"", "fault.bin"},          {"", "fault.bin.tmp"},      {"vtk", "snapshots.pvd"},
+                               {"", "fault.bin"},          {"", "fault.bin.tmp"},      {"", "state.bin"}, {"", "state.bin.tmp"},      {"vtk", "snapshots.pvd"},
                                {"vtk", "snapshots.pvd.tmp"}, {"vtk", "snapshot_*.vtm"}, {"vtk", "snapshot_*.vtm.tmp"},
                                // a snapshot's datasets and contacts table (snapshots.hpp, snapshot_files)
                                {"vtk", "snapshot_*.vtp"},    {"vtk", "snapshot_*.vtp.tmp"}, {"vtk", "snapshot_*.vtu"},
