@@ -42,12 +42,13 @@ void Simulation::adopt(const StartSetup& start) {
   }
   world_->time = s.world.time;
   world_->step = s.world.step;
-  // The ledger starts at zero; what the saved one held goes into the reference.
-  const EnergyLedger& e = s.world.energy;
-  world_->initial_energy =
-      s.world.initial_energy + e.boundary_work + e.body_work - e.friction - e.contact_damping - e.local_damping;
-  initial_energy_set_ = s.energy_set;
   if (start.contacts) {
+    // The ledger starts at zero; what the saved one held goes into the reference. (Contacts
+    // started afresh store another elastic energy: the first step measures the reference then.)
+    const EnergyLedger& e = s.world.energy;
+    world_->initial_energy =
+        s.world.initial_energy + e.boundary_work + e.body_work - e.friction - e.contact_damping - e.local_damping;
+    initial_energy_set_ = s.energy_set;
     BinaryReader in(s.lists);
     engine_->load(in);
     if (!in.done()) throw CheckpointError("the saved contact lists have trailing data: corrupt");

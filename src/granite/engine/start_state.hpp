@@ -9,9 +9,10 @@
 // own law, integration settings and stages take over. With the same law and walls the contacts
 // keep their histories and the lists go on as they were: the case continues the saved run bit for
 // bit where its settings are the saved run's. Strains, the energy ledger and the affine departures
-// count from the start; the energy balance's reference is the energy the saved run's balance
-// held, so the balance error goes on from the saved run's (a reference measured afresh would
-// take the kinetic energy half a step off the elastic one, an error of its own mid-impact).
+// count from the start; with the contacts, the energy balance's reference is the energy the saved
+// run's balance held, so the balance error goes on from the saved run's (a reference measured
+// afresh would take the kinetic energy half a step off the elastic one, an error of its own
+// mid-impact); without them, the first step measures it, for the elastic energy of another law.
 #include <cstdint>
 #include <string>
 #include <vector>
