@@ -28,3 +28,18 @@ add_test(NAME Vtk.SnapshotsReadWholeWithVtksReaders
                  ${CMAKE_CURRENT_BINARY_DIR}/vtk-snapshots ${CMAKE_CURRENT_SOURCE_DIR}/vtk/periodic.toml
                  ${CMAKE_CURRENT_SOURCE_DIR}/vtk/walls.toml)
 set_tests_properties(Vtk.SnapshotsReadWholeWithVtksReaders PROPERTIES TIMEOUT 120)
+
+# docs/tutorial.md, run as a reader would (every file written, every command run) with the physics
+# it quotes checked. Not under the sanitizers: its runs are the length a physical test needs
+# (half a minute here, ten times that there), and the shorter tests cover the same code.
+if(NOT GRANITE_SANITIZE)
+  add_test(NAME Tutorial.CommandsRunAndGiveThePhysics
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_tutorial.py $<TARGET_FILE:granite>
+                   ${PROJECT_SOURCE_DIR}/docs/tutorial.md ${CMAKE_CURRENT_BINARY_DIR}/tutorial)
+  set_tests_properties(Tutorial.CommandsRunAndGiveThePhysics PROPERTIES TIMEOUT 300)
+endif()
+
+# Every `PATH.md, "Section"` a tracked file cites names a section there; nothing cites a folder
+# outside the checkout or a tracker issue.
+add_test(NAME Docs.ReferencesResolveInsideTheProject
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_references.py ${PROJECT_SOURCE_DIR})

@@ -72,7 +72,7 @@ TEST(HertzMindlin, NoSlipStiffnessIsMindlinsAndCoulombCapsIt) {
   EXPECT_NEAR(d.last.friction_work / (pair.friction * N * ds), 1.0, 1e-9);  // slides by ds per step
 }
 
-// Issue 7, the paper's section 4: k_t = ratio x the current tangent k_n, at several p_n.
+// The paper's section 4: k_t = ratio x the current tangent k_n, at several p_n.
 TEST(HertzMindlin, ChosenStiffnessRatioFollowsTheNormalLoad) {
   const HertzMindlinLaw law({.restitution = 1.0, .kt_over_kn = 0.7});
   for (double pn : {1e-3, 6.93e-3, 5e-2}) {

@@ -1,6 +1,6 @@
 // The stress-path examples in examples/, run through `granite run` exactly as a user would: the
 // case file's [packing] and [stage.control] tables must reach the engine and hold the path
-// (docs/case-file.md, "Particle generators" and "Stress-path control").
+// (docs/case-file.md, "[packing]" and "control").
 #include <gtest/gtest.h>
 #include <unistd.h>
 

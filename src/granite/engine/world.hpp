@@ -87,7 +87,7 @@ World build_world(const Setup& setup, void (*warn)(const std::string&));
 // The critical time step estimate for this law over every particle: the Rayleigh time
 // t_R = pi r sqrt(rho/G) / (0.1631 nu + 0.8766) for Hertz-based laws, the period of the stiffest
 // linear spring on a sphere with 12 contacts, 2 pi sqrt(m*/(12 k)), for the linear law
-// (docs/theory.md, "Time step"). The Setup form estimates it before the
+// (docs/theory.md, "Engine"). The Setup form estimates it before the
 // world is built, from the masses build_world would give (the case file's time-step check).
 double critical_time_step(const World& world, const LawSetup& law);
 double critical_time_step(const Setup& setup);
