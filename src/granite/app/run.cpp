@@ -16,6 +16,7 @@
 #include <string>
 
 #include "granite/app/commands.hpp"
+#include "granite/app/progress_line.hpp"
 #include "granite/engine/runner.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/checkpoint.hpp"
@@ -64,10 +65,10 @@ engine::StageReport get_report(BinaryReader& in) {
 
 class OutputWriter : public engine::RunObserver {
  public:
-  OutputWriter(const std::filesystem::path& dir, const engine::World& w, bool vtk, bool progress, std::uint64_t fingerprint,
-               const OutputState* resume)
+  OutputWriter(const std::filesystem::path& dir, const engine::World& w, bool vtk, ProgressLine* progress,
+               std::uint64_t fingerprint, const OutputState* resume)
       : dir_(dir), world_(w), history_(resume ? io::HistoryCsv(dir / "history.csv", resume->history) : io::HistoryCsv(dir / "history.csv")),
-        progress_(progress), terminal_(isatty(fileno(stderr))), fingerprint_(fingerprint) {
+        progress_(progress), fingerprint_(fingerprint) {
     if (!w.tracked.empty())
       particles_ = resume ? std::make_unique<io::ParticlesCsv>(dir / "particles.csv", resume->particles)
                           : std::make_unique<io::ParticlesCsv>(dir / "particles.csv");
@@ -76,9 +77,6 @@ class OutputWriter : public engine::RunObserver {
       if (resume) vtk_->restore(resume->snapshots);
     }
   }
-  ~OutputWriter() override {
-    if (progress_ && terminal_) fmt::print(stderr, "\n");
-  }
 
   void measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums,
                 bool snapshot) override {
@@ -86,26 +84,8 @@ class OutputWriter : public engine::RunObserver {
     if (particles_) particles_->write(world_);
     if (snapshot && vtk_) vtk_->write(world_, sums);
   }
-  // On a terminal, one line rewritten in place. Elsewhere (a batch job's log) a line of its own
-  // each time the stage passes another tenth of its way, or a minute after the last line: the log
-  // shows where the run is without filling up.
   void progress(const engine::StageSetup& stage, double fraction, std::int64_t step) override {
-    if (!progress_) return;
-    const auto now = std::chrono::steady_clock::now();
-    const double elapsed = std::chrono::duration<double>(now - started_).count();
-    const double rate = elapsed > 0 ? static_cast<double>(step - first_step_) * static_cast<double>(world_.particles.size()) / elapsed : 0.0;
-    const double left = fraction > 0 ? elapsed * (1.0 - fraction) / fraction : 0.0;
-    if (terminal_) {
-      fmt::print(stderr, "\r[{}] {:5.1f}%  step {}  {:.3g} particle-steps/s  {:.0f} s left   ", stage.name, 100.0 * fraction, step,
-                 rate, left);
-      return;
-    }
-    if (stage.name != logged_stage_) logged_stage_ = stage.name, next_tenth_ = 0.1, last_line_ = now;
-    if (fraction < next_tenth_ && now - last_line_ < std::chrono::minutes(1)) return;
-    next_tenth_ = std::floor(fraction * 10.0 + 1e-9) / 10.0 + 0.1;
-    last_line_ = now;
-    fmt::print(stderr, "granite: [{}] {:.0f}%, step {}, {:.3g} particle-steps/s, {:.0f} s left\n", stage.name, 100.0 * fraction, step,
-               rate, left);
+    if (progress_) progress_->report(stage.name, fraction, step, world_.particles.size());
   }
   void checkpoint(const engine::Simulation& sim, const engine::RunState& state) override {
     write(dir_ / "checkpoint.bin", sim, state);
@@ -135,13 +115,8 @@ class OutputWriter : public engine::RunObserver {
   io::HistoryCsv history_;
   std::unique_ptr<io::ParticlesCsv> particles_;
   std::unique_ptr<io::VtkSeries> vtk_;
-  bool progress_, terminal_;
-  std::string logged_stage_;  // without a terminal: the stage of the last line, the next tenth, when
-  double next_tenth_ = 0.1;
-  std::chrono::steady_clock::time_point last_line_;
+  ProgressLine* progress_;  // null without progress
   std::uint64_t fingerprint_;
-  std::int64_t first_step_ = world_.step;
-  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
 };
 
 // Reads a checkpoint's run and output state; the simulation's part is loaded into `sim`.
@@ -198,10 +173,15 @@ void run_case(const RunOptions& o) {
   // From here on SIGINT/SIGTERM stop the run cleanly, packing generation included.
   std::signal(SIGINT, request_interrupt);
   std::signal(SIGTERM, request_interrupt);
+  const auto started = std::chrono::steady_clock::now();
+  ProgressLine progress;
   engine::Setup setup;
   std::string case_bytes;
   try {
-    setup = io::read_case_file(o.case_file);
+    setup = io::read_case_file(o.case_file, [&progress](double fraction, std::int64_t step) {
+      progress.report("packing", fraction, step, 0);  // the spheres are not counted here: no rate
+    });
+    progress.end_line();
     for (const std::string& w : setup.warnings) warn(w);
     std::ifstream in(o.case_file, std::ios::binary);
     case_bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -232,7 +212,8 @@ void run_case(const RunOptions& o) {
                        kept.size() == 1 ? "y" : "ies",
                        fmt::join(kept.begin(), kept.begin() + std::min<std::size_t>(kept.size(), 5), ", ")));
   }
-  OutputWriter writer(dir, sim.world(), setup.output.vtk, setup.output.progress, fingerprint, resuming ? &outputs : nullptr);
+  OutputWriter writer(dir, sim.world(), setup.output.vtk, setup.output.progress ? &progress : nullptr, fingerprint,
+                      resuming ? &outputs : nullptr);
   engine::RunReport report;
   const std::int64_t first_step = sim.world().step;
   try {
@@ -250,9 +231,13 @@ void run_case(const RunOptions& o) {
                                                  ? fmt::format("the state at the fault is in {}", state_at_fault.string())
                                                  : std::string("the state at the fault could not be written")));
   }
-  io::write_json(dir / "summary.json", io::run_summary(setup, sim, report));
-  fmt::print("{}: {} particles, {} steps in {:.3g} s ({:.3g} particle-steps/s); results in {}\n", setup.name,
-             sim.world().particles.size(), report.steps, report.wall_seconds,
+  const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  io::write_json(dir / "summary.json", io::run_summary(setup, sim, report, wall_seconds));
+  progress.end_line();
+  fmt::print("{}: {} particles, {} steps in {:.3g} s (packing {:.3g} s, stages {:.3g} s at {:.3g} particle-steps/s); "
+             "results in {}\n",
+             setup.name, sim.world().particles.size(), report.steps, wall_seconds, setup.packing_wall_seconds,
+             report.wall_seconds,
              static_cast<double>(sim.world().particles.size()) * static_cast<double>(report.steps - first_step) /
                  std::max(report.wall_seconds, 1e-9),
              dir.string());

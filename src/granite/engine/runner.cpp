@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -16,6 +17,29 @@ namespace granite::engine {
 double strain_component(const Mat3& e, int c) {
   static constexpr int row[6] = {0, 1, 2, 0, 1, 0}, column[6] = {0, 1, 2, 1, 2, 2};
   return e(row[c], column[c]);
+}
+
+double linear_progress(const Approach& a) {
+  if (a.target == a.first) return 1.0;
+  const double f = (a.now - a.first) / (a.target - a.first);
+  return std::isfinite(f) ? std::clamp(f, 0.0, 1.0) : 0.0;
+}
+
+double log_progress(const Approach& a) {
+  if (!(a.now > a.target)) return a.now <= a.target ? 1.0 : 0.0;  // on target (a NaN is not)
+  if (!(a.first > a.target) || !(a.now < a.first) || !std::isfinite(a.first) || !(a.target > 0.0)) return 0.0;
+  return std::clamp(std::log(a.first / a.now) / std::log(a.first / a.target), 0.0, 1.0);
+}
+
+double stage_progress(const StageProgress& p) {
+  double f = std::clamp(p.steps, 0.0, 1.0);
+  if (p.strain) f = std::max(f, linear_progress(*p.strain));
+  const std::optional<double> stress = p.stress_error ? std::optional(log_progress(*p.stress_error)) : std::nullopt;
+  const std::optional<double> unbalanced = p.unbalanced ? std::optional(log_progress(*p.unbalanced)) : std::nullopt;
+  if (stress && unbalanced && p.unbalanced_with_stress) return std::max(f, std::min(*stress, *unbalanced));
+  if (stress) f = std::max(f, *stress);
+  if (unbalanced && !p.unbalanced_with_stress) f = std::max(f, *unbalanced);
+  return f;
 }
 
 double driven_strain_rate(const StageSetup& stage, const Mat3& L, const Mat3& F) {
@@ -199,6 +223,29 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       r.inertial_number = inertial_number(w, *stage.control);
     }
     const control::CellServo* const servo = control ? &control->servo() : nullptr;
+    // The stage's progress (stage_progress), from its first measurement in this process; never
+    // reported less than before.
+    const bool unbalanced_ends = stage.end.unbalanced_force && (!servo || stage.end.stress_reached);
+    double first_error = std::numeric_limits<double>::quiet_NaN(), first_unbalanced = first_error, shown = 0.0;
+    auto report_progress = [&](const measure::Measurement& m, std::int64_t done) {
+      StageProgress p;
+      p.steps = capped ? 0.0 : double(done) / double(steps_wanted);  // the cap is no estimate
+      if (stage.end.strain)
+        p.strain = Approach{state.strain_start, current_strain(w, stage.end.strain->component),
+                            stage.end.strain->target(state.strain_start)};
+      if (servo && stage.end.stress_reached) {
+        const double error = servo->stress_error(m.stress);
+        if (std::isnan(first_error)) first_error = error;
+        p.stress_error = Approach{first_error, error, stage.control->stress_tolerance};
+      }
+      if (unbalanced_ends && m.contacts > 0) {
+        if (std::isnan(first_unbalanced)) first_unbalanced = m.unbalanced_force;
+        p.unbalanced = Approach{first_unbalanced, m.unbalanced_force, *stage.end.unbalanced_force};
+      }
+      p.unbalanced_with_stress = servo != nullptr;
+      shown = std::max(shown, stage_progress(p));
+      observer.progress(stage, shown, w.step);
+    };
     // The control drives the cell at every step of the stage's loop; the closing measurement
     // sees the cell as the loop left it.
     ControlAttachment attached(sim, control ? &*control : nullptr);
@@ -233,11 +280,13 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
               "stage '{}': unbalanced_force can never be reached: at step {} no particle touches another or a wall, none "
               "moves and nothing drives them (no gravity, no moving wall or cell)",
               stage.name, w.step));
-        double fraction = capped ? 0.0 : double(done) / double(steps_wanted);  // the cap is no estimate
-        if (stage.end.strain && stage.end.strain->target(state.strain_start) != state.strain_start)
-          fraction = std::max(fraction, (current_strain(w, stage.end.strain->component) - state.strain_start) /
-                                            (stage.end.strain->target(state.strain_start) - state.strain_start));
-        observer.progress(stage, fraction, w.step);
+        report_progress(m, done);
+      } else if (done == 0) {
+        // The stage's start row: its first step's force evaluation, its boundary settings applied.
+        const measure::Measurement m = sim.step_and_observe();
+        check_state(w, stage, m);
+        observer.stage_started(stage, m, sim.last_sums());
+        report_progress(m, done);
       } else {
         sim.advance(1);
       }

@@ -1,12 +1,14 @@
 #pragma once
 // Runs a case's stages in order. Each stage applies its boundary settings, then steps until its
-// first end condition holds; every output interval (and at each stage's end) the state is
-// measured and handed to the observer, which writes whatever outputs it keeps. The runner stops
-// a run that has gone wrong (non-finite state, a controller that misses its target, a particle
-// through a wall) with a NumericalFault, and asks the observer for checkpoints.
+// first end condition holds; at the stage's first step, every output interval and at the stage's
+// last step the state is measured and handed to the observer, which writes whatever outputs it
+// keeps, and tells it how far the stage has come (stage_progress). The runner stops a run that
+// has gone wrong (non-finite state, a controller that misses its target, a particle through a
+// wall) with a NumericalFault, and asks the observer for checkpoints.
 #include <cmath>
 #include <csignal>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,6 +50,15 @@ class RunObserver {
   // `snapshot` asks for a VTK snapshot; then sums.records holds the contacts.
   virtual void measured(const StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums,
                         bool snapshot) = 0;
+  // The stage's first step when it is not an output step of its own (a later stage starts where
+  // the one before ended): measured for the outputs only, as an unmeasured step for the run
+  // (Simulation::step_and_observe; no end condition, servo or drift sees it). A row like the rest
+  // unless an observer says otherwise.
+  virtual void stage_started(const StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums) {
+    measured(stage, m, sums, false);
+  }
+  // `stage_fraction`: stage_progress() of the stage's end conditions, never less than at the
+  // stage's last report.
   virtual void progress(const StageSetup& stage, double stage_fraction, std::int64_t step) = 0;
   // Called between steps at the output's checkpoint interval and when an interrupt is asked for.
   virtual void checkpoint(const Simulation&, const RunState&) {}
@@ -72,6 +83,31 @@ struct Interrupted : std::runtime_error {
 // Runs the stages from `resume` (a default RunState starts at the beginning).
 RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& output, RunObserver& observer,
                      RunState resume = {});
+
+// A quantity on its way from `first` (at the stage's first measurement) to `target`.
+struct Approach {
+  double first = 0.0, now = 0.0, target = 0.0;
+};
+// The part of the way covered, (now - first) / (target - first), in [0, 1] (1 when first is the
+// target).
+double linear_progress(const Approach& a);
+// For a positive quantity falling towards its target over decades (a servo's stress error, the
+// unbalanced force): log(first / now) / log(first / target) in [0, 1]; 1 once now <= target, 0
+// while now >= first or when the stage started within the target (no scale to measure by).
+double log_progress(const Approach& a);
+
+// How far a stage has come towards its end, in [0, 1], from each of its end conditions: the stage
+// ends on the first condition met, so the most advanced one says where it is.
+struct StageProgress {
+  double steps = 0.0;                     // steps done / its steps or duration's steps; 0 under the default cap (no estimate)
+  std::optional<Approach> strain;         // the strain component, linear_progress
+  std::optional<Approach> stress_error;   // stress_reached: the servo's stress error towards its tolerance, log_progress
+  std::optional<Approach> unbalanced;     // unbalanced_force: towards its target, log_progress
+  // Under stress_reached, unbalanced_force is part of the stress target (both must hold): the less
+  // advanced of the two counts.
+  bool unbalanced_with_stress = false;
+};
+double stage_progress(const StageProgress& p);
 
 // The strain component 0..5 (xx yy zz xy yz xz) of a measurement's engineering strain.
 double strain_component(const Mat3& strain, int component);

@@ -59,6 +59,7 @@ void Simulation::load(BinaryReader& in) {
 }
 
 measure::Measurement Simulation::step_and_measure(bool keep_contact_records) { return measured_step(true, keep_contact_records); }
+measure::Measurement Simulation::step_and_observe() { return measured_step(false, false); }
 
 measure::Measurement Simulation::measured_step(bool measuring, bool keep_contact_records) {
   sums_.reset(world_->particles.size(), keep_contact_records);

@@ -37,6 +37,10 @@ class Simulation {
   void advance(std::int64_t steps);
   // One step that also measures the state (at the step's force evaluation).
   measure::Measurement step_and_measure(bool keep_contact_records = false);
+  // The same step measured for the caller's outputs only: the control sees an unmeasured step (it
+  // keeps the unbalanced force of the last measuring step), so the state after it has the bits
+  // advance(1) gives.
+  measure::Measurement step_and_observe();
   const measure::ContactSums& last_sums() const { return sums_; }
   // A control called after every step (step_control.hpp); null detaches it. Not owned: it must
   // outlive its attachment.

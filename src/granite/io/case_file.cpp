@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -646,7 +647,7 @@ class Reader {
   Reader(const Context& cx, const toml::table& doc, std::string default_name)
       : cx_(cx), root_(cx, doc, "", &schema::root), default_name_(std::move(default_name)) {}
 
-  engine::Setup read(bool generate_packings) {
+  engine::Setup read(bool generate_packings, const packing::PackingProgress& progress) {
     read_name();
     read_materials();
     read_law();
@@ -659,7 +660,11 @@ class Reader {
     read_output();
     root_.finish();
     check_particles();
-    if (generate_packings) generate();  // last: a random packing runs the engine, so every key is checked before it
+    if (generate_packings) {  // last: a random packing runs the engine, so every key is checked before it
+      const auto started = std::chrono::steady_clock::now();
+      generate(s_.output.progress ? progress : packing::PackingProgress{});
+      s_.packing_wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    }
     check_derived();
     return std::move(s_);
   }
@@ -1309,7 +1314,7 @@ class Reader {
   }
 
   // The packing's particles and cell, once every key has been checked.
-  void generate() {
+  void generate(const packing::PackingProgress& progress) {
     const Mat3 gradient = s_.cell.velocity_gradient;  // from [cell], if any
     if (fcc_) {
       s_.particles = packing::fcc_particles(*fcc_);
@@ -1317,7 +1322,7 @@ class Reader {
     } else if (random_) {
       packing::RandomPacking pk;
       try {
-        pk = packing::random_packing(*random_);
+        pk = packing::random_packing(*random_, progress);
       } catch (const engine::Interrupted&) {
         throw;
       } catch (const std::exception& e) {
@@ -1346,7 +1351,8 @@ class Reader {
 
 }  // namespace
 
-engine::Setup read_case_text(std::string_view text, const std::string& source_name, bool generate_packings) {
+engine::Setup read_case_text(std::string_view text, const std::string& source_name, bool generate_packings,
+                             const packing::PackingProgress& progress) {
   const Context cx(source_name);
   toml::table doc;
   try {
@@ -1356,12 +1362,12 @@ engine::Setup read_case_text(std::string_view text, const std::string& source_na
   }
   check_keys(cx, doc);
   Reader reader(cx, doc, std::filesystem::path(source_name).stem().string());
-  engine::Setup setup = reader.read(generate_packings);
+  engine::Setup setup = reader.read(generate_packings, progress);
   setup.warnings = cx.take_warnings();
   return setup;
 }
 
-engine::Setup read_case_file(const std::filesystem::path& file) {
+engine::Setup read_case_file(const std::filesystem::path& file, const packing::PackingProgress& progress) {
   const std::string name = file.string();
   std::error_code ec;
   std::ifstream in;
@@ -1374,7 +1380,7 @@ engine::Setup read_case_file(const std::filesystem::path& file) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw CaseError(one_line(fmt::format("{}: cannot read the case file", name)));
-  return read_case_text(text.str(), name);
+  return read_case_text(text.str(), name, true, progress);
 }
 
 }  // namespace granite::io

@@ -6,13 +6,16 @@
 // expected a number in [0, 1], got 1.5"). The reader only reads: it never writes a file.
 // A [packing] table generates the particles and the periodic cell once every key has been
 // checked; a random packing runs the engine (seconds for a few hundred spheres), and its failure
-// is a CaseError too.
+// is a CaseError too. The caller may pass `progress`, which the random packing calls as it goes
+// (packing::PackingProgress; not when the case sets [output] progress = false); the time spent
+// generating the packing is Setup::packing_wall_seconds.
 #include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 
 #include "granite/engine/setup.hpp"
+#include "granite/packing/random.hpp"
 
 namespace granite::io {
 
@@ -22,12 +25,13 @@ struct CaseError : std::runtime_error {
 
 // Reads and checks the case file; the case's name defaults to the file's stem. Throws CaseError
 // ("FILE: cannot read the case file" when it cannot be read; FILE is the path as given).
-engine::Setup read_case_file(const std::filesystem::path& file);
+engine::Setup read_case_file(const std::filesystem::path& file, const packing::PackingProgress& progress = {});
 
 // The same for text already in memory; source_name stands for the file in messages, and its stem
 // is the default name.
 // `generate_packings = false` checks everything but does not build the [packing] (the fuzzer's
 // mode: a generator runs the engine, which is tested on its own).
-engine::Setup read_case_text(std::string_view text, const std::string& source_name, bool generate_packings = true);
+engine::Setup read_case_text(std::string_view text, const std::string& source_name, bool generate_packings = true,
+                             const packing::PackingProgress& progress = {});
 
 }  // namespace granite::io

@@ -259,7 +259,9 @@ constexpr std::array output_keys{
     integer("interval", positive_integer, "100", "steps between history rows"),
     integer("vtk_interval", non_negative, "0", "steps between VTK snapshots; 0 = first and last only"),
     boolean("vtk", "true", "VTK snapshots in `vtk/`, each with its contacts table (docs/output.md)"),
-    boolean("progress", "true", "progress on stderr: a line rewritten on a terminal; else a line per tenth of a stage, or per minute"),
+    boolean("progress", "true",
+            "progress of a random packing and each stage on stderr: a line rewritten on a terminal; else a line per tenth, or "
+            "per minute (docs/output.md)"),
     integer("checkpoint_interval", non_negative, "100000",
             "steps between checkpoints (`checkpoint.bin`); 0 = only on SIGINT/SIGTERM"),
 };

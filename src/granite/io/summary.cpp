@@ -65,7 +65,8 @@ nlohmann::json law_json(const engine::LawSetup& setup) {
   return law;
 }
 
-nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report) {
+nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report,
+                           double wall_seconds) {
   const engine::World& w = sim.world();
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& s : report.stages)
@@ -92,7 +93,9 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
           {"periodic", w.cell.has_value()},
           {"steps", report.steps},
           {"simulated_time", w.time},
-          {"wall_time", report.wall_seconds},
+          {"wall_time", wall_seconds},
+          {"wall_time_packing", setup.packing_wall_seconds},
+          {"wall_time_stages", report.wall_seconds},
           {"particle_steps_per_second", report.wall_seconds > 0.0 ? particle_steps / report.wall_seconds : 0.0},
           {"stages", stages},
           {"final", measurement_json(report.final)}};

@@ -12,7 +12,10 @@ namespace granite::io {
 nlohmann::json measurement_json(const measure::Measurement& m);
 // The law and every parameter it runs with (SI), as the law's schema names them.
 nlohmann::json law_json(const engine::LawSetup& law);
-nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report);
+// `wall_seconds`: the whole run's (wall_time), of which the packing's (Setup::packing_wall_seconds)
+// and the stages' (RunReport::wall_seconds) are parts.
+nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report,
+                           double wall_seconds);
 // Writes atomically (temporary file, then rename), so a reader never sees half a summary.
 void write_json(const std::filesystem::path& file, const nlohmann::json& j);
 

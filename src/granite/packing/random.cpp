@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -57,7 +58,7 @@ double solid_volume(const std::vector<engine::ParticleSetup>& ps, double growth)
 
 }  // namespace
 
-RandomPacking random_packing(const RandomPackingSpec& spec) {
+RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgress& progress) {
   if (spec.count < 2) throw std::invalid_argument("random packing: at least two spheres");
   if (!(spec.solid_fraction > 0.0) && !(spec.pressure > 0.0)) throw std::invalid_argument("random packing: give a solid fraction or a pressure");
   if (spec.solid_fraction >= 0.74) throw std::invalid_argument("random packing: solid fraction must be below 0.74");
@@ -145,6 +146,8 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
   const std::int64_t check = 50;
   measure::Measurement m = sim.step_and_measure();
   bool settled = false;
+  const double first_fraction = solid_volume(ps, 1.0) / cell_volume;
+  double first_unbalanced = std::numeric_limits<double>::quiet_NaN(), shown = 0.0;  // progress, never reported lower
   for (std::int64_t step = 0; step < spec.max_steps && !settled; ++step) {
     if (engine::interrupt_requested)
       throw engine::Interrupted(fmt::format("interrupted while growing the random packing (step {}); no checkpoint is "
@@ -165,6 +168,19 @@ RandomPacking random_packing(const RandomPackingSpec& spec) {
       const bool reached = spec.solid_fraction > 0.0 ? growth >= target_growth
                                                       : std::abs(m.p - spec.pressure) < 0.02 * spec.pressure;
       settled = reached && m.unbalanced_force < spec.unbalanced_force;
+      if (progress) {
+        // Both must hold: the target (the solid fraction grown to, or the pressure error towards
+        // its 2% on a log scale, as a stress-controlled stage) and the unbalanced force (log scale).
+        const double now = solid_volume(ps, growth) / cell_volume;
+        const double target = spec.solid_fraction > 0.0
+                                  ? engine::linear_progress({first_fraction, now, spec.solid_fraction})
+                                  : engine::log_progress({1.0, std::abs(m.p - spec.pressure) / spec.pressure, 0.02});
+        if (m.contacts > 0 && std::isnan(first_unbalanced)) first_unbalanced = m.unbalanced_force;
+        const double balance =
+            m.contacts > 0 ? engine::log_progress({first_unbalanced, m.unbalanced_force, spec.unbalanced_force}) : 0.0;
+        shown = std::max(shown, std::min(target, balance));
+        progress(settled ? 1.0 : shown, w.step);
+      }
     } else {
       sim.advance(1);
     }

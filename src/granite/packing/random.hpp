@@ -6,6 +6,7 @@
 // relaxes until the unbalanced force ratio is small, and the whole packing is scaled back so the
 // radii are the drawn ones. The same seed gives the same packing.
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "granite/contact/material.hpp"
@@ -43,6 +44,13 @@ struct RandomPacking {
   std::int64_t steps = 0;
 };
 
-RandomPacking random_packing(const RandomPackingSpec& spec);
+// How far a packing has come, in [0, 1], and its step: called every 50 steps while it grows and
+// settles, 1 when it is done. The fraction never falls; it is the less advanced of the target
+// (the solid fraction grown to, linear from the dilute start; or the mean stress error
+// |p - pressure| / pressure falling towards its 2% on a log scale, from 1) and the unbalanced force
+// falling towards its tolerance on a log scale from its first value.
+using PackingProgress = std::function<void(double fraction, std::int64_t step)>;
+
+RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgress& progress = {});
 
 }  // namespace granite::packing

@@ -67,6 +67,13 @@ class Recorder : public engine::RunObserver {
     if (!std::isfinite(m.p)) throw std::runtime_error(fmt::format("study: non-finite stress in stage '{}' at step {}", stage.name, m.step));
     rows.emplace_back(stage.name, m);
   }
+  // A stage's start row goes into runs/*.csv as in a history.csv, but not into the shear curve,
+  // whose moduli are taken from its first outputs at the interval.
+  std::vector<std::size_t> starts;
+  void stage_started(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums) override {
+    starts.push_back(rows.size());
+    measured(stage, m, sums, false);
+  }
   void progress(const engine::StageSetup&, double, std::int64_t) override {}
 };
 
@@ -140,8 +147,9 @@ RunResult run_one(const std::string& name, const engine::LawSetup& law, const St
   r.shear_stage = second.stages.front();
   r.mean_normal_force_isotropic = iso_end.mean_normal_force;
   const double e0 = iso_end.strain(0, 0), v0 = 1.0 - iso_end.volumetric_strain;
-  for (const auto& [stage, m] : recorder.rows) {
-    if (stage != "shear") continue;
+  for (std::size_t k = 0; k < recorder.rows.size(); ++k) {
+    const auto& [stage, m] = recorder.rows[k];
+    if (stage != "shear" || std::find(recorder.starts.begin(), recorder.starts.end(), k) != recorder.starts.end()) continue;
     r.shear.push_back({m.strain(0, 0) - e0, m.p > 0 ? m.q / m.p : 0.0, 1.0 - (1.0 - m.volumetric_strain) / v0, m.p, m.lode,
                        m.stress(0, 0), m.q, m.fluctuation, m.sliding_fraction});
   }
