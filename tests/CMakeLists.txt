@@ -39,7 +39,7 @@ if(NOT GRANITE_SANITIZE)
   set_tests_properties(Tutorial.CommandsRunAndGiveThePhysics PROPERTIES TIMEOUT 300)
 endif()
 
-# Every `PATH.md, "Section"` a tracked file cites names a section there; nothing cites a folder
+# Every document section a tracked file cites (a .md file, then the section in quotes) exists; nothing cites a folder
 # outside the checkout or a tracker issue.
 add_test(NAME Docs.ReferencesResolveInsideTheProject
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_references.py ${PROJECT_SOURCE_DIR})
