@@ -155,6 +155,11 @@ TEST(StartState, ACaseFromAPreparedPackingContinuesItBitForBit) {
   EXPECT_EQ(std::memcmp(&a.world.cell->edges, &b.world.cell->edges, sizeof(granite::Mat3)), 0);
   EXPECT_EQ(a.world.step, b.world.step);
   EXPECT_EQ(a.lists, b.lists);  // the same neighbour lists and contact histories
+  // summary.json gives the final cell as a case writes it, and where the run started from.
+  const auto summary = nlohmann::json::parse(slurp(d / "member" / "summary.json"));
+  EXPECT_EQ(summary["started_from"], (d / "packed" / "state.bin").string());
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(summary["cell"]["edges"][k][i].get<double>(), b.world.cell->edges(i, k));
 
   // Every output row of the member is the continued run's row at that step, but for what counts
   // from the start of a run: the strains and the energy ledger.

@@ -73,7 +73,7 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
     stages.push_back({{"name", s.name}, {"steps", s.steps}, {"time", s.time}, {"ended_by", s.ended_by}});
   const double particle_steps = static_cast<double>(w.particles.size()) * static_cast<double>(report.steps);
   const nlohmann::json law = law_json(setup.law);
-  return {{"case", setup.name},
+  nlohmann::json summary = {{"case", setup.name},
           {"version", GRANITE_VERSION},
           {"units", "SI; stress and strain compression positive"},
           {"law", law},
@@ -99,6 +99,21 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
           {"particle_steps_per_second", report.wall_seconds > 0.0 ? particle_steps / report.wall_seconds : 0.0},
           {"stages", stages},
           {"final", measurement_json(report.final)}};
+  // The final cell as a case writes it (`[cell] edges`: the edge vectors, m; `velocity_gradient`,
+  // 1/s), so a state can be turned back into a case; and the state the run started from.
+  if (w.cell) {
+    const Mat3& H = w.cell->edges;
+    const Mat3& L = w.cell->velocity_gradient;
+    nlohmann::json edges = nlohmann::json::array(), gradient = nlohmann::json::array();
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = H.column(k);
+      edges.push_back({e.x, e.y, e.z});
+      gradient.push_back({L(k, 0), L(k, 1), L(k, 2)});
+    }
+    summary["cell"] = {{"edges", edges}, {"velocity_gradient", gradient}};
+  }
+  if (setup.start) summary["started_from"] = setup.start->source.string();
+  return summary;
 }
 
 void write_json(const std::filesystem::path& file, const nlohmann::json& j) {
