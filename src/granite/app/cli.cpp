@@ -29,6 +29,7 @@ int run_cli(int argc, const char* const* argv) {
       ->check(CLI::Range(1, 4096));
   add_calibrate_command(app);
   add_run_command(app);
+  add_sweep_command(app);
   add_study_command(app);
   add_laws_command(app);
   add_keys_command(app);
@@ -49,6 +50,9 @@ int run_cli(int argc, const char* const* argv) {
   } catch (const engine::NumericalFault& e) {
     fmt::print(stderr, "granite: numerical fault: {}\n", clipped(e.what(), max_message));
     return exit_numerical_fault;
+  } catch (const CommandFailed& e) {
+    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
+    return e.code;
   } catch (const engine::Interrupted& e) {
     fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
     return exit_interrupted;

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <stdexcept>
+#include <string>
 
 namespace granite::app {
 
@@ -17,8 +18,19 @@ struct InputError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Thrown by a command that ran to its end but failed in part (a sweep some of whose members
+// failed); main() prints the message and exits with `code`.
+struct CommandFailed : std::runtime_error {
+  CommandFailed(int exit_code, const std::string& message) : std::runtime_error(message), code(exit_code) {}
+  int code;
+};
+
+// A word of a shell command, quoted when the shell would change it (a command shown to the user).
+std::string shell_word(const std::string& word);
+
 void add_calibrate_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
 void add_study_command(CLI::App& app);
 void add_laws_command(CLI::App& app);
 void add_keys_command(CLI::App& app);

@@ -1,7 +1,10 @@
-// `granite run CASE.toml [--out DIR] [--force] [--resume DIR] [--checkpoint-every N]`: reads and
-// checks the whole case file, then runs its stages and writes history.csv, particles.csv, VTK
-// snapshots and summary.json to DIR, with checkpoints to continue a run that was stopped, and at
+// `granite run CASE.toml [--set KEY=VALUE ...] [--out DIR] [--force] [--resume DIR] [--checkpoint-every N]`:
+// reads and checks the whole case file, then runs its stages and writes history.csv, particles.csv,
+// VTK snapshots and summary.json to DIR, with checkpoints to continue a run that was stopped, and at
 // the end state.bin, the final state another case may start from ([packing] kind = "file").
+// Each --set replaces or adds a key of the case before it is checked (io/case_overrides.hpp); the
+// overrides are written to summary.json and are part of the checkpoint's case fingerprint, so a
+// --resume must give the same ones.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <unistd.h>
@@ -158,6 +161,7 @@ struct RunOptions {
   std::string resume;
   bool force = false;
   std::int64_t checkpoint_every = -1;
+  std::vector<std::string> sets;  // --set KEY=VALUE, in order
 };
 
 // A resumed run appends to history.csv and particles.csv and lists the VTK snapshots: each must
@@ -187,8 +191,10 @@ void run_case(const RunOptions& o) {
   ProgressLine progress;
   engine::Setup setup;
   std::string case_bytes;
+  io::CaseOverrides overrides;
   try {
-    setup = io::read_case_file(o.case_file, [&progress](double fraction, std::int64_t step) {
+    overrides = io::parse_overrides(o.sets);
+    setup = io::read_case_file(o.case_file, overrides, true, [&progress](double fraction, std::int64_t step) {
       progress.report("packing", fraction, step, 0);  // the spheres are not counted here: no rate
     });
     progress.end_line();
@@ -199,7 +205,7 @@ void run_case(const RunOptions& o) {
     throw InputError(e.what());
   }
   if (o.checkpoint_every >= 0) setup.output.checkpoint_interval = o.checkpoint_every;
-  const std::uint64_t fingerprint = fnv1a(case_bytes);
+  const std::uint64_t fingerprint = fnv1a(case_bytes + io::fingerprint_text(overrides));
   const bool resuming = !o.resume.empty();
   if (resuming && !o.out.empty() && o.out != o.resume) throw InputError("--resume DIR writes to DIR: leave out --out");
   const std::filesystem::path dir = resuming ? std::filesystem::path(o.resume)
@@ -232,8 +238,10 @@ void run_case(const RunOptions& o) {
   try {
     report = engine::run_stages(sim, setup.stages, setup.output, writer, state);
   } catch (const engine::Interrupted& e) {
-    throw engine::Interrupted(fmt::format("{}; checkpoint written to {}; continue with: granite run {} --resume {}", e.what(),
-                                          (dir / "checkpoint.bin").string(), o.case_file, dir.string()));
+    std::string sets;
+    for (const io::CaseOverride& v : overrides) sets += " --set " + shell_word(v.key + "=" + v.value);
+    throw engine::Interrupted(fmt::format("{}; checkpoint written to {}; continue with: granite run {}{} --resume {}", e.what(),
+                                          (dir / "checkpoint.bin").string(), shell_word(o.case_file), sets, shell_word(dir.string())));
   } catch (const engine::NumericalFault& e) {
     const std::filesystem::path checkpoint = dir / "checkpoint.bin", state_at_fault = dir / "fault.bin";
     throw engine::NumericalFault(fmt::format("{}. {}; {}", e.what(),
@@ -248,7 +256,10 @@ void run_case(const RunOptions& o) {
   engine::write_start_state(sim, final_state);
   io::write_checkpoint(dir / "state.bin", fingerprint, final_state.bytes());
   const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  io::write_json(dir / "summary.json", io::run_summary(setup, sim, report, wall_seconds));
+  nlohmann::json summary = io::run_summary(setup, sim, report, wall_seconds);
+  summary["overrides"] = nlohmann::json::object();  // each key as given -> its value as given
+  for (const io::CaseOverride& v : overrides) summary["overrides"][v.key] = v.value;
+  io::write_json(dir / "summary.json", summary);
   progress.end_line();
   fmt::print("{}: {} particles, {} steps in {:.3g} s (packing {:.3g} s, stages {:.3g} s at {:.3g} particle-steps/s); "
              "results in {}\n",
@@ -261,10 +272,24 @@ void run_case(const RunOptions& o) {
 
 }  // namespace
 
+std::string shell_word(const std::string& word) {
+  if (!word.empty() && word.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.,/=+:@%") ==
+                           std::string::npos)
+    return word;
+  std::string quoted = "'";
+  for (const char c : word) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
 void add_run_command(CLI::App& app) {
   auto options = std::make_shared<RunOptions>();
   CLI::App* run = app.add_subcommand("run", "Run a case file (TOML; see docs/case-file.md)");
   run->add_option("case", options->case_file, "the case file")->required();
+  run->add_option("--set", options->sets,
+                  "KEY=VALUE: replace or add a key of the case, e.g. --set material[0].friction_angle=30 (repeatable; "
+                  "docs/case-file.md, Overrides)")
+      ->allow_extra_args(false)
+      ->type_name("KEY=VALUE");
   run->add_option("--out", options->out, "output directory (default results/<case name>)");
   run->add_flag("--force", options->force,
                 "replace an earlier Granite run's files in the output directory (only its own; docs/output.md)");

@@ -36,6 +36,7 @@
 #include "granite/core/memory.hpp"
 #include "granite/engine/runner.hpp"
 #include "granite/engine/world.hpp"
+#include "granite/io/case_overrides_toml.hpp"
 #include "granite/io/case_schema.hpp"
 #include "granite/io/units.hpp"
 #include "granite/engine/start_state.hpp"
@@ -156,7 +157,15 @@ std::string describe(const toml::node& n) {
   }
 }
 
-Line line_of(const toml::node& n) { return n.source().begin.line; }
+// A value set by an override (case_overrides.hpp) is at first_override_line + the override's index:
+// past every line of a case file, so it counts as given after the file, and messages name the
+// override instead of a line.
+constexpr Line first_override_line = 0xF0000000u;
+Line line_at(const toml::source_region& source) {
+  if (const std::optional<std::size_t> k = override_index(source)) return first_override_line + static_cast<Line>(*k);
+  return source.begin.line;
+}
+Line line_of(const toml::node& n) { return line_at(n.source()); }
 
 // Where a name ends up: a label in messages and summaries, a CSV field (stage names in
 // history.csv), or a directory name (the case's, results/<name>).
@@ -211,23 +220,34 @@ constexpr double fraction_sum_tolerance = 1e-9;
 
 class Context {
  public:
-  explicit Context(std::string file) : file_(std::move(file)) {}
+  explicit Context(std::string file, const CaseOverrides& overrides = {}) : file_(std::move(file)) {
+    for (const CaseOverride& o : overrides) overrides_.push_back(o.label());
+  }
   const std::string& file() const { return file_; }
 
+  // "FILE:LINE", or the override that set the value.
+  std::string where(Line line) const {
+    if (line >= first_override_line && line - first_override_line < overrides_.size()) return overrides_[line - first_override_line];
+    return fmt::format("{}:{}", file_, std::max<Line>(line, 1));
+  }
+  // "line LINE", or the override, inside a message.
+  std::string at(Line line) const { return line >= first_override_line ? where(line) : fmt::format("line {}", line); }
+
   [[noreturn]] void fail(Line line, std::string_view message) const {
-    throw CaseError(one_line(clipped(fmt::format("{}:{}: {}", file_, std::max<Line>(line, 1), message), 2000)));
+    throw CaseError(one_line(clipped(fmt::format("{}: {}", where(line), message), 2000)));
   }
   [[noreturn]] void fail_key(Line line, std::string_view path, std::string_view message) const {
     fail(line, fmt::format("key '{}': {}", path, message));
   }
   // Reading goes on; the warnings end up in the Setup.
   void warn_key(Line line, std::string_view path, std::string_view message) const {
-    warnings_.push_back(one_line(clipped(fmt::format("{}:{}: key '{}': {}", file_, std::max<Line>(line, 1), path, message), 2000)));
+    warnings_.push_back(one_line(clipped(fmt::format("{}: key '{}': {}", where(line), path, message), 2000)));
   }
   std::vector<std::string> take_warnings() const { return std::move(warnings_); }
 
  private:
   std::string file_;
+  std::vector<std::string> overrides_;  // their labels, "--set KEY=VALUE"
   mutable std::vector<std::string> warnings_;
 };
 
@@ -500,7 +520,7 @@ void collect_unknown(const toml::table& t, const std::string& path, Keys known, 
     const std::string_view key = k.str();
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     const std::string full = path.empty() ? std::string(key) : fmt::format("{}.{}", path, key);
-    Line line = k.source().begin.line;
+    Line line = line_at(k.source());
     std::uint32_t column = k.source().begin.column;
     if (line == 0) {
       line = line_of(v);
@@ -827,7 +847,7 @@ class Reader {
       std::swap(a_line, b_line);
       std::swap(a, b);
     }
-    cx_.fail(b_line, fmt::format("{} (line {}) and {} (line {}) cannot be used together: {}", a, a_line, b, b_line, why));
+    cx_.fail(b_line, fmt::format("{} ({}) and {} ({}) cannot be used together: {}", a, cx_.at(a_line), b, cx_.at(b_line), why));
   }
 
   void read_packing() {
@@ -1287,7 +1307,7 @@ class Reader {
       if (it == names.end()) {
         const std::string known = names.empty() ? std::string("; there are no walls")
                                                 : hint(name, names, "walls");
-        cx_.fail(k.source().begin.line != 0 ? k.source().begin.line : line_of(v),
+        cx_.fail(line_at(k.source()) != 0 ? line_at(k.source()) : line_of(v),
                  fmt::format("key '{}': unknown wall \"{}\"{}", clipped(walls.key_path(name)), clipped(name), known));
       }
       const Vec3 velocity = vector_of(cx_, v, walls.key_path(name), unit_of(Quantity::velocity), any_value);
@@ -1420,13 +1440,19 @@ class Reader {
 
 engine::Setup read_case_text(std::string_view text, const std::string& source_name, bool generate_packings,
                              const packing::PackingProgress& progress) {
-  const Context cx(source_name);
+  return read_case_text(text, source_name, CaseOverrides{}, generate_packings, progress);
+}
+
+engine::Setup read_case_text(std::string_view text, const std::string& source_name, const CaseOverrides& overrides,
+                             bool generate_packings, const packing::PackingProgress& progress) {
+  const Context cx(source_name, overrides);
   toml::table doc;
   try {
     doc = toml::parse(text, std::string_view(source_name));
   } catch (const toml::parse_error& e) {
     cx.fail(e.source().begin.line, fmt::format("syntax error: {}", e.description()));
   }
+  apply_overrides(doc, overrides);
   check_keys(cx, doc);
   Reader reader(cx, doc, std::filesystem::path(source_name).stem().string());
   engine::Setup setup = reader.read(generate_packings, progress);
@@ -1435,6 +1461,11 @@ engine::Setup read_case_text(std::string_view text, const std::string& source_na
 }
 
 engine::Setup read_case_file(const std::filesystem::path& file, const packing::PackingProgress& progress) {
+  return read_case_file(file, CaseOverrides{}, true, progress);
+}
+
+engine::Setup read_case_file(const std::filesystem::path& file, const CaseOverrides& overrides, bool generate_packings,
+                             const packing::PackingProgress& progress) {
   const std::string name = file.string();
   std::error_code ec;
   std::ifstream in;
@@ -1447,7 +1478,7 @@ engine::Setup read_case_file(const std::filesystem::path& file, const packing::P
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw CaseError(one_line(fmt::format("{}: cannot read the case file", name)));
-  return read_case_text(text.str(), name, true, progress);
+  return read_case_text(text.str(), name, overrides, generate_packings, progress);
 }
 
 }  // namespace granite::io

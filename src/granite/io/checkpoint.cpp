@@ -50,8 +50,8 @@ std::string read_payload(const std::filesystem::path& file, std::optional<std::u
     throw CheckpointError(fmt::format("{}: checkpoint format version {}; this Granite reads version {}", file.string(), version,
                                       checkpoint_version));
   if (const auto written = r.get<std::uint64_t>(); fingerprint && written != *fingerprint)
-    throw CheckpointError(fmt::format("{}: the checkpoint belongs to another case (the case file is not the one the run "
-                                      "started from)",
+    throw CheckpointError(fmt::format("{}: the checkpoint belongs to another case (the case file, or its --set overrides, are "
+                                      "not those the run started from: resume with the same case file and the same --set options)",
                                       file.string()));
   const auto size = r.get<std::uint64_t>();
   const auto on_disk = static_cast<std::uint64_t>(st.st_size);

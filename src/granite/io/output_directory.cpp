@@ -35,7 +35,10 @@ constexpr Owned study_files[] = {{"", "summary.json"},  {"", "summary.json.tmp"}
                                  // granite study impacts
                                  {"", "impacts.csv"},    {"", "impacts.csv.tmp"},  {"", "test*.png"},
                                  {"cases", "test*.toml"}, {"cases", "test*.toml.tmp"}};
-constexpr std::string_view run_marker = "granite run\n", study_marker = "granite study\n";
+// granite sweep: the table; the members' directories and logs are listed in its marker.
+constexpr Owned sweep_files[] = {{"", "sweep.csv"}, {"", "sweep.csv.tmp"}};
+constexpr std::string_view run_marker = "granite run\n", study_marker = "granite study\n", sweep_marker = "granite sweep\n";
+constexpr std::string_view member_line = "member ";  // a sweep marker's line per member: "member NAME"
 
 bool matches(std::string_view name, std::string_view pattern) {
   const auto star = pattern.find('*');
@@ -84,6 +87,39 @@ void remove_owned(const fs::path& dir, std::span<const Owned> owned) {
   }
 }
 
+// A member's name as a sweep's marker lists it: one name in the directory, nothing that leads out of it.
+bool member_name(std::string_view name) {
+  if (name.empty() || name == "." || name == ".." || name.find_first_of("/\\") != std::string_view::npos) return false;
+  return std::none_of(name.begin(), name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; });
+}
+
+// What an earlier sweep wrote, from its marker: each member's log, the run files of each member's
+// directory that a run marked as its own (then the directory, once empty), and the table.
+void remove_sweep(const fs::path& dir, std::string_view marker) {
+  std::size_t at = sweep_marker.size();
+  while (at < marker.size()) {
+    const std::size_t end = std::min(marker.find('\n', at), marker.size());
+    const std::string_view line = marker.substr(at, end - at);
+    at = end + 1;
+    if (!line.starts_with(member_line) || !member_name(line.substr(member_line.size()))) continue;
+    const std::string name(line.substr(member_line.size()));
+    std::error_code ec;
+    const fs::path log = dir / (name + ".log"), member = dir / name;
+    const auto log_type = fs::symlink_status(log, ec).type();
+    if ((log_type == fs::file_type::regular || log_type == fs::file_type::symlink) && !fs::remove(log, ec) && ec)
+      throw OutputError(fmt::format("{}: cannot remove the earlier sweep's file: {}", log.string(), ec.message()));
+    if (!fs::is_directory(fs::symlink_status(member, ec))) continue;
+    std::ifstream in(member / output_marker);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text == run_marker) {
+      remove_owned(member, run_files);
+      fs::remove(member / output_marker, ec);
+    }
+    if (fs::is_empty(member, ec)) fs::remove(member, ec);
+  }
+  remove_owned(dir, sweep_files);
+}
+
 std::vector<std::string> entries_of(const fs::path& dir) {
   std::vector<std::string> names;
   std::error_code ec;
@@ -105,7 +141,7 @@ std::string why_not_replace(const fs::path& dir, const std::vector<fs::path>& pr
 }
 
 std::vector<std::string> prepare_output_directory(const fs::path& dir, OutputKind kind, bool force,
-                                                  const std::vector<fs::path>& protect) {
+                                                  const std::vector<fs::path>& protect, const std::vector<std::string>& members) {
   std::error_code ec;
   const fs::file_status status = fs::status(dir, ec);
   std::vector<std::string> kept;
@@ -116,18 +152,26 @@ std::vector<std::string> prepare_output_directory(const fs::path& dir, OutputKin
       if (const std::string why = why_not_replace(dir, protect); !why.empty()) refuse(dir, why);
       std::ifstream marker(dir / output_marker);
       const std::string text((std::istreambuf_iterator<char>(marker)), std::istreambuf_iterator<char>());
-      if (text != run_marker && text != study_marker)
+      const bool sweep = text.starts_with(sweep_marker);
+      if (text != run_marker && text != study_marker && !sweep)
         refuse(dir, fmt::format("is not a Granite output directory (it has no {} marker), so --force replaces nothing "
                                 "there: choose another --out, or empty it yourself",
                                 output_marker));
       if (text == run_marker) remove_owned(dir, run_files);
+      else if (sweep) remove_sweep(dir, text);
       else remove_owned(dir, study_files);
       fs::remove(dir / output_marker, ec);
       kept = entries_of(dir);
     }
   }
   create_output_directories(dir);
-  write_file_atomically(dir / output_marker, kind == OutputKind::run ? run_marker : study_marker, "mark the output directory");
+  std::string marker(kind == OutputKind::run ? run_marker : kind == OutputKind::study ? study_marker : sweep_marker);
+  if (kind == OutputKind::sweep)
+    for (const std::string& name : members) {
+      if (!member_name(name)) throw OutputError(fmt::format("{}: a sweep member's name must be one name in it, got '{}'", dir.string(), name));
+      marker += fmt::format("{}{}\n", member_line, name);
+    }
+  write_file_atomically(dir / output_marker, marker, "mark the output directory");
   return kept;
 }
 

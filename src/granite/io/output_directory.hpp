@@ -3,14 +3,16 @@
 // writes into an empty or new directory, and replaces (with --force) only what a Granite output
 // directory's marker file (`.granite-output`) says it wrote there, only the files it writes, and
 // never in a directory that is or contains `/`, the working directory or the case file. Files
-// that are not Granite's are kept and listed.
+// that are not Granite's are kept and listed. A sweep's directory (granite sweep) holds its table and
+// one run's directory and log per member, and its marker lists the members, so that a later
+// --force removes those members' run files and logs and nothing else.
 #include <filesystem>
 #include <string>
 #include <vector>
 
 namespace granite::io {
 
-enum class OutputKind { run, study };
+enum class OutputKind { run, study, sweep };
 
 inline constexpr const char* output_marker = ".granite-output";
 
@@ -21,8 +23,10 @@ std::string why_not_replace(const std::filesystem::path& dir, const std::vector<
 // Makes `dir` ready for a new run's outputs and writes the marker; returns the entries of a
 // --force'd directory that were not Granite's and were kept (relative paths). Throws OutputError
 // (a refusal or a failure to create, with the directory and the reason). `protect` lists paths
-// (the case file) that must not lie inside a directory that is cleared.
+// (the case file) that must not lie inside a directory that is cleared. A sweep gives its members'
+// names (each a directory DIR/NAME and a log DIR/NAME.log), which its marker records.
 std::vector<std::string> prepare_output_directory(const std::filesystem::path& dir, OutputKind kind, bool force,
-                                                  const std::vector<std::filesystem::path>& protect = {});
+                                                  const std::vector<std::filesystem::path>& protect = {},
+                                                  const std::vector<std::string>& members = {});
 
 }  // namespace granite::io

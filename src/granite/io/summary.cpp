@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <fstream>
+#include <numbers>
 #include <stdexcept>
 
 #include "granite/io/files.hpp"
@@ -65,6 +67,19 @@ nlohmann::json law_json(const engine::LawSetup& setup) {
   return law;
 }
 
+namespace {
+// The last measurement, with the cell's volume and the solid fraction (the spheres' volume over the
+// cell's; null without a cell), which a sweep over a packing's parameters compares.
+nlohmann::json final_json(const engine::World& w, const measure::Measurement& m) {
+  nlohmann::json j = measurement_json(m);
+  double spheres = 0.0;
+  for (std::size_t i = 0; i < w.particles.size(); ++i) spheres += 4.0 / 3.0 * std::numbers::pi * std::pow(w.particles.radius(i), 3);
+  j["volume"] = m.volume;
+  j["solid_fraction"] = m.volume > 0.0 ? nlohmann::json(spheres / m.volume) : nlohmann::json(nullptr);
+  return j;
+}
+}  // namespace
+
 nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report,
                            double wall_seconds) {
   const engine::World& w = sim.world();
@@ -98,7 +113,7 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
           {"wall_time_stages", report.wall_seconds},
           {"particle_steps_per_second", report.wall_seconds > 0.0 ? particle_steps / report.wall_seconds : 0.0},
           {"stages", stages},
-          {"final", measurement_json(report.final)}};
+          {"final", final_json(w, report.final)}};
   // The final cell as a case writes it (`[cell] edges`: the edge vectors, m; `velocity_gradient`,
   // 1/s), so a state can be turned back into a case; and the state the run started from.
   if (w.cell) {
