@@ -252,3 +252,35 @@ TEST(StartState, MistakesAreErrorsAtTheirKey) {
   EXPECT_NE(same.stderr_text.find("the output directory is the one the case starts from"), std::string::npos) << same.stderr_text;
   EXPECT_EQ(slurp(d / "packed" / "state.bin"), saved);
 }
+
+// A sweep from a prepared packing: each member is the prepared run continued with that member's
+// settings, bit for bit.
+TEST(StartState, SweepMembersFromAPreparedPackingAreThePreparedRunContinued) {
+  const fs::path d = prepared().dir;
+  write(d / "sweep-member.toml", material_and_law + from_file("packed") + integration + shear_stage(0) + output);
+  const auto sweep = run_granite({"sweep", (d / "sweep-member.toml").string(), "--set", "stage[0].control.lode=-0.5,0.5", "--out",
+                                  (d / "sweep").string(), "--jobs", "2"});
+  ASSERT_EQ(sweep.code, 0) << sweep.stderr_text;
+  write(d / "whole.toml", material_and_law + random_packing + integration + isotropic_stage + shear_stage(0) + output);
+  std::istringstream table(slurp(d / "sweep" / "sweep.csv"));
+  std::string line;
+  std::getline(table, line);  // member,stage[0].control.lode,status,...
+  int members = 0;
+  while (std::getline(table, line)) {
+    const std::string member = line.substr(0, line.find(','));
+    const std::string rest = line.substr(member.size() + 1);
+    const std::string lode = rest.substr(0, rest.find(','));
+    const fs::path continued = d / ("whole-" + lode);
+    ASSERT_EQ(
+        run_granite({"run", (d / "whole.toml").string(), "--set", "stage[1].control.lode=" + lode, "--out", continued.string()})
+            .code,
+        0);
+    const auto a = state_of(continued / "state.bin"), b = state_of(d / "sweep" / member / "state.bin");
+    EXPECT_TRUE(same_particles(a, b)) << member;
+    EXPECT_EQ(a.lists, b.lists) << member;
+    ++members;
+  }
+  EXPECT_EQ(members, 2);
+  // The two Lode parameters lead to different states: the comparison can tell them apart.
+  EXPECT_FALSE(same_particles(state_of(d / "whole--0.5" / "state.bin"), state_of(d / "whole-0.5" / "state.bin")));
+}

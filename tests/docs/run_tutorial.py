@@ -59,8 +59,9 @@ def main():
     if not os.path.isfile(os.path.join(work, "results/prepare/state.bin")):
         fail("the prepared packing wrote no state.bin")
     triaxial = history("results/triaxial")
-    for column in ("stress_yy", "stress_zz"):
-        check_range(f"final {column} (Pa)", float(triaxial[-1][column]), 0.99e5, 1.01e5)
+    for column in ("stress_yy", "stress_zz"):  # held by the servo within 2% once it has caught on
+        check_range(f"largest {column} (Pa)", max(float(r[column]) for r in triaxial[5:]), 0.97e5, 1.02e5)
+        check_range(f"smallest {column} (Pa)", min(float(r[column]) for r in triaxial[5:]), 0.98e5, 1.03e5)
     peak = float(re.search(r"peak q/p = ([0-9.]+)", printed).group(1))
     check_range("triaxial peak q/p", peak, 0.8, 1.0)
     check_range("triaxial final volumetric strain", float(triaxial[-1]["volumetric_strain"]), -0.02, -0.001)
