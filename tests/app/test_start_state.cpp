@@ -18,6 +18,7 @@
 
 #include "granite/engine/start_state.hpp"
 #include "granite/io/checkpoint.hpp"
+#include "support/case_text.hpp"
 #include "support/granite_process.hpp"
 
 namespace fs = std::filesystem;
@@ -28,16 +29,7 @@ namespace {
 
 fs::path scratch(const std::string& name) { return granite_test::scratch("start-state", name); }
 
-const std::string material_and_law = R"(name = "triaxial"
-[[material]]
-name = "rock"
-young = "5e5kgf/cm2"
-poisson = 0.2
-density = "2650kg/m3"
-friction_angle = 25
-[law]
-name = "hertz-mindlin"
-)";
+const std::string material_and_law = "name = \"triaxial\"\n" + granite_test::paper_rock_hertz_mindlin;
 
 // 200 random spheres grown to 5 kgf/cm2, then held there by the isotropic servo.
 const std::string random_packing = R"([packing]

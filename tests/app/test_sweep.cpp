@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "support/granite_process.hpp"
+#include "support/case_text.hpp"
 
 namespace fs = std::filesystem;
 using granite_test::Exit;
@@ -30,16 +31,7 @@ fs::path scratch(const std::string& name) { return granite_test::scratch("sweep"
 
 // 32 spheres in an FCC array, compressed in x fast enough that the contacts slide: friction shows.
 std::string tiny_case(std::int64_t steps = 300) {
-  return fmt::format(R"(name = "tiny"
-[[material]]
-name = "rock"
-young = "5e5kgf/cm2"
-poisson = 0.2
-density = "2650kg/m3"
-friction_angle = 25
-[law]
-name = "hertz-mindlin"
-kt_over_kn = 0.8
+  return "name = \"tiny\"\n" + granite_test::paper_rock_hertz_mindlin + fmt::format(R"(kt_over_kn = 0.8
 [packing]
 kind = "fcc"
 cubes = [2, 2, 2]

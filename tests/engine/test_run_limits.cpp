@@ -15,6 +15,7 @@
 #include "granite/app/commands.hpp"
 #include "granite/engine/runner.hpp"
 #include "granite/io/case_file.hpp"
+#include "support/case_text.hpp"
 
 namespace fs = std::filesystem;
 using namespace granite;
@@ -47,16 +48,7 @@ Result run_text(const std::string& name, const std::string& text) {
   return r;
 }
 
-const std::string material = R"(
-[[material]]
-name = "rock"
-young = "5e5kgf/cm2"
-poisson = 0.2
-density = "2650kg/m3"
-friction_angle = 25
-[law]
-name = "hertz-mindlin"
-)";
+const std::string material = "\n" + granite_test::paper_rock_hertz_mindlin;
 
 // 27 spheres on a simple cubic lattice in a periodic cell, just touching.
 std::string lattice() {

@@ -20,6 +20,7 @@
 #include "granite/engine/stress_control.hpp"
 #include "granite/packing/fcc.hpp"
 #include "support/contact_harness.hpp"
+#include "support/case_text.hpp"
 
 namespace fs = std::filesystem;
 using namespace granite;
@@ -28,16 +29,7 @@ namespace {
 
 // 27 spheres on a simple cubic lattice in a periodic cell, just touching; the first one tracked.
 std::string lattice() {
-  std::string t = R"(
-[[material]]
-name = "rock"
-young = "5e5kgf/cm2"
-poisson = 0.2
-density = "2650kg/m3"
-friction_angle = 25
-[law]
-name = "hertz-mindlin"
-[cell]
+  std::string t = "\n" + granite_test::paper_rock_hertz_mindlin + R"([cell]
 size = ["0.6mm", "0.6mm", "0.6mm"]
 )";
   for (int i = 0; i < 3; ++i)
