@@ -127,7 +127,7 @@ struct Setup {
   // What the case reader noticed but accepted, each "FILE:LINE: key '...': ..." (a stress given
   // as a bare number of pascals far below any geotechnical stress).
   std::vector<std::string> warnings;
-  double packing_wall_seconds = 0.0;  // s the case reader spent generating the [packing]
+  double packing_wall_seconds = 0.0;  // s the case reader spent generating the [packing] or reading its saved state
 };
 
 }  // namespace granite::engine

@@ -687,7 +687,8 @@ class Reader {
     if (generate_packings) {  // last: a random packing runs the engine, so every key is checked before it
       const auto started = std::chrono::steady_clock::now();
       generate(s_.output.progress ? progress : packing::PackingProgress{});
-      s_.packing_wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      s_.packing_wall_seconds =
+          reading_seconds_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     }
     check_derived();
     return std::move(s_);
@@ -878,6 +879,7 @@ class Reader {
       t.fail("from", fmt::format("{}: no such file (a run writes state.bin to its output directory when it ends; a "
                                  "relative path is from the case file's folder)",
                                  file.string()));
+    const auto started = std::chrono::steady_clock::now();
     try {
       const std::string payload = read_checkpoint_of_any_case(file);
       BinaryReader in(payload);
@@ -885,6 +887,7 @@ class Reader {
     } catch (const CheckpointError& e) {
       t.fail("from", e.what());
     }
+    reading_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     start_line_ = t.has("contacts") ? t.line("contacts") : t.line("from");
     s_.start = engine::StartSetup{start_, t.boolean("contacts").value_or(true), file};
     s_.particles = engine::particles_by_id(*start_);
@@ -1430,6 +1433,7 @@ class Reader {
   bool packing_fills_cell_ = true;  // false for a saved state without a periodic cell
   std::shared_ptr<const engine::StartState> start_;  // a file packing's saved state
   Line start_line_ = 0;
+  double reading_seconds_ = 0.0;  // s spent reading the saved state
   Line time_step_line_ = 0, skin_line_ = 0;
   std::optional<packing::FccLattice> fcc_;
   std::optional<packing::RandomPackingSpec> random_;
