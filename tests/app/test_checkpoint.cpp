@@ -173,8 +173,10 @@ namespace {
 std::string interrupted_run(const fs::path& d) {
   fs::copy_file(reference() / "case.toml", d / "case.toml");
   const std::string out = (d / "out").string();
+  // Interrupted 0.3 s after the first snapshot is complete (its collection lists it), so that the
+  // checkpoint lists it however slowly the run starts (a sanitizer build under load).
   EXPECT_EQ(run_granite({"run", (d / "case.toml").string(), "--out", out, "--checkpoint-every", "0"},
-                        {.kill_signal = SIGINT, .kill_after = 0.3})
+                        {.kill_signal = SIGINT, .kill_after = 0.3, .wait_for = d / "out" / "vtk" / "snapshots.pvd"})
                 .code,
             130);
   return out;
