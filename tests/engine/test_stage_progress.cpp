@@ -10,7 +10,7 @@
 
 #include "granite/engine/runner.hpp"
 #include "granite/packing/fcc.hpp"
-#include "support/contact_harness.hpp"
+#include "support/fcc_setup.hpp"
 
 using namespace granite;
 using engine::Approach;
@@ -68,14 +68,7 @@ struct Fractions : engine::RunObserver {
 // An FCC array brought to p by the isotropic servo, ending on stress_reached with 200,000 steps as
 // its cap: the fractions rise to about 1, never fall, and are not steps / cap (a few 1e-3).
 TEST(StageProgress, AStressTargetStageReportsItsConvergence) {
-  packing::FccLattice f{{2, 2, 2}, 1e-4, 2e-8, 0};
-  engine::Setup s;
-  s.materials = {test::paper_rock()};
-  s.law = engine::LawSetup("hertz-mindlin");
-  s.particles = packing::fcc_particles(f);
-  s.cell = packing::fcc_cell(f);
-  s.integration.local_damping = 0.3;
-  s.output.vtk = false;
+  engine::Setup s = test::paper_fcc_setup();
   s.output.interval = 20;
   engine::StageSetup iso;
   iso.name = "isotropic";

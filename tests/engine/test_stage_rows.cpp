@@ -21,6 +21,7 @@
 #include "granite/packing/fcc.hpp"
 #include "support/contact_harness.hpp"
 #include "support/case_text.hpp"
+#include "support/fcc_setup.hpp"
 
 namespace fs = std::filesystem;
 using namespace granite;
@@ -63,18 +64,6 @@ std::vector<long> particle_steps(const fs::path& file) {
   std::vector<long> steps;
   while (std::getline(in, line)) steps.push_back(std::stol(line.substr(0, line.find(','))));
   return steps;
-}
-
-engine::Setup fcc_setup() {
-  packing::FccLattice f{{2, 2, 2}, 1e-4, 2e-8, 0};
-  engine::Setup s;
-  s.materials = {test::paper_rock()};
-  s.law = engine::LawSetup("hertz-mindlin");
-  s.particles = packing::fcc_particles(f);
-  s.cell = packing::fcc_cell(f);
-  s.integration.local_damping = 0.3;
-  s.output.vtk = false;
-  return s;
 }
 
 std::string saved(const engine::Simulation& sim) {
@@ -138,7 +127,7 @@ progress = false
 // saw the row's (small) unbalanced force: its stress tolerance is met by any state.
 TEST(StageRows, AnObservedStepHasTheBitsOfAnUnmeasuredOne) {
   for (const bool controlled : {false, true}) {
-    const engine::Setup s = fcc_setup();
+    const engine::Setup s = test::paper_fcc_setup();
     engine::Simulation observed(s), plain(s);
     control::StressPath path;
     path.kind = control::StressPath::Kind::isotropic;
@@ -190,7 +179,7 @@ struct Keeper : engine::RunObserver {
 // A checkpoint at the second stage's first step, before its start row: the resumed run writes
 // that start row and every later row as the run that went on.
 TEST(StageRows, AResumeAtAStagesStartWritesTheSameRows) {
-  engine::Setup s = fcc_setup();
+  engine::Setup s = test::paper_fcc_setup();
   s.output.interval = 7;
   s.output.checkpoint_interval = 30;
   engine::StageSetup settle, iso;

@@ -2,7 +2,8 @@
 // which gives this reader its unknown-key and other-kind checks and each value's unit and bounds;
 // what stays here is what a declaration cannot say: the messages, the per-section readers with
 // the checks that need more than one key (alternatives such as friction or friction_angle, the
-// time step against the particles, strain targets against the loading, the initial-overlap check).
+// time step against the particles, strain targets against the loading, the initial-overlap check,
+// a saved state against the case).
 // Past 500 lines: the section readers share one Table, one Context and one set of messages, which
 // live here too. The split that would pay is those shared pieces into an internal header and the
 // readers by section beside it; not done yet.
