@@ -22,7 +22,8 @@ set_target_properties(granite PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINA
 # The plotting scripts, copied to <build>/share/granite: build/granite finds them there, beside
 # itself, as an installed <prefix>/bin/granite finds <prefix>/share/granite (app/plotting.hpp), and
 # neither reads the source tree. configure_file reconfigures when a script changes: no stale copy.
-set(granite_plot_scripts ${PROJECT_SOURCE_DIR}/scripts/plot_study.py ${PROJECT_SOURCE_DIR}/scripts/plot_impacts.py)
+set(granite_plot_scripts ${PROJECT_SOURCE_DIR}/scripts/plot_study.py ${PROJECT_SOURCE_DIR}/scripts/plot_impacts.py
+                         ${PROJECT_SOURCE_DIR}/scripts/plot_cyclic.py)
 foreach(script IN LISTS granite_plot_scripts)
   get_filename_component(script_name ${script} NAME)
   configure_file(${script} ${PROJECT_BINARY_DIR}/share/granite/${script_name} COPYONLY)

@@ -25,6 +25,7 @@
 #include "granite/engine/start_state.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/checkpoint.hpp"
+#include "granite/io/cycles_csv.hpp"
 #include "granite/io/files.hpp"
 #include "granite/io/history_csv.hpp"
 #include "granite/io/output_directory.hpp"
@@ -53,9 +54,63 @@ io::FileExtent get_extent(BinaryReader& in) {
   return e;
 }
 
+void put_cycles(BinaryWriter& w, const std::vector<control::CycleResult>& cycles) {
+  w.put<std::uint64_t>(cycles.size());
+  for (const control::CycleResult& c : cycles) {
+    w.put(c.cycle), w.put(c.strain_max), w.put(c.strain_min), w.put(c.stress_max), w.put(c.stress_min), w.put(c.modulus);
+    w.put(c.loop_energy), w.put(c.loop_area), w.put(c.elastic_energy), w.put(c.damping_ratio), w.put(c.strain_gap), w.put(c.stress_gap);
+    w.put(c.mean_stress), w.put(c.steps);
+  }
+}
+std::vector<control::CycleResult> get_cycles(BinaryReader& in) {
+  const auto n = in.get<std::uint64_t>();
+  if (n > 100000000) throw CheckpointError("checkpoint is corrupt");
+  std::vector<control::CycleResult> cycles(n);
+  for (control::CycleResult& c : cycles) {
+    c.cycle = in.get<std::int64_t>();
+    for (double* v : {&c.strain_max, &c.strain_min, &c.stress_max, &c.stress_min, &c.modulus, &c.loop_energy, &c.loop_area, &c.elastic_energy,
+                      &c.damping_ratio, &c.strain_gap, &c.stress_gap, &c.mean_stress})
+      *v = in.get<double>();
+    c.steps = in.get<std::int64_t>();
+  }
+  return cycles;
+}
+
+void put_progress(BinaryWriter& w, const control::CyclicProgress& g) {
+  w.put(g.leg), w.put(g.at_turn), w.put(g.started), w.put(g.finished), w.put(g.origin), w.put(g.strain);
+  for (const double e : g.strain_tensor) w.put(e);
+  for (const double h : g.held) w.put(h);
+  w.put(g.mean_stress);
+  const control::LoopSums& l = g.loop;
+  w.put(l.points), w.put(l.first_strain), w.put(l.first_stress), w.put(l.last_strain), w.put(l.last_stress);
+  w.put(l.strain_max), w.put(l.strain_min), w.put(l.stress_max), w.put(l.stress_min), w.put(l.area), w.put(l.work);
+  for (const auto* t : {&l.first_strain_tensor, &l.first_stress_tensor, &l.last_strain_tensor, &l.last_stress_tensor})
+    for (const double v : *t) w.put(v);
+  put_cycles(w, g.cycles);
+}
+control::CyclicProgress get_progress(BinaryReader& in) {
+  control::CyclicProgress g;
+  g.leg = in.get<std::int64_t>();
+  g.at_turn = in.get<bool>(), g.started = in.get<bool>(), g.finished = in.get<bool>();
+  g.origin = in.get<double>(), g.strain = in.get<double>();
+  for (double& e : g.strain_tensor) e = in.get<double>();
+  for (double& h : g.held) h = in.get<double>();
+  g.mean_stress = in.get<double>();
+  control::LoopSums& l = g.loop;
+  l.points = in.get<std::int64_t>();
+  for (double* v : {&l.first_strain, &l.first_stress, &l.last_strain, &l.last_stress, &l.strain_max, &l.strain_min, &l.stress_max,
+                    &l.stress_min, &l.area, &l.work})
+    *v = in.get<double>();
+  for (auto* t : {&l.first_strain_tensor, &l.first_stress_tensor, &l.last_strain_tensor, &l.last_stress_tensor})
+    for (double& v : *t) v = in.get<double>();
+  g.cycles = get_cycles(in);
+  return g;
+}
+
 void put_report(BinaryWriter& w, const engine::StageReport& r) {
   w.put(r.name), w.put(r.steps), w.put(r.time), w.put(r.ended_by);
   w.put(r.mean_stress_drift), w.put(r.lode_drift), w.put(r.path_stress_error), w.put(r.inertial_number);
+  put_cycles(w, r.cycles);
 }
 engine::StageReport get_report(BinaryReader& in) {
   engine::StageReport r;
@@ -65,6 +120,7 @@ engine::StageReport get_report(BinaryReader& in) {
   r.ended_by = in.get_string();
   r.mean_stress_drift = in.get<double>(), r.lode_drift = in.get<double>(), r.path_stress_error = in.get<double>();
   r.inertial_number = in.get<double>();
+  r.cycles = get_cycles(in);
   return r;
 }
 
@@ -107,6 +163,7 @@ class OutputWriter : public engine::RunObserver {
     put_report(w, state.current);
     w.put<std::uint64_t>(state.finished.size());
     for (const auto& r : state.finished) put_report(w, r);
+    put_progress(w, state.cyclic);
     put_extent(w, history_.extent());
     put_extent(w, particles_ ? particles_->extent() : io::FileExtent{});
     const auto snapshots = vtk_ ? vtk_->entries() : std::vector<std::pair<double, std::string>>{};
@@ -142,6 +199,7 @@ std::pair<engine::RunState, OutputState> load_checkpoint(const std::string& payl
   const auto finished = in.get<std::uint64_t>();
   if (finished > 10000) throw CheckpointError("checkpoint is corrupt");
   for (std::uint64_t k = 0; k < finished; ++k) s.finished.push_back(get_report(in));
+  s.cyclic = get_progress(in);
   OutputState o;
   o.history = get_extent(in);
   o.particles = get_extent(in);
@@ -255,6 +313,7 @@ void run_case(const RunOptions& o) {
   BinaryWriter final_state;
   engine::write_start_state(sim, final_state);
   io::write_checkpoint(dir / "state.bin", fingerprint, final_state.bytes());
+  io::write_cycles_csv(dir / "cycles.csv", report.stages);
   const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   nlohmann::json summary = io::run_summary(setup, sim, report, wall_seconds);
   summary["overrides"] = nlohmann::json::object();  // each key as given -> its value as given

@@ -1,17 +1,23 @@
 // `granite study paper [--out DIR] [--packing fcc|random] [--particles N]`: the paper's
 // section-3 study end to end (src/granite/study/), then comparison.png through
 // scripts/plot_study.py (installed to share/granite; plotting.hpp finds it and a Python with matplotlib).
+// `granite study cyclic [--packing fcc|random] [--particles N] [--out DIR]`: modulus degradation
+// and damping of every law from cyclic triaxial tests (study/cyclic_study.hpp), then
+// degradation.png and loops.png through scripts/plot_cyclic.py.
 // `granite study impacts [--out DIR]`: the eight Chung & Ooi impact benchmarks with every law
 // (study/chung_ooi.hpp), then test1.png ... test8.png through scripts/plot_impacts.py.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <memory>
+#include <vector>
 
 #include "granite/app/commands.hpp"
 #include "granite/app/plotting.hpp"
 #include "granite/core/memory.hpp"
 #include "granite/io/output_directory.hpp"
 #include "granite/study/chung_ooi.hpp"
+#include "granite/study/cyclic_study.hpp"
 #include "granite/study/study_outputs.hpp"
 
 namespace granite::app {
@@ -22,11 +28,12 @@ struct StudyOptions {
   std::string which;
   std::string out;  // default results/paper-study or results/impacts
   std::string packing = "fcc";
-  std::size_t particles = 2000;
+  std::size_t particles = 0;  // default 2000 (paper), 1000 (cyclic)
   std::uint64_t seed = 1;
   double final_strain = 0.005;
   bool free_runs = true;
   bool force = false;
+  std::vector<double> amplitudes;  // cyclic: absent = the study's own
 };
 
 void run_impact_study(const StudyOptions& o) {
@@ -40,11 +47,7 @@ void run_impact_study(const StudyOptions& o) {
              study::impact_study_laws.size(), result.records.size(), result.wall_seconds, out);
 }
 
-void run_study(const StudyOptions& given) {
-  if (given.which == "impacts") return run_impact_study(given);
-  if (given.which != "paper") throw InputError(fmt::format("study: unknown study '{}'; available: paper, impacts", given.which));
-  StudyOptions o = given;
-  if (o.out.empty()) o.out = "results/paper-study";
+void check_particles(const StudyOptions& o) {
   if (o.packing != "fcc" && o.packing != "random")
     throw InputError(fmt::format("--packing {}: expected fcc or random", o.packing));
   if (o.particles < 50) throw InputError("--particles: expected at least 50");
@@ -52,6 +55,44 @@ void run_study(const StudyOptions& given) {
   if (o.particles > fits)
     throw InputError(fmt::format("--particles {}: more than this machine's memory holds (about {} spheres at {} bytes each)",
                                  o.particles, fits, peak_bytes_per_sphere));
+}
+
+void run_cyclic_study(const StudyOptions& given) {
+  StudyOptions o = given;
+  if (o.out.empty()) o.out = "results/cyclic-study";
+  if (o.particles == 0) o.particles = 1000;
+  check_particles(o);
+  for (const std::string& kept : io::prepare_output_directory(o.out, io::OutputKind::study, o.force))
+    fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", o.out, kept);
+  study::CyclicStudyOptions options;
+  options.random_packing = o.packing == "random";
+  options.particles = o.particles;
+  options.seed = o.seed;
+  if (!o.amplitudes.empty()) options.amplitudes = o.amplitudes;
+  if (!std::is_sorted(options.amplitudes.begin(), options.amplitudes.end()) ||
+      !(options.amplitudes.front() > 0.0 && options.amplitudes.back() < 0.05))
+    throw InputError("--amplitudes: expected increasing strain amplitudes in (0, 0.05)");
+  const study::CyclicStudyResult result =
+      study::run_cyclic_study(options, [](const std::string& what) { fmt::print(stderr, "study: {}\n", what); });
+  study::write_cyclic_study_outputs(result, o.out);
+  plot("plot_cyclic.py", {o.out}, "degradation.png and loops.png");
+  const study::CyclicRun& md = result.runs.front();
+  fmt::print("cyclic study ({}): {} laws x {} amplitudes in {:.1f} s; mindlin-deresiewicz h = {:.3g} at {:.0e}, E/E_0 = 0.5 at "
+             "{}; results in {}\n",
+             o.packing, result.runs.size(), options.amplitudes.size(), result.wall_seconds,
+             md.amplitudes.front().reported().damping_ratio, md.amplitudes.front().amplitude,
+             md.strain_at_half ? fmt::format("{:.3g}", *md.strain_at_half) : std::string("no amplitude tested"), o.out);
+}
+
+void run_study(const StudyOptions& given) {
+  if (given.which == "impacts") return run_impact_study(given);
+  if (given.which == "cyclic") return run_cyclic_study(given);
+  if (given.which != "paper")
+    throw InputError(fmt::format("study: unknown study '{}'; available: paper, cyclic, impacts", given.which));
+  StudyOptions o = given;
+  if (o.out.empty()) o.out = "results/paper-study";
+  if (o.particles == 0) o.particles = 2000;
+  check_particles(o);
   if (!(o.final_strain > 0.0 && o.final_strain < 0.2)) throw InputError("--strain: expected an axial strain in (0, 0.2)");
   for (const std::string& kept : io::prepare_output_directory(o.out, io::OutputKind::study, o.force))
     fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", o.out, kept);
@@ -74,14 +115,19 @@ void run_study(const StudyOptions& given) {
 void add_study_command(CLI::App& app) {
   auto o = std::make_shared<StudyOptions>();
   CLI::App* study = app.add_subcommand("study", "Run a built-in study: `paper`, the seed paper's section-3 comparison of contact "
-                                                "laws; `impacts`, the eight Chung & Ooi impact benchmarks");
-  study->add_option("which", o->which, "the study: paper or impacts")->required();
-  study->add_option("--out", o->out, "output directory (default results/paper-study, results/impacts)");
-  study->add_option("--packing", o->packing, "fcc (default; affine runs plus free runs) or random (free runs)");
-  study->add_option("--particles", o->particles, "spheres in the random packing (default 2000)");
+                                                "laws; `cyclic`, modulus degradation and damping of every law from cyclic "
+                                                "triaxial tests; `impacts`, the eight Chung & Ooi impact benchmarks");
+  study->add_option("which", o->which, "the study: paper, cyclic or impacts")->required();
+  study->add_option("--out", o->out, "output directory (default results/paper-study, results/cyclic-study, results/impacts)");
+  study->add_option("--packing", o->packing,
+                    "fcc (default; paper: affine runs plus free runs, cyclic: affine runs) or random (free runs)");
+  study->add_option("--particles", o->particles, "spheres in the random packing (default 2000; cyclic: 1000)");
   study->add_option("--seed", o->seed, "seed of the random packing (default 1)");
   study->add_option("--strain", o->final_strain, "axial strain at the end of shear (default 0.005)");
   study->add_flag("!--no-free", o->free_runs, "FCC: skip the free runs beside the affine ones");
+  study->add_option("--amplitudes", o->amplitudes,
+                    "cyclic: the axial strain amplitudes, increasing (default 1e-6 3e-6 1e-5 3e-5 1e-4 3e-4 1e-3; add 3e-3 "
+                    "for the large-strain end)");
   study->add_flag("--force", o->force, "replace an earlier Granite study's files in the output directory (only its own)");
   study->callback([o] { run_study(*o); });
 }

@@ -65,7 +65,12 @@ class CellGeometry {
 struct PeriodicCell {
   Mat3 edges = Mat3::identity();  // H, m
   Mat3 reference = Mat3::identity();  // H at the start of the run, for strains
-  Mat3 velocity_gradient;         // L, 1/s
+  Mat3 velocity_gradient;         // L, 1/s, of the next step
+  // The L of the last step: the motion that brought the particles to where they are. A contact's
+  // tangential displacement over a step is the particles' relative motion in the step that just
+  // ended (the fluctuating velocities of the leapfrog are that step's too); L, which a servo resets
+  // after every step, is the next step's.
+  Mat3 last_velocity_gradient;
 
   double volume() const { return std::abs(determinant(edges)); }
   // Width of the cell across its face k (the distance between the two faces), m.
@@ -77,7 +82,10 @@ struct PeriodicCell {
   Mat3 deformation() const { return edges * inverse(reference); }
   // First-order update, consistent with x += L x dt for the particles (fractional coordinates
   // of a particle with no fluctuating motion stay exactly fixed).
-  void advance(double dt) { edges += velocity_gradient * edges * dt; }
+  void advance(double dt) {
+    edges += velocity_gradient * edges * dt;
+    last_velocity_gradient = velocity_gradient;
+  }
   CellGeometry geometry() const { return CellGeometry(edges); }
   // The velocity of the homogeneous flow at x, L x, m/s.
   Vec3 affine_velocity(const Vec3& x) const { return velocity_gradient * x; }

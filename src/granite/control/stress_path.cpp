@@ -9,6 +9,8 @@ namespace granite::control {
 CellServo::CellServo(const StressPath& path) : path_(path) {
   if (path.kind != StressPath::Kind::mixed && !(path.mean_stress > 0.0))
     throw std::invalid_argument("stress path: the mean stress must be > 0");
+  if (path.kind == StressPath::Kind::constant_mean && !(path.driven >= 0 && path.driven < 3))
+    throw std::invalid_argument("stress path: constant_mean drives a normal component, 0..2");
   if (path.kind == StressPath::Kind::lode_shear && !(path.lode >= -1.0 && path.lode <= 1.0))
     throw std::invalid_argument("stress path: the Lode parameter must lie in [-1, 1]");
   if (!(path.relaxation_steps >= 1.0)) throw std::invalid_argument("stress path: relaxation_steps must be >= 1");
@@ -32,6 +34,13 @@ std::array<ComponentTarget, 6> CellServo::targets(const Mat3& stress) const {
                {K::stress, 0.0},
                {K::stress, 0.0}}};
     }
+    case StressPath::Kind::constant_mean: {
+      const double lateral = 0.5 * (3.0 * path_.mean_stress - stress(path_.driven, path_.driven));
+      std::array<ComponentTarget, 6> t = path_.components;  // the shear ones as a mixed control's
+      for (int c = 0; c < 3; ++c) t[c] = {K::stress, lateral};
+      t[path_.driven] = {K::strain_rate, path_.axial_strain_rate};
+      return t;
+    }
   }
   return {};
 }
@@ -43,6 +52,8 @@ Mat3 CellServo::velocity_gradient(const Mat3& stress, const Mat3& modulus, doubl
   // tau, and aiming at the ramp's value tau ahead cancels that lag.
   Mat3 ahead = stress;
   if (path_.kind == StressPath::Kind::lode_shear) ahead(0, 0) += modulus(0, 0) * path_.axial_strain_rate * tau;
+  if (path_.kind == StressPath::Kind::constant_mean)
+    ahead(path_.driven, path_.driven) += modulus(path_.driven, path_.driven) * path_.axial_strain_rate * tau;
   const auto t = targets(ahead);
   Mat3 L;
   for (int c = 0; c < 6; ++c) {

@@ -9,6 +9,9 @@
 //               stress p and the Lode parameter mu_sigma stay fixed. With s1 = sigma_xx,
 //               s2 = (2 mu s1 + 3 p (1 - mu)) / (3 - mu) (on y) and s3 = 3 p - s1 - s2 (on z)
 //               (docs/theory.md; the paper's section 3 with mu_sigma = -0.5).
+//   constant_mean  the normal component `driven` follows a strain rate; the other two are servoed
+//               together to (3 p - sigma_driven) / 2, so p stays fixed and they stay equal (the
+//               cyclic triaxial test at constant p, cyclic.hpp).
 // The servo closes a stress gap Delta sigma in about `relaxation_steps` steps: it sets the
 // strain rate Delta sigma / (M tau), with M the cell's current modulus for that component
 // estimated from the contacts' tangent stiffnesses (ContactSums::stiffness) and
@@ -26,7 +29,7 @@ struct ComponentTarget {
 };
 
 struct StressPath {
-  enum class Kind { mixed, isotropic, lode_shear } kind = Kind::mixed;
+  enum class Kind { mixed, isotropic, lode_shear, constant_mean } kind = Kind::mixed;
   // mixed: by default the normal components keep their length (strain rate 0) and the shear
   // components are held at zero stress, so that x, y, z stay the principal axes as on the named
   // paths (a shear strain rate of 0 instead lets an irregular packing build up shear stress and
@@ -39,7 +42,8 @@ struct StressPath {
                                              {ComponentTarget::stress, 0.0}}};
   double mean_stress = 0.0;       // Pa: isotropic, lode_shear
   double lode = 0.0;              // lode_shear, in [-1, 1]
-  double axial_strain_rate = 0.0; // lode_shear: compression rate of x, 1/s
+  double axial_strain_rate = 0.0; // lode_shear: compression rate of x; constant_mean: of `driven`, 1/s
+  int driven = 0;                 // constant_mean: the driven normal component, 0..2
   double max_strain_rate = 0.0;   // cap on servo-driven rates, 1/s; 0 = none
   double relaxation_steps = 100.0;
   double stress_tolerance = 1e-4; // |sigma - target| / p_ref that counts as on target

@@ -64,6 +64,7 @@ struct PairPassContext {
   std::vector<Export>& exports;
   bool periodic;
   Mat3 H, L;  // the cell's edges and velocity gradient (zero without a cell)
+  Mat3 L_last;  // the cell's velocity gradient of the last step: the pairs' relative motion in it
   double dt;
   bool stress;                 // a measuring step: sum the stress and stiffness
   measure::ContactSums* full;  // a full measuring step: its sums (the per-particle counts)
@@ -114,7 +115,7 @@ class ContactPass final : public ContactPassInterface {
         gather<true>(step, batch, c0, count);
       else
         gather<false>(step, batch, c0, count);
-      evaluate_batch(batch, history, c0, count, step.L, step.dt);
+      evaluate_batch(batch, history, c0, count, step.L_last, step.dt);
       scatter(step, batch, history, c0, count, block, slot, row, t);
     }
     row.flush(ps);

@@ -139,6 +139,7 @@ void Engine::pair_forces(measure::ContactSums* sums) {
                              periodic,
                              periodic ? w_.cell->edges : Mat3{},
                              periodic ? w_.cell->velocity_gradient : Mat3{},
+                             periodic ? w_.cell->last_velocity_gradient : Mat3{},
                              w_.time_step,
                              stress,
                              full};

@@ -10,6 +10,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "granite/engine/cyclic_control.hpp"
 #include "granite/engine/stress_control.hpp"
 
 namespace granite::engine {
@@ -42,6 +43,14 @@ double stage_progress(const StageProgress& p) {
   return f;
 }
 
+std::int64_t cyclic_output_interval(const control::CyclicLoading& c, std::int64_t interval, double time_step) {
+  const double per_row = c.period() / time_step / static_cast<double>(c.rows_per_cycle);
+  return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min(per_row, 1e18)), 1, interval);
+}
+double cyclic_expected_steps(const control::CyclicLoading& c, double time_step) {
+  return (static_cast<double>(c.cycles) + 0.25) * c.period() / time_step;
+}
+
 double driven_strain_rate(const StageSetup& stage, const Mat3& L, const Mat3& F) {
   const int c = stage.end.strain->component;
   if (stage.control) {
@@ -63,8 +72,8 @@ void apply_stage(World& w, const StageSetup& stage) {
   if (stage.gravity) w.gravity = *stage.gravity;
 }
 
-// I = (strain rate) (mean diameter) sqrt(rho / p) for the path's driven or largest servo rate.
-double inertial_number(const World& w, const control::StressPath& path) {
+// I = (strain rate) (mean diameter) sqrt(rho / p).
+double inertial_number(const World& w, double rate, double p) {
   const ParticleStore& ps = w.particles;
   double diameter = 0.0, mass = 0.0, volume = 0.0;
   for (std::size_t p = 0; p < ps.size(); ++p) {
@@ -72,8 +81,12 @@ double inertial_number(const World& w, const control::StressPath& path) {
     if (!ps.fixed(p)) mass += ps.mass(p);
     volume += 4.0 / 3.0 * std::numbers::pi * std::pow(ps.radius(p), 3);
   }
+  return p > 0.0 ? std::abs(rate) * diameter / static_cast<double>(ps.size()) * std::sqrt(mass / volume / p) : 0.0;
+}
+// For a path's driven or largest servo rate.
+double inertial_number(const World& w, const control::StressPath& path) {
   const double rate = path.kind == control::StressPath::Kind::lode_shear ? path.axial_strain_rate : path.max_strain_rate;
-  return path.mean_stress > 0.0 ? std::abs(rate) * diameter / static_cast<double>(ps.size()) * std::sqrt(mass / volume / path.mean_stress) : 0.0;
+  return inertial_number(w, rate, path.mean_stress);
 }
 
 void track_drift(StageReport& r, const control::CellServo& servo, const measure::Measurement& m) {
@@ -134,8 +147,18 @@ StepLimit step_limit(const World& w, const StageSetup& stage) {
                                               stage.name, *stage.end.duration, steps, w.time_step, double(max_stage_steps)));
     limit.duration_steps = static_cast<std::int64_t>(steps);
   }
+  std::int64_t cap = stage.end.step_cap;
+  if (stage.cyclic) {  // the cycles end the stage; the cap only stops one that cannot get round them
+    const double expected = cyclic_expected_steps(*stage.cyclic, w.time_step);
+    if (!(2.0 * expected < static_cast<double>(max_stage_steps)))
+      throw std::invalid_argument(fmt::format("stage '{}': {} cycles of period {:.6g} s are {:.3g} time steps of {:.4g} s, more than "
+                                              "the {:.0e} a stage may take: raise the strain rate or lower the cycles",
+                                              stage.name, stage.cyclic->cycles, stage.cyclic->period(), expected, w.time_step,
+                                              double(max_stage_steps)));
+    cap = std::max(cap, static_cast<std::int64_t>(2.0 * expected) + 1000);
+  }
   limit.steps = stage.end.steps || stage.end.duration ? std::min(stage.end.steps.value_or(max_stage_steps), limit.duration_steps)
-                                                      : stage.end.step_cap;
+                                                      : cap;
   return limit;
 }
 
@@ -208,6 +231,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       state.first_time = w.time;
       state.strain_start = stage.end.strain ? current_strain(w, stage.end.strain->component) : 0.0;
       state.unbalanced = 1e300;
+      state.cyclic = {};
       r = StageReport{};
       r.name = stage.name;
       check_strain_target(w, stage, state.strain_start);
@@ -217,12 +241,18 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     const bool capped = !stage.end.steps && !stage.end.duration;  // the default cap, not the user's
     const bool last_stage = state.stage + 1 == stages.size();
     std::optional<StressPathControl> control;
+    std::optional<CyclicControl> cyclic;
     if (stage.control) {
       if (!w.cell) throw std::invalid_argument("stage '" + stage.name + "': a stress-path control needs a periodic cell");
-      control.emplace(*stage.control, StressPathControl::Ending{stage.end.stress_reached, stage.end.unbalanced_force}, state.unbalanced);
+      if (stage.cyclic)
+        cyclic.emplace(w, *stage.control, *stage.cyclic, state.cyclic);
+      else
+        control.emplace(*stage.control, StressPathControl::Ending{stage.end.stress_reached, stage.end.unbalanced_force}, state.unbalanced);
       r.inertial_number = inertial_number(w, *stage.control);
     }
-    const control::CellServo* const servo = control ? &control->servo() : nullptr;
+    const control::CellServo* const servo = control ? &control->servo() : cyclic ? &cyclic->servo() : nullptr;
+    StepControl* const attached_control = control ? static_cast<StepControl*>(&*control) : cyclic ? &*cyclic : nullptr;
+    const std::int64_t interval = stage.cyclic ? cyclic_output_interval(*stage.cyclic, out.interval, w.time_step) : out.interval;
     // The stage's progress (stage_progress), from its first measurement in this process; never
     // reported less than before.
     const bool unbalanced_ends = stage.end.unbalanced_force && (!servo || stage.end.stress_reached);
@@ -230,6 +260,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     auto report_progress = [&](const measure::Measurement& m, std::int64_t done) {
       StageProgress p;
       p.steps = capped ? 0.0 : double(done) / double(steps_wanted);  // the cap is no estimate
+      if (stage.cyclic) p.steps = std::max(p.steps, double(done) / cyclic_expected_steps(*stage.cyclic, w.time_step));
       if (stage.end.strain)
         p.strain = Approach{state.strain_start, current_strain(w, stage.end.strain->component),
                             stage.end.strain->target(state.strain_start)};
@@ -248,7 +279,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     };
     // The control drives the cell at every step of the stage's loop; the closing measurement
     // sees the cell as the loop left it.
-    ControlAttachment attached(sim, control ? &*control : nullptr);
+    ControlAttachment attached(sim, attached_control);
     for (;;) {
       if (interrupt_requested) {
         observer.checkpoint(sim, state);
@@ -267,7 +298,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
           break;
         }
       }
-      if (w.step % out.interval == 0) {
+      if (w.step % interval == 0) {
         const measure::Measurement m = measure_and_report(stage, false);
         state.unbalanced = m.unbalanced_force;
         if (servo) track_drift(r, *servo, m);
@@ -294,11 +325,15 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
         r.ended_by = "stress_reached";
         break;
       }
+      if (cyclic && cyclic->finished()) {
+        r.ended_by = "cycles";
+        break;
+      }
     }
     attached.detach();
     report.final = measure_and_report(stage, last_stage);
     if (servo) track_drift(r, *servo, report.final);
-    if (r.ended_by == "step_cap" && !stage.end.stress_reached)
+    if (r.ended_by == "step_cap" && !stage.end.stress_reached && !stage.cyclic)
       throw NumericalFault(fmt::format(
           "stage '{}': its end condition ({}) was not met within {} steps, the cap of a stage that gives neither steps nor "
           "duration (docs/case-file.md): give the stage steps or duration to let it run longer",
@@ -312,6 +347,14 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
           100.0 * stage.control->stress_tolerance));
     r.steps = w.step - state.first_step;
     r.time = w.time - state.first_time;
+    if (stage.cyclic) {
+      r.cycles = state.cyclic.cycles;
+      const double rate = stage.cyclic->shear() ? 0.5 * stage.cyclic->strain_rate : stage.cyclic->strain_rate;
+      r.inertial_number = inertial_number(w, rate, report.final.p);
+      if (r.ended_by == "step_cap")
+        throw NumericalFault(fmt::format("stage '{}': its {} cycles were not done within {} steps (twice the steps they should take)",
+                                         stage.name, stage.cyclic->cycles, r.steps));
+    }
     state.finished.push_back(r);
     state.stage_started = false;
   }

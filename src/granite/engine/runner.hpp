@@ -21,7 +21,7 @@ struct StageReport {
   std::string name;
   std::int64_t steps = 0;
   double time = 0.0;      // s simulated in the stage
-  std::string ended_by;   // duration | steps | strain | unbalanced_force | stress_reached | step_cap
+  std::string ended_by;   // duration | steps | strain | unbalanced_force | stress_reached | cycles | step_cap
   // Under a stress-path control: the largest drift of the mean stress (relative) and of the Lode
   // parameter (where q > 0.05 p: below that the Lode parameter is ill-conditioned) seen at the
   // outputs, and the inertial number of the driven strain rate.
@@ -29,6 +29,7 @@ struct StageReport {
   // how far the state is off the path in stress (the Lode parameter itself is ill-conditioned
   // while q is small).
   double mean_stress_drift = 0.0, lode_drift = 0.0, path_stress_error = 0.0, inertial_number = 0.0;
+  std::vector<control::CycleResult> cycles;  // a cyclic stage's loops, in order
 };
 
 // Where a run stands between two steps: all a checkpoint needs besides the simulation.
@@ -42,6 +43,7 @@ struct RunState {
   double unbalanced = 1e300;        // unbalanced force at the last output
   StageReport current;
   std::vector<StageReport> finished;
+  control::CyclicProgress cyclic;   // a cyclic stage's turning points and loop so far
 };
 
 class RunObserver {
@@ -79,6 +81,11 @@ inline volatile std::sig_atomic_t interrupt_requested = 0;
 struct Interrupted : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// A cyclic stage's step interval between history rows: the output's, cut to give at least the
+// stage's rows per cycle; and the steps it is expected to take (its first loading and cycles).
+std::int64_t cyclic_output_interval(const control::CyclicLoading& c, std::int64_t interval, double time_step);
+double cyclic_expected_steps(const control::CyclicLoading& c, double time_step);
 
 // Runs the stages from `resume` (a default RunState starts at the beginning).
 RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& output, RunObserver& observer,

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "granite/contact/material.hpp"
+#include "granite/control/cyclic.hpp"
 #include "granite/control/stress_path.hpp"
 #include "granite/core/mat3.hpp"
 #include "granite/engine/law_registry.hpp"
@@ -43,6 +44,8 @@ struct CellSetup {
   bool periodic = false;
   Mat3 edges = Mat3::identity();  // H: columns are the cell's edge vectors, m
   Mat3 velocity_gradient;         // L, 1/s: dH/dt = L H
+  // The L that brought the cell to `edges` (a saved state's); absent: L, as if it had been moving so.
+  std::optional<Mat3> last_velocity_gradient;
 };
 
 // A stage that sets neither steps nor duration stops with a fault after this many steps when its
@@ -78,6 +81,9 @@ struct StageSetup {
   std::vector<std::pair<std::size_t, Vec3>> wall_velocities;  // wall index, velocity
   std::optional<Vec3> gravity;            // m/s2
   std::optional<control::StressPath> control;  // servo the periodic cell along a stress path
+  // Strain-controlled cycles of one component (control/cyclic.hpp); `control` then holds the
+  // servo of the other components. The stage ends after its cycles (or its steps or duration).
+  std::optional<control::CyclicLoading> cyclic;
 };
 
 struct IntegrationSetup {

@@ -58,6 +58,7 @@ CellSetup cell_of(const StartState& s) {
   c.periodic = true;
   c.edges = s.world.cell->edges;
   c.velocity_gradient = s.world.cell->velocity_gradient;
+  c.last_velocity_gradient = s.world.cell->last_velocity_gradient;
   return c;
 }
 

@@ -77,6 +77,7 @@ World build_world(const Setup& s, void (*warn)(const std::string&)) {
     boundary::PeriodicCell c;
     c.edges = c.reference = s.cell.edges;
     c.velocity_gradient = s.cell.velocity_gradient;
+    c.last_velocity_gradient = s.cell.last_velocity_gradient.value_or(s.cell.velocity_gradient);
     if (!(c.volume() > 0.0)) throw std::invalid_argument("the periodic cell has no volume");
     w.cell = c;
   }

@@ -1214,7 +1214,12 @@ class Reader {
           cx_.fail(control->line(), fmt::format("key '{}': a stress-path control needs a periodic cell: add [cell] "
                                                 "with periodic = true, or a [packing]",
                                                 control->path()));
-        stage.control = read_control(*control);
+        stage.control = read_control(*control, stage.cyclic);
+      }
+      if (stage.cyclic) {
+        if (end.stress_reached) t.fail("stress_reached", "a cyclic control ends after its cycles: remove stress_reached");
+        if (end.strain) t.fail("strain", "a cyclic control ends after its cycles: remove the strain end condition");
+        if (end.unbalanced_force) t.fail("unbalanced_force", "a cyclic control ends after its cycles: remove unbalanced_force");
       }
       if (end.stress_reached) {
         if (!stage.control)
@@ -1225,7 +1230,7 @@ class Reader {
       if (stage.control && end.unbalanced_force && !end.stress_reached)
         t.fail("unbalanced_force", "under a control, unbalanced_force only adds an equilibrium condition to "
                                    "stress_reached: set stress_reached = true, or remove it");
-      if (!end.duration && !end.steps && !end.unbalanced_force && !end.strain && !end.stress_reached)
+      if (!end.duration && !end.steps && !end.unbalanced_force && !end.strain && !end.stress_reached && !stage.cyclic)
         cx_.fail(t.line(), fmt::format("key '{}': no end condition: give at least one of duration, steps, "
                                        "unbalanced_force, strain, stress_reached",
                                        t.path()));
@@ -1256,10 +1261,62 @@ class Reader {
                        [](const control::ComponentTarget& c) { return c.kind == control::ComponentTarget::stress; });
   }
 
-  control::StressPath read_control(Table& c) {
+  // A choice key's index among its declared choices, `fallback` when absent.
+  static int choice_index(Table& t, std::string_view key, int fallback, std::string_view what) {
+    const std::optional<std::string> given = t.string(key);
+    if (!given) return fallback;
+    const std::span<const std::string_view> choices = t.declared(key, KeyKind::string).choices;
+    const auto it = std::find(choices.begin(), choices.end(), *given);
+    if (it == choices.end())
+      t.fail(key, fmt::format("unknown {} \"{}\"{}", what, clipped(*given), hint(*given, choices, "expected one of")));
+    return static_cast<int>(it - choices.begin());
+  }
+
+  // A cyclic control: its driven component and waveform; the path of the other components (its
+  // `xx` ... `xz` tables as in mixed, a component without one held where the stage starts).
+  control::CyclicLoading read_cyclic(Table& c, control::StressPath& path) {
+    control::CyclicLoading cyc;
+    cyc.component = choice_index(c, "component", 0, "strain component");
+    cyc.amplitude = c.required_number("amplitude");
+    if (cyc.component < 3 && cyc.amplitude >= 0.5)
+      c.fail("amplitude", fmt::format("expected a normal strain amplitude below 0.5, got {}", format_double(cyc.amplitude)));
+    cyc.cycles = c.integer("cycles").value_or(0);
+    if (!c.has("cycles")) c.fail_missing("cycles", "the number of full cycles, >= 1");
+    if (c.has("strain_rate") && c.has("period"))
+      c.fail(c.line("strain_rate") >= c.line("period") ? "strain_rate" : "period", "give strain_rate or period, not both");
+    if (const auto period = c.number("period"))
+      cyc.strain_rate = 4.0 * cyc.amplitude / *period;
+    else if (const auto rate = c.number("strain_rate"))
+      cyc.strain_rate = *rate;
+    else
+      c.fail_missing("strain_rate", "give strain_rate or period");
+    cyc.constant_mean = choice_index(c, "hold", 0, "hold") == 1;
+    if (cyc.constant_mean && cyc.shear())
+      c.fail("hold", fmt::format("hold = \"mean\" needs a normal component (xx, yy, zz); {} is a shear strain: its normal "
+                                 "stresses are held",
+                                 strain_components[cyc.component]));
+    cyc.rows_per_cycle = c.integer("rows_per_cycle").value_or(cyc.rows_per_cycle);
+    if (cyc.constant_mean) {
+      path.kind = control::StressPath::Kind::constant_mean;
+      path.driven = cyc.component;
+      path.mean_stress = c.number_or("mean_stress", 0.0);  // 0: p at the stage's start
+    } else {
+      path.kind = control::StressPath::Kind::mixed;
+      path.mean_stress = 0.0;
+      for (int k = 0; k < 3; ++k) cyc.hold_start[k] = k != cyc.component;  // unless the case gives a stress below
+      if (c.has("mean_stress"))
+        c.fail("mean_stress", "a cyclic control holds p only with hold = \"mean\"; with the default hold = \"lateral\" the "
+                              "other normal stresses keep their values (give them as yy = { stress = ... } to set them)");
+    }
+    return cyc;
+  }
+
+  control::StressPath read_control(Table& c, std::optional<control::CyclicLoading>& cyclic) {
     control::StressPath path;
     const std::string kind = read_kind(c);
-    if (kind == "mixed") {
+    if (kind == "cyclic") {
+      cyclic = read_cyclic(c, path);
+    } else if (kind == "mixed") {
       path.kind = control::StressPath::Kind::mixed;
       path.mean_stress = c.number_or("mean_stress", 0.0);  // a reference only
     } else {
@@ -1274,11 +1331,19 @@ class Reader {
     path.max_strain_rate = c.number_or("max_strain_rate", path.max_strain_rate);
     path.relaxation_steps = c.number_or("relaxation_steps", path.relaxation_steps);
     path.stress_tolerance = c.number_or("stress_tolerance", path.stress_tolerance);
-    if (path.kind == control::StressPath::Kind::mixed)
+    if (path.kind == control::StressPath::Kind::mixed || cyclic)
       for (std::size_t k = 0; k < strain_components.size(); ++k) {
         const std::string_view name = strain_components[k];
         const toml::node* n = c.get(name);
         if (n == nullptr) continue;  // StressPath's default: strain rate 0 (normal), stress 0 (shear)
+        if (cyclic && static_cast<int>(k) == cyclic->component)
+          c.fail(name, fmt::format("{} is the cyclic component, driven between -amplitude and +amplitude: it cannot also "
+                                   "follow a stress or a rate of its own",
+                                   name));
+        if (cyclic && cyclic->constant_mean && k < 3)
+          c.fail(name, fmt::format("with hold = \"mean\" the normal components other than the cyclic one are servoed to keep "
+                                   "p: {} cannot follow a stress or a rate of its own",
+                                   name));
         const auto* table = n->as_table();
         if (table == nullptr)
           c.fail(name, fmt::format("expected a table such as {{ stress = \"5kgf/cm2\" }} or {{ strain_rate = 0 }}, got {}",
@@ -1288,6 +1353,7 @@ class Reader {
           component.fail(component.line("stress") >= component.line("strain_rate") ? "stress" : "strain_rate",
                          "give stress or strain_rate, not both");
         control::ComponentTarget& target = path.components[k];
+        if (cyclic) cyclic->hold_start[k] = false;
         if (const auto stress = component.number("stress")) {
           target = {control::ComponentTarget::stress, *stress};
         } else if (const auto rate = component.number("strain_rate")) {

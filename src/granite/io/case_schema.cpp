@@ -38,9 +38,11 @@ constexpr std::array<std::string_view, 1> fcc_only{"fcc"};
 constexpr std::array<std::string_view, 1> random_only{"random"};
 constexpr std::array<std::string_view, 2> generated_only{"fcc", "random"};
 constexpr std::array<std::string_view, 1> file_only{"file"};
-constexpr std::array<std::string_view, 3> control_kinds{"isotropic", "lode-shear", "mixed"};
+constexpr std::array<std::string_view, 4> control_kinds{"isotropic", "lode-shear", "mixed", "cyclic"};
 constexpr std::array<std::string_view, 1> lode_shear_only{"lode-shear"};
-constexpr std::array<std::string_view, 1> mixed_only{"mixed"};
+constexpr std::array<std::string_view, 2> mixed_or_cyclic{"mixed", "cyclic"};
+constexpr std::array<std::string_view, 1> cyclic_only{"cyclic"};
+constexpr std::array<std::string_view, 2> cyclic_holds{"lateral", "mean"};
 
 using K = KeySchema;
 
@@ -217,23 +219,37 @@ namespace {
 // The six components, alike but for their key and default (control::StressPath: the shear ones
 // held at zero stress).
 constexpr K control_component_key(std::string_view key, std::string_view fallback) {
-  return only(mixed_only, table(key, &schema::control_component, fallback, "`{ stress = ... }` or `{ strain_rate = ... }`"));
+  return only(mixed_or_cyclic, table(key, &schema::control_component, fallback, "`{ stress = ... }` or `{ strain_rate = ... }`"));
 }
 
 constexpr std::array control_keys{
     choice("kind", control_kinds, "required"),
-    number("mean_stress", Quantity::pressure, positive, "required (mixed: none)",
-           "p; for mixed only the reference for `stress_tolerance`"),
+    number("mean_stress", Quantity::pressure, positive, "required (mixed, cyclic: none)",
+           "p; for mixed only the reference for `stress_tolerance`; cyclic with `hold = \"mean\"`: the p held (absent: "
+           "p at the stage's start)"),
     only(lode_shear_only, number("lode", Quantity::dimensionless, lode_bounds, "required", "Lode parameter mu_sigma")),
     only(lode_shear_only,
          checked("!= 0", number("axial_strain_rate", Quantity::rate, any_value, "required", "compression rate of x"))),
+    only(cyclic_only, choice("component", strain_components, "xx",
+                             "the strain driven in cycles: a normal one (cyclic triaxial) or a shear one (cyclic simple shear)")),
+    only(cyclic_only, number("amplitude", Quantity::dimensionless, positive, "required",
+                             "A: the strain swings between -A and +A about its value at the stage's start; a shear "
+                             "component's is the engineering shear strain gamma = 2 eps_ij (`\"0.01%\"` is accepted)")),
+    only(cyclic_only, integer("cycles", positive_integer, "required", "full cycles after the first loading to +A")),
+    only(cyclic_only, number("strain_rate", Quantity::rate, positive, "required (or period)", "the rate of the driven strain")),
+    only(cyclic_only, number("period", Quantity::time, positive, "—", "instead of strain_rate: one cycle's time, 4 A / rate")),
+    only(cyclic_only, choice("hold", cyclic_holds, "lateral",
+                             "normal component: `lateral` holds the two other normal stresses, `mean` servos them "
+                             "together to keep p")),
+    only(cyclic_only, integer("rows_per_cycle", positive_integer, "200",
+                              "history rows per cycle at least: the stage's output interval is cut to fit")),
     number("max_strain_rate", Quantity::rate, non_negative, "0", "cap on servo-driven rates; 0 = none"),
     number("relaxation_steps", Quantity::dimensionless, at_least_one, "100", "servo time constant, in steps"),
     number("stress_tolerance", Quantity::dimensionless, unit_interval_open, "1e-4",
            "\\|sigma - target\\| / p that counts as reached"),
-    control_component_key("xx", "strain_rate 0"),
-    control_component_key("yy", "strain_rate 0"),
-    control_component_key("zz", "strain_rate 0"),
+    control_component_key("xx", "strain_rate 0; cyclic: stress held"),
+    control_component_key("yy", "strain_rate 0; cyclic: stress held"),
+    control_component_key("zz", "strain_rate 0; cyclic: stress held"),
     control_component_key("xy", "stress 0"),
     control_component_key("yz", "stress 0"),
     control_component_key("xz", "stress 0"),

@@ -24,7 +24,7 @@ struct Owned {
 };
 constexpr Owned run_files[] = {{"", "history.csv"},        {"", "particles.csv"},      {"", "summary.json"},
                                {"", "summary.json.tmp"},   {"", "checkpoint.bin"},     {"", "checkpoint.bin.tmp"},
-                               {"", "fault.bin"},          {"", "fault.bin.tmp"},      {"", "state.bin"}, {"", "state.bin.tmp"},      {"vtk", "snapshots.pvd"},
+                               {"", "fault.bin"},          {"", "fault.bin.tmp"},      {"", "state.bin"}, {"", "state.bin.tmp"},      {"", "cycles.csv"}, {"", "cycles.csv.tmp"}, {"vtk", "snapshots.pvd"},
                                {"vtk", "snapshots.pvd.tmp"}, {"vtk", "snapshot_*.vtm"}, {"vtk", "snapshot_*.vtm.tmp"},
                                // a snapshot's datasets and contacts table (snapshots.hpp, snapshot_files)
                                {"vtk", "snapshot_*.vtp"},    {"vtk", "snapshot_*.vtp.tmp"}, {"vtk", "snapshot_*.vtu"},
@@ -32,6 +32,9 @@ constexpr Owned run_files[] = {{"", "history.csv"},        {"", "particles.csv"}
 constexpr Owned study_files[] = {{"", "summary.json"},  {"", "summary.json.tmp"}, {"", "comparison.csv"},
                                  {"", "comparison.csv.tmp"}, {"", "report.md"},    {"", "report.md.tmp"},
                                  {"", "comparison.png"}, {"runs", "*.csv"},
+                                 // granite study cyclic
+                                 {"", "cycles.csv"},     {"", "cycles.csv.tmp"},   {"", "degradation.png"}, {"", "loops.png"},
+                                 {"loops", "*.csv"},     {"loops", "*.csv.tmp"},
                                  // granite study impacts
                                  {"", "impacts.csv"},    {"", "impacts.csv.tmp"},  {"", "test*.png"},
                                  {"cases", "test*.toml"}, {"cases", "test*.toml.tmp"}};

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "granite/io/cycles_csv.hpp"
 #include "granite/io/files.hpp"
 
 namespace granite::io {
@@ -84,8 +85,15 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
                            double wall_seconds) {
   const engine::World& w = sim.world();
   nlohmann::json stages = nlohmann::json::array();
-  for (const auto& s : report.stages)
-    stages.push_back({{"name", s.name}, {"steps", s.steps}, {"time", s.time}, {"ended_by", s.ended_by}});
+  for (const auto& s : report.stages) {
+    nlohmann::json stage = {{"name", s.name}, {"steps", s.steps}, {"time", s.time}, {"ended_by", s.ended_by}};
+    if (!s.cycles.empty()) {  // a cyclic stage: its loops and how quasi-static its drive was
+      stage["inertial_number"] = s.inertial_number;
+      stage["cycles"] = nlohmann::json::array();
+      for (const control::CycleResult& c : s.cycles) stage["cycles"].push_back(cycle_json(c));
+    }
+    stages.push_back(stage);
+  }
   const double particle_steps = static_cast<double>(w.particles.size()) * static_cast<double>(report.steps);
   const nlohmann::json law = law_json(setup.law);
   nlohmann::json summary = {{"case", setup.name},

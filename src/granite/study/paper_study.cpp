@@ -15,8 +15,6 @@
 
 namespace granite::study {
 
-namespace {
-
 using Clock = std::chrono::steady_clock;
 
 contact::Material rock(const PaperConstants& c) {
@@ -26,7 +24,7 @@ contact::Material rock(const PaperConstants& c) {
 engine::LawSetup linear(double kn, double ratio) {
   return engine::LawSetup::of<contact::LinearLaw>({.normal_stiffness = kn, .tangential_stiffness = ratio * kn});
 }
-engine::LawSetup hertz_law(const std::string& name, double ratio = 0.0) {
+engine::LawSetup hertz_law(const std::string& name, double ratio) {
   engine::LawSetup l(name);
   if (ratio > 0.0) l.set_number("kt_over_kn", ratio);
   return l;
@@ -46,6 +44,8 @@ double fcc_isotropic_overlap(const PaperConstants& c, const engine::LawSetup& la
   }
   return overlap;
 }
+
+namespace {
 
 double interpolate(const std::vector<CurvePoint>& c, double strain, double CurvePoint::*field) {
   if (c.empty()) return 0.0;

@@ -80,6 +80,13 @@ struct StudyResult {
   double wall_seconds = 0.0;
 };
 
+// The paper's rock as a material; the laws the studies run.
+contact::Material rock(const PaperConstants& c);
+engine::LawSetup linear(double normal_stiffness, double kt_over_kn);
+engine::LawSetup hertz_law(const std::string& name, double kt_over_kn = 0.0);
+// The overlap at which an FCC array of this law carries the paper's mean stress.
+double fcc_isotropic_overlap(const PaperConstants& c, const engine::LawSetup& law);
+
 using Progress = std::function<void(const std::string&)>;
 StudyResult run_paper_study(const PaperStudyOptions& options, const Progress& progress);
 
