@@ -25,12 +25,8 @@ double unloading(double z, double z_star, double xi_star) {
 double reloading(double z, double z_star, double xi_star) {
   return -xi_star + 2.0 * (1.0 - std::pow(1.0 - (z + z_star) / 3.0, 1.5));
 }
-// Energy dissipated in one full cycle between -T* and T*, t = T*/(mu N): the area of the loop
-// W = 4 s* T* - 8 integral_0^T* s(T) dT on the virgin curve s(T).
-double cycle_energy(double t) {
-  return 36.0 * muN * muN / (5.0 * k0) * (1.0 - std::pow(1.0 - t, 5.0 / 3.0)) -
-         6.0 * muN * t * muN / k0 * (1.0 + std::pow(1.0 - t, 2.0 / 3.0));
-}
+// Energy dissipated in one full cycle between -T* and T*, t = T*/(mu N) (masing.hpp).
+double cycle_energy(double t) { return masing::cycle_energy(t) * muN * muN / k0; }
 
 test::Driver<MindlinDeresiewiczLaw> loaded(const MindlinDeresiewiczLaw& law) {
   auto d = test::drive(law, pair);

@@ -67,4 +67,12 @@ inline double secant_factor(double xi) {
   return x / (-1.5 * std::expm1((2.0 / 3.0) * std::log1p(-x)));
 }
 
+// The energy one full cycle between -T* and T* dissipates at constant N, over (mu N)^2 / k_t0,
+// t = T* / (mu N): the loop's area 4 s* T* - 8 times the integral of s(T) dT on the virgin curve
+// (Mindlin & Deresiewicz 1953; Johnson, Contact Mechanics, eq 7.59). For small t it is
+// (2/9) t^3, Johnson's cubic law.
+inline double cycle_energy(double t) {
+  return 36.0 / 5.0 * (1.0 - std::pow(1.0 - t, 5.0 / 3.0)) - 6.0 * t * (1.0 + std::pow(1.0 - t, 2.0 / 3.0));
+}
+
 }  // namespace granite::contact::masing

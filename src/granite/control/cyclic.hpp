@@ -35,11 +35,11 @@
 namespace granite::control {
 
 struct CyclicLoading {
-  int component = 0;           // 0..5 = xx yy zz xy yz xz
-  double amplitude = 0.0;      // A: eps (normal) or gamma = 2 eps_ij (shear)
-  std::int64_t cycles = 0;     // full cycles after the first loading to e_0 + A
-  double strain_rate = 0.0;    // of e, 1/s (> 0)
-  bool constant_mean = false;  // normal component: the other two normal stresses keep p, not their own values
+  int component = 0;                  // 0..5 = xx yy zz xy yz xz
+  double amplitude = 0.0;             // A: eps (normal) or gamma = 2 eps_ij (shear)
+  std::int64_t cycles = 0;            // full cycles after the first loading to e_0 + A
+  double strain_rate = 0.0;           // of e, 1/s (> 0)
+  bool constant_mean = false;         // normal component: the other two normal stresses keep p, not their own values
   std::int64_t rows_per_cycle = 200;  // history rows per cycle at least (the stage's output interval is cut to fit)
   // The stress-controlled components whose target is their stress at the stage's first step (the
   // case gave them no stress of their own).
@@ -62,8 +62,8 @@ struct CycleResult {
   double damping_ratio = 0.0;   // h
   // Where the loop ends against where it began (e, s): how far it is from closed.
   double strain_gap = 0.0, stress_gap = 0.0;
-  double mean_stress = 0.0;     // p at the cycle's end, Pa
-  std::int64_t steps = 0;       // time steps the cycle took
+  double mean_stress = 0.0;  // p at the cycle's end, Pa
+  std::int64_t steps = 0;    // time steps the cycle took
   double strain_amplitude() const { return 0.5 * (strain_max - strain_min); }
 };
 
@@ -87,13 +87,13 @@ struct LoopSums {
 
 // Where a cyclic stage stands between two steps: all a checkpoint needs to go on exactly.
 struct CyclicProgress {
-  std::int64_t leg = 0;        // 0: first loading to e_0 + A; odd: towards e_0 - A; even: back to e_0 + A
-  bool at_turn = false;        // the last step landed on the leg's end: the next force evaluation is the turning point
-  bool started = false;        // the first step has set the held stresses
-  bool finished = false;       // the last cycle is closed
-  double origin = 0.0;         // e_0
-  double strain = 0.0;         // e where the next force evaluation happens
-  Components strain_tensor{};  // and the whole strain tensor there
+  std::int64_t leg = 0;          // 0: first loading to e_0 + A; odd: towards e_0 - A; even: back to e_0 + A
+  bool at_turn = false;          // the last step landed on the leg's end: the next force evaluation is the turning point
+  bool started = false;          // the first step has set the held stresses
+  bool finished = false;         // the last cycle is closed
+  double origin = 0.0;           // e_0
+  double strain = 0.0;           // e where the next force evaluation happens
+  Components strain_tensor{};    // and the whole strain tensor there
   std::array<double, 6> held{};  // the stresses held, Pa (from the stage's first step where the case gives none)
   double mean_stress = 0.0;      // p at the stage's first step, Pa (held at constant p when the case gives none)
   LoopSums loop;

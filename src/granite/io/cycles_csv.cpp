@@ -25,14 +25,16 @@ nlohmann::json cycle_json(const control::CycleResult& c) {
 }
 
 std::string cycle_csv_header() {
-  return "cycle,strain_amplitude,modulus_Pa,damping_ratio,loop_energy_J_m3,loop_area_J_m3,elastic_energy_J_m3,strain_max,strain_min,"
+  return "cycle,strain_amplitude,modulus_Pa,damping_ratio,loop_energy_J_m3,loop_area_J_m3,elastic_energy_J_m3,strain_max,strain_"
+         "min,"
          "stress_max_Pa,stress_min_Pa,strain_gap,stress_gap_Pa,mean_stress_Pa,steps";
 }
 
 std::string cycle_csv_values(const control::CycleResult& c) {
-  return fmt::format("{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.6g},{:.6g},{:.10g},{}",
-                     c.cycle, c.strain_amplitude(), c.modulus, c.damping_ratio, c.loop_energy, c.loop_area, c.elastic_energy, c.strain_max, c.strain_min,
-                     c.stress_max, c.stress_min, c.strain_gap, c.stress_gap, c.mean_stress, c.steps);
+  return fmt::format(
+      "{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.6g},{:.6g},{:.10g},{}", c.cycle,
+      c.strain_amplitude(), c.modulus, c.damping_ratio, c.loop_energy, c.loop_area, c.elastic_energy, c.strain_max, c.strain_min,
+      c.stress_max, c.stress_min, c.strain_gap, c.stress_gap, c.mean_stress, c.steps);
 }
 
 void write_cycles_csv(const std::filesystem::path& file, const std::vector<engine::StageReport>& stages) {

@@ -54,7 +54,8 @@ std::string report(const CyclicStudyResult& s) {
     r += fmt::format("- {}: h exceeds 0.1% {}{}; E_0 = {:.4g} Pa (measured at {:.0e}: {:.4g} Pa); E/E_0 = 0.5 {}.\n", run.name,
                      onset ? fmt::format("from eps_a = {:.0e}", *onset) : std::string("at no amplitude tested"),
                      strong ? fmt::format(" and 1% from {:.0e}", *strong) : std::string(""), run.E_0, smallest.amplitude,
-                     run.E_0_measured, run.strain_at_half ? fmt::format("at eps_r = {:.3g}", *run.strain_at_half) : "is not reached");
+                     run.E_0_measured,
+                     run.strain_at_half ? fmt::format("at eps_r = {:.3g}", *run.strain_at_half) : "is not reached");
   }
   r += "\nDamping ratio h against Mindlin-Deresiewicz's, amplitude by amplitude:\n\n| law |";
   for (const double a : o.amplitudes) r += fmt::format(" {:.0e} |", a);
@@ -128,8 +129,12 @@ nlohmann::json cyclic_study_summary(const CyclicStudyResult& s) {
   }
   nlohmann::json half = nlohmann::json::array();
   for (const HalfSpeedCheck& h : s.half_speed)
-    half.push_back({{"law", h.law}, {"amplitude", h.amplitude}, {"E_eq", h.modulus}, {"E_eq_half_speed", h.modulus_half},
-                    {"h", h.damping}, {"h_half_speed", h.damping_half}});
+    half.push_back({{"law", h.law},
+                    {"amplitude", h.amplitude},
+                    {"E_eq", h.modulus},
+                    {"E_eq_half_speed", h.modulus_half},
+                    {"h", h.damping},
+                    {"h_half_speed", h.damping_half}});
   return {{"study", "cyclic"},
           {"version", GRANITE_VERSION},
           {"units", "SI; stress and strain compression positive; E in Pa, loop energies in J/m3"},
@@ -141,8 +146,12 @@ nlohmann::json cyclic_study_summary(const CyclicStudyResult& s) {
           {"solid_fraction", s.solid_fraction},
           {"normal_stiffness_calibrated", s.calibration.normal_stiffness},
           {"kt_over_kn_fit", s.kt_over_kn_fit},
-          {"hardin_drnevich", {{"law", "mindlin-deresiewicz"}, {"eps_r", s.fit.reference_strain}, {"h_max", s.fit.max_damping},
-                               {"rms_E_ratio", s.fit.rms_modulus}, {"rms_h", s.fit.rms_damping}}},
+          {"hardin_drnevich",
+           {{"law", "mindlin-deresiewicz"},
+            {"eps_r", s.fit.reference_strain},
+            {"h_max", s.fit.max_damping},
+            {"rms_E_ratio", s.fit.rms_modulus},
+            {"rms_h", s.fit.rms_damping}}},
           {"half_speed_check", half},
           {"runs", runs},
           {"wall_time", s.wall_seconds}};
@@ -154,7 +163,8 @@ void write_cyclic_study_outputs(const CyclicStudyResult& s, const std::filesyste
   for (const CyclicRun& run : s.runs)
     for (const CyclicAmplitude& a : run.amplitudes)
       for (const control::CycleResult& c : a.cycles)
-        table += fmt::format("{},{:.6g},{:.10g},{:.10g},{}\n", run.name, a.amplitude, run.E_0, c.modulus / run.E_0, io::cycle_csv_values(c));
+        table += fmt::format("{},{:.6g},{:.10g},{:.10g},{}\n", run.name, a.amplitude, run.E_0, c.modulus / run.E_0,
+                             io::cycle_csv_values(c));
   io::write_file_atomically(dir / "cycles.csv", table, "write the cycles table");
   io::create_output_directories(dir / "loops");
   for (const CyclicRun& run : s.runs)

@@ -23,7 +23,8 @@ double fcc_young_modulus(double kn, double kt, double distance) {
   return 4.0 * kn * (kn + 3.0 * kt) / (a * (3.0 * kn + kt));
 }
 
-HardinDrnevich fit_hardin_drnevich(const std::vector<double>& eps, const std::vector<double>& ratio, const std::vector<double>& h) {
+HardinDrnevich fit_hardin_drnevich(const std::vector<double>& eps, const std::vector<double>& ratio,
+                                   const std::vector<double>& h) {
   // E_0/E - 1 = eps / eps_r and h = h_max (1 - E/E_0): least squares through the origin.
   HardinDrnevich f;
   double xx = 0.0, xy = 0.0, uu = 0.0, uh = 0.0;
@@ -60,7 +61,8 @@ class LoopRecorder : public engine::RunObserver {
   std::vector<std::pair<std::int64_t, LoopPoint>> rows;
   double last_p = 0.0, mean_normal_force = 0.0;
   void measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums&, bool) override {
-    if (!std::isfinite(m.p)) throw std::runtime_error(fmt::format("study: non-finite stress in stage '{}' at step {}", stage.name, m.step));
+    if (!std::isfinite(m.p))
+      throw std::runtime_error(fmt::format("study: non-finite stress in stage '{}' at step {}", stage.name, m.step));
     last_p = m.p, mean_normal_force = m.mean_normal_force;
     if (stage.cyclic) rows.push_back({m.step, {m.strain(0, 0), m.stress(0, 0) - 0.5 * (m.stress(1, 1) + m.stress(2, 2))}});
   }
@@ -76,7 +78,8 @@ struct Start {
 std::pair<double, double> contact_stiffnesses(const engine::LawSetup& law, const PaperConstants& c, double normal_force) {
   if (const auto* l = law.parameters<contact::LinearLaw>()) return {l->normal_stiffness, l->tangential_stiffness};
   const contact::Material m = rock(c);
-  const contact::PairProperties pair = contact::reduce(contact::Body::sphere(c.radius, 1.0, m), contact::Body::sphere(c.radius, 1.0, m));
+  const contact::PairProperties pair =
+      contact::reduce(contact::Body::sphere(c.radius, 1.0, m), contact::Body::sphere(c.radius, 1.0, m));
   const double a = contact::hertz::contact_radius_from_force(pair.young, pair.radius, normal_force);
   const double kn = contact::hertz::normal_stiffness(pair.young, a);
   const auto* hm = law.parameters<contact::HertzMindlinLaw>();
@@ -152,7 +155,8 @@ CyclicRun run_law(const std::string& name, const engine::LawSetup& law, const St
     a.amplitude = A;
     a.cycles = report.stages.front().cycles;
     if (a.cycles.size() != static_cast<std::size_t>(o.cycles))
-      throw std::runtime_error(fmt::format("study: {} at amplitude {:.3g} closed {} cycles of {}", name, A, a.cycles.size(), o.cycles));
+      throw std::runtime_error(
+          fmt::format("study: {} at amplitude {:.3g} closed {} cycles of {}", name, A, a.cycles.size(), o.cycles));
     a.inertial_number = affine ? 0.0 : report.stages.front().inertial_number;
     a.steps = report.stages.front().steps;
     const std::int64_t last_start = report.final.step - a.cycles.back().steps - 1;
@@ -165,8 +169,10 @@ CyclicRun run_law(const std::string& name, const engine::LawSetup& law, const St
     const auto [kn, kt] = contact_stiffnesses(law, c, run.mean_normal_force);
     const auto* linear_law = law.parameters<contact::LinearLaw>();
     const contact::Material m = rock(c);
-    const contact::PairProperties pair = contact::reduce(contact::Body::sphere(c.radius, 1.0, m), contact::Body::sphere(c.radius, 1.0, m));
-    const double overlap = linear_law ? run.mean_normal_force / kn : contact::hertz::overlap_from_force(pair.young, pair.radius, run.mean_normal_force);
+    const contact::PairProperties pair =
+        contact::reduce(contact::Body::sphere(c.radius, 1.0, m), contact::Body::sphere(c.radius, 1.0, m));
+    const double overlap = linear_law ? run.mean_normal_force / kn
+                                      : contact::hertz::overlap_from_force(pair.young, pair.radius, run.mean_normal_force);
     run.E_0 = fcc_young_modulus(kn, kt, 2.0 * c.radius - overlap);
   } else {
     run.E_0 = run.E_0_measured;
@@ -178,7 +184,20 @@ CyclicRun run_law(const std::string& name, const engine::LawSetup& law, const St
   return run;
 }
 
+Start fcc_start(const PaperConstants& c, const engine::LawSetup& law) {
+  packing::FccLattice f;
+  f.cubes = {1, 1, 1};
+  f.radius = c.radius;
+  f.overlap = fcc_isotropic_overlap(c, law);
+  return Start{packing::fcc_particles(f), packing::fcc_cell(f)};
+}
+
 }  // namespace
+
+CyclicRun run_fcc_cyclic(const std::string& name, const engine::LawSetup& law, const CyclicStudyOptions& options) {
+  const PaperConstants c;
+  return run_law(name, law, fcc_start(c, law), true, c, options, options.amplitudes);
+}
 
 CyclicStudyResult run_cyclic_study(const CyclicStudyOptions& o, const Progress& progress) {
   const auto started = Clock::now();
@@ -232,21 +251,15 @@ CyclicStudyResult run_cyclic_study(const CyclicStudyOptions& o, const Progress& 
       {"linear-fit", linear(kn, result.kt_over_kn_fit)},
   };
   const bool affine = !o.random_packing;
-  auto start_for = [&](const engine::LawSetup& law) {
-    if (o.random_packing) return random_start;
-    packing::FccLattice f;
-    f.cubes = {1, 1, 1};
-    f.radius = c.radius;
-    f.overlap = fcc_isotropic_overlap(c, law);
-    return Start{packing::fcc_particles(f), packing::fcc_cell(f)};
-  };
+  auto start_for = [&](const engine::LawSetup& law) { return o.random_packing ? random_start : fcc_start(c, law); };
   for (const auto& [name, law] : laws) {
     progress(fmt::format("{} ({}, {} amplitudes)", name, affine ? "affine FCC" : "free", o.amplitudes.size()));
     result.runs.push_back(run_law(name, law, start_for(law), affine, c, o, o.amplitudes));
   }
   const CyclicRun& md = result.runs.front();
   std::vector<double> ratio, damping;
-  for (const CyclicAmplitude& a : md.amplitudes) ratio.push_back(a.reported().modulus / md.E_0), damping.push_back(a.reported().damping_ratio);
+  for (const CyclicAmplitude& a : md.amplitudes)
+    ratio.push_back(a.reported().modulus / md.E_0), damping.push_back(a.reported().damping_ratio);
   result.fit = fit_hardin_drnevich(o.amplitudes, ratio, damping);
 
   if (!affine && o.half_speed_check) {  // quasi-static: half the rate must not change the loop

@@ -21,14 +21,14 @@
 namespace granite::study {
 
 struct CyclicStudyOptions {
-  bool random_packing = false;  // false: FCC, affine
-  std::size_t particles = 1000; // random packing size
+  bool random_packing = false;   // false: FCC, affine
+  std::size_t particles = 1000;  // random packing size
   std::uint64_t seed = 1;
   std::vector<double> amplitudes{1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3};
   std::int64_t cycles = 3;
-  double inertial_number = 1e-4;       // random: the drive's at most
-  std::int64_t steps_per_cycle = 8000; // FCC: exactly; random: at least
-  bool half_speed_check = true;        // random: rerun the largest amplitude at half the rate
+  double inertial_number = 1e-4;        // random: the drive's at most
+  std::int64_t steps_per_cycle = 8000;  // FCC: exactly; random: at least
+  bool half_speed_check = true;         // random: rerun the largest amplitude at half the rate
   // The linear-fit law's k_t/k_n; absent: fitted as `study paper` does on the affine FCC array.
   std::optional<double> kt_over_kn_fit;
 };
@@ -50,17 +50,17 @@ struct CyclicAmplitude {
 struct CyclicRun {
   std::string name;
   engine::LawSetup law;
-  double E_0 = 0.0;  // small-strain modulus, Pa: analytic for FCC, the smallest amplitude's E_eq for a random packing
-  double E_0_measured = 0.0;          // E_eq at the smallest amplitude
+  double E_0 = 0.0;           // small-strain modulus, Pa: analytic for FCC, the smallest amplitude's E_eq for a random packing
+  double E_0_measured = 0.0;  // E_eq at the smallest amplitude
   std::optional<double> strain_at_half;  // eps_r: where E_eq / E_0 = 0.5 (log interpolation); none if never
-  double mean_normal_force = 0.0;     // N, at the isotropic state
+  double mean_normal_force = 0.0;        // N, at the isotropic state
   std::vector<CyclicAmplitude> amplitudes;
   double wall_seconds = 0.0;
 };
 
 struct HardinDrnevich {
-  double reference_strain = 0.0;   // eps_r of E/E_0 = 1 / (1 + eps_a / eps_r)
-  double max_damping = 0.0;        // h_max of h = h_max (1 - E/E_0)
+  double reference_strain = 0.0;                // eps_r of E/E_0 = 1 / (1 + eps_a / eps_r)
+  double max_damping = 0.0;                     // h_max of h = h_max (1 - E/E_0)
   double rms_modulus = 0.0, rms_damping = 0.0;  // RMS residuals of the two fits
 };
 
@@ -83,6 +83,8 @@ struct CyclicStudyResult {
 };
 
 CyclicStudyResult run_cyclic_study(const CyclicStudyOptions& options, const Progress& progress);
+// One law's curve on the affine FCC array (the study's FCC run).
+CyclicRun run_fcc_cyclic(const std::string& name, const engine::LawSetup& law, const CyclicStudyOptions& options);
 // summary.json, cycles.csv, loops/<law>_<amplitude>.csv (the reported cycle's e, q) and report.md.
 nlohmann::json cyclic_study_summary(const CyclicStudyResult& result);
 void write_cyclic_study_outputs(const CyclicStudyResult& result, const std::filesystem::path& dir);
