@@ -59,9 +59,11 @@ fuzz: deps
 clean:
 	rm -rf $(BUILD_DIR)
 
-# The B1 (FCC lattice) and B2 (random dense packing) benchmarks at 32,000 spheres (bench/README.md);
-# bench/peers/compare.sh runs LIGGGHTS beside them.
+# The B1 (FCC lattice) and B2 (random dense packing) benchmarks at 32,000 spheres with hertz-mindlin
+# and mindlin-deresiewicz (bench/README.md); bench/peers/compare.sh runs LIGGGHTS beside them.
 .PHONY: bench
 bench: build
-	$(BUILD_DIR)/bench/granite_bench B1 --particles 32000
-	$(BUILD_DIR)/bench/granite_bench B2 --particles 32000
+	$(BUILD_DIR)/bench/granite_bench B1 --particles 32000 --law hertz-mindlin
+	$(BUILD_DIR)/bench/granite_bench B1 --particles 32000 --law mindlin-deresiewicz
+	$(BUILD_DIR)/bench/granite_bench B2 --particles 32000 --law hertz-mindlin
+	$(BUILD_DIR)/bench/granite_bench B2 --particles 32000 --law mindlin-deresiewicz

@@ -3,8 +3,8 @@
 // and the two measuring steps around it excluded), peak resident set size per particle, and the
 // mean number of contacts per sphere.
 //
-//   granite_bench B1|B2 [--particles N] [--steps S] [--threads T] [--rebuild-every K] [--json]
-//                       [--packing FILE] [--write-particles FILE] [--write-liggghts FILE] [--final-state FILE]
+//   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--particles N] [--steps S] [--threads T]
+//                       [--rebuild-every K] [--json] [--packing FILE] [--write-particles FILE] [--write-liggghts FILE] [--final-state FILE]
 //
 // B2 starts from a packing stored in a text file (by default <build>/bench/b2-<N>.particles),
 // generated once with packing::random_packing in a child process (so that its memory does not
@@ -286,12 +286,19 @@ double solid_fraction(const Packing& p) {
   return v / (p.box.x * p.box.y * p.box.z);
 }
 
+// The benchmark's law, with the same restitution in either.
+engine::LawSetup bench_law(const std::string& law) {
+  if (law == contact::MindlinDeresiewiczLaw::name)
+    return engine::LawSetup::of<contact::MindlinDeresiewiczLaw>({.restitution = restitution});
+  return engine::LawSetup::of<contact::HertzMindlinLaw>({.restitution = restitution});
+}
+
 // Takes the packing's particles (one copy of the list fewer at the peak).
-engine::Setup make_setup(Packing&& p, const std::string& name) {
+engine::Setup make_setup(Packing&& p, const std::string& name, const std::string& law) {
   engine::Setup s;
   s.name = name;
   s.materials = {rock()};
-  s.law = engine::LawSetup::of<contact::HertzMindlinLaw>({.restitution = restitution});
+  s.law = bench_law(law);
   s.particles = std::move(p.particles);
   s.cell.periodic = true;
   s.cell.edges = Mat3::diagonal(p.box.x, p.box.y, p.box.z);
@@ -321,6 +328,7 @@ void write_final_state(const std::string& file, const engine::ParticleStore& ps)
 
 struct Options {
   std::string benchmark;
+  std::string law = contact::HertzMindlinLaw::name;
   std::size_t particles = 32000;
   std::int64_t steps = 2000;
   int threads = 1;
@@ -369,7 +377,7 @@ int run(const Options& o) {
 
   // Setup: the world, the neighbour lists, one measuring step (contacts at the start).
   const auto setup_started = std::chrono::steady_clock::now();
-  engine::Simulation sim(make_setup(std::move(packing), o.benchmark), nullptr);
+  engine::Simulation sim(make_setup(std::move(packing), o.benchmark, o.law), nullptr);
   const double kinetic_start = sim.step_and_measure().energy.kinetic();
   const double contacts_start = 2.0 * static_cast<double>(sim.last_sums().contacts) / static_cast<double>(n);
   const double setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_started).count();
@@ -398,6 +406,7 @@ int run(const Options& o) {
     nlohmann::json j;
     j["code"] = "granite";
     j["benchmark"] = o.benchmark;
+    j["law"] = o.law;
     j["particles"] = n;
     j["steps"] = o.steps;
     j["threads"] = o.threads;
@@ -424,8 +433,8 @@ int run(const Options& o) {
     j["finite"] = finite;
     fmt::print("{}\n", j.dump());
   } else {
-    fmt::print("granite_bench {}: {} spheres, {} steps, {} thread(s), solid fraction {:.4f}\n", o.benchmark, n, o.steps,
-               o.threads, phi);
+    fmt::print("granite_bench {} ({}): {} spheres, {} steps, {} thread(s), solid fraction {:.4f}\n", o.benchmark, o.law, n,
+               o.steps, o.threads, phi);
     fmt::print("  start: {} ({})\n", source, note);
     fmt::print("  setup {:.3f} s, stepping loop {:.3f} s, {} neighbour rebuild(s) in the loop\n", setup_seconds, seconds,
                rebuilds);
@@ -449,6 +458,9 @@ int main(int argc, char** argv) {
   CLI::App app{"granite_bench: the B1 (FCC lattice) and B2 (random dense packing) benchmarks"};
   Options o;
   app.add_option("benchmark", o.benchmark, "B1 or B2")->required()->check(CLI::IsMember({"B1", "B2"}));
+  app.add_option("--law", o.law, "the contact law (restitution 0.5 in either)")
+      ->check(CLI::IsMember({contact::HertzMindlinLaw::name, contact::MindlinDeresiewiczLaw::name}))
+      ->capture_default_str();
   app.add_option("--particles,-n", o.particles, "number of spheres (B1: rounded to 4 n^3)")->capture_default_str();
   app.add_option("--steps,-s", o.steps, "time steps in the timed loop")->capture_default_str();
   app.add_option("--threads,-t", o.threads, "threads (sets OMP_NUM_THREADS)")->capture_default_str();
