@@ -4,7 +4,8 @@
 // mean number of contacts per sphere.
 //
 //   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--particles N] [--steps S] [--threads T]
-//                       [--rebuild-every K] [--json] [--packing FILE] [--write-particles FILE] [--write-liggghts FILE] [--final-state FILE]
+//                       [--rebuild-every K] [--json] [--packing FILE] [--write-particles FILE] [--write-liggghts FILE]
+//                       [--final-state FILE]
 //
 // B2 starts from a packing stored in a text file (by default <build>/bench/b2-<N>.particles),
 // generated once with packing::random_packing in a child process (so that its memory does not

@@ -1,6 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <random>
 
 #include "granite/contact/mindlin_deresiewicz.hpp"
 #include "support/contact_harness.hpp"
@@ -118,7 +123,7 @@ TEST(MindlinDeresiewicz, FullSlipAtCoulombErasesTheMemory) {
   d.step(overlap, dz(2.0));  // past full slip: z = 3/2 on the virgin curve
   EXPECT_TRUE(d.last.sliding);
   EXPECT_NEAR(xi_of(d), 1.0, 1e-14);
-  EXPECT_EQ(d.history.memory.count, 0);
+  EXPECT_EQ(d.history.count, 0.0);
   d.step(overlap, dz(0.5));
   EXPECT_NEAR(d.last.friction_work / (muN * 0.5 * muN / k0), 1.0, 1e-12);  // all of it slip
   // Unloading after sliding starts a fresh branch from T* = mu N.
@@ -160,4 +165,80 @@ TEST(MindlinDeresiewicz, ForceTurningInThePlaneStaysBoundedAndDissipates) {
   const double stored = law.elastic_energy(overlap, pair, d.history).tangential;
   EXPECT_GT(d.tangential_work_in - stored, 0.0);
   EXPECT_GT(norm(d.last.tangential_force), 0.0);
+}
+
+namespace {
+bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool same_result(const ContactResult& a, const ContactResult& b) {
+  return same_bits(a.normal_force, b.normal_force) && same_bits(a.normal_elastic, b.normal_elastic) &&
+         same_bits(a.tangential_force.x, b.tangential_force.x) && same_bits(a.tangential_force.y, b.tangential_force.y) &&
+         same_bits(a.tangential_force.z, b.tangential_force.z) && a.sliding == b.sliding &&
+         same_bits(a.friction_work, b.friction_work) && same_bits(a.damping_work, b.damping_work) &&
+         same_bits(a.normal_stiffness, b.normal_stiffness) && same_bits(a.tangential_stiffness, b.tangential_stiffness);
+}
+}  // namespace
+
+// The engine's vectorised pass runs the branch-free common step (evaluate_turned, after its own
+// turn of the spring and the axis) and redoes the lanes it flags with `evaluate`. Over a batch of
+// contacts in every state the memory reaches (histories driven along random paths of shrinking
+// reversals, up to a full memory), each lane the common step does not flag gets the same bits,
+// result and history, as `evaluate`; and the batch holds every kind of lane.
+TEST(MindlinDeresiewicz, CommonStepGivesTheScalarLawsBitsOnEveryLaneItKeeps) {
+  const MindlinDeresiewiczLaw law({.restitution = 0.7});
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  enum Kind { open, virgin_on, branch_on, reversal, full_push, virgin_slip, sliding, flagged, kinds };
+  int seen[kinds] = {};
+  for (int lane = 0; lane < 4000; ++lane) {
+    PairProperties p = pair;
+    if (lane % 97 == 0) p.friction = 0.0;  // no friction: flagged
+    auto d = test::drive(law, p);
+    d.overlap = overlap;
+    // A path of alternating moves of shrinking amplitude: each reversal pushes a turning point.
+    const int moves = static_cast<int>(rng() % 13);
+    double amplitude = (0.2 + 1.2 * u(rng)) * muN / k0, sign = u(rng) < 0.5 ? 1.0 : -1.0;
+    for (int m = 0; m < moves; ++m) {
+      const double angle = 0.3 * (u(rng) - 0.5);  // slightly out of line: the axis turns
+      d.step(overlap * (1.0 + 0.02 * (u(rng) - 0.5)), Vec3{std::cos(angle), std::sin(angle), 0.0} * (sign * amplitude));
+      amplitude *= 0.55 + 0.4 * u(rng), sign = -sign;
+    }
+    // The step under test: any size along or against the loading, across it, none; N up or down,
+    // or the contact opening; a twist.
+    ContactKinematics k;
+    k.normal = Vec3{0.02 * (u(rng) - 0.5), 0.02 * (u(rng) - 0.5), 1.0};
+    k.normal = k.normal / norm(k.normal);
+    k.overlap = u(rng) < 0.05 ? -1e-9 : d.overlap * (1.0 + 0.04 * (u(rng) - 0.5));
+    k.dt = 1.0;
+    k.twist = u(rng) < 0.3 ? 0.0 : 1e-4 * (u(rng) - 0.5);
+    const double size = u(rng) < 0.05 ? 0.0 : std::pow(10.0, -4.0 * u(rng)) * 2.0 * muN / k0;
+    const double angle = u(rng) < 0.5 ? 0.0 : 6.283185307179586 * u(rng);
+    k.velocity = Vec3{std::cos(angle), std::sin(angle), 0.0} * size + k.normal * (k.overlap - d.overlap);
+
+    const MindlinDeresiewiczLaw::History before = d.history;
+    MindlinDeresiewiczLaw::History scalar = before, common = before;
+    const ContactResult exact = law.evaluate(k, p, scalar);
+    const std::array<double, 2> lengths{dot(common.spring, common.spring), dot(common.axis, common.axis)};
+    common.spring = rotate_about_small(common.spring, k.normal, k.twist);
+    common.axis = rotate_about_small(common.axis, k.normal, k.twist);
+    double redo = 0.0;
+    const ContactResult fast = law.evaluate_turned(k, p, common, lengths, redo);
+    ASSERT_TRUE(redo == 0.0 || redo == 1.0);
+    if (redo != 0.0) {
+      ++seen[flagged];
+      continue;
+    }
+    ASSERT_TRUE(same_result(fast, exact)) << "lane " << lane;
+    ASSERT_EQ(std::memcmp(&common, &scalar, sizeof common), 0) << "lane " << lane;
+    if (k.overlap <= 0.0)
+      ++seen[open];
+    else if (exact.sliding)
+      ++seen[before.count == 0.0 && before.axis != Vec3{} && scalar.count == 0.0 ? virgin_slip : sliding];
+    else if (before.count == TurningPoints::depth && scalar.count == TurningPoints::depth - 1)
+      ++seen[full_push];
+    else if (scalar.count == before.count + 1.0)
+      ++seen[reversal];
+    else if (scalar.count == before.count)
+      ++seen[before.count == 0.0 ? virgin_on : branch_on];
+  }
+  for (int kind = 0; kind < kinds; ++kind) EXPECT_GT(seen[kind], 5) << "lane kind " << kind;
 }

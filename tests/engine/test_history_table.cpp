@@ -1,7 +1,8 @@
 // A rebuild's carry of the histories, in place, against a plain map from key to history: random
 // old and fresh lists that share part of their pairs, dense and sparse in alternate stretches,
-// so that kept rows move up, then down, then up, for a table in columns (hertz-mindlin's spring
-// and stiffness) and one as an array of structs (mindlin-deresiewicz's, with its turning points);
+// so that kept rows move up, then down, then up, for tables in columns (hertz-mindlin's spring and
+// stiffness; mindlin-deresiewicz's, with its turning points) and one as an array of structs
+// (mindlin-mdr's springs);
 // the checkpoint of a history, which refuses one of another law or other fields; and the contact
 // table, which keeps keys and histories together.
 #include <gmock/gmock.h>
@@ -26,8 +27,10 @@ using namespace granite::engine;
 namespace {
 
 using ColumnLaw = contact::HertzMindlinLaw;
-using RowLaw = contact::MindlinDeresiewiczLaw;
-static_assert(VectorisableLaw<ColumnLaw> && !VectorisableLaw<RowLaw>);
+using MemoryLaw = contact::MindlinDeresiewiczLaw;  // in columns too, its turning points among them
+using RowLaw = contact::MindlinMdrLaw;
+static_assert(VectorisableLaw<ColumnLaw> && VectorisableLaw<MemoryLaw> && LaneFlaggingLaw<MemoryLaw> && !VectorisableLaw<RowLaw>);
+static_assert(HistoryColumns<MemoryLaw>::count == 3 + 3 + 3 + contact::TurningPoints::depth + 2);
 
 using Key = std::tuple<std::uint32_t, std::uint32_t, std::array<int, 3>>;
 
@@ -45,10 +48,11 @@ typename Law::History random_history(std::mt19937_64& rng) {
       f = {u(rng), u(rng), u(rng)};
     } else if constexpr (std::is_same_v<T, double>) {
       f = u(rng);
+    } else if constexpr (std::is_same_v<T, std::array<double, std::tuple_size_v<T>>>) {
+      for (double& x : f) x = u(rng);
     } else {
-      static_assert(std::is_same_v<T, contact::TurningPoints>);
-      f.count = static_cast<std::int8_t>(rng() % (contact::TurningPoints::max_turning_points + 1));
-      for (int k = 0; k < f.count; ++k) f.xi[k] = u(rng), f.direction[k] = rng() % 2 ? 1 : -1;
+      static_assert(std::is_same_v<T, std::array<Vec3, std::tuple_size_v<T>>>);
+      for (Vec3& v : f) v = {u(rng), u(rng), u(rng)};
     }
   });
   return h;
@@ -57,13 +61,7 @@ typename Law::History random_history(std::mt19937_64& rng) {
 template <class Law>
 bool same_history(const typename Law::History& a, const typename Law::History& b) {
   bool same = true;
-  contact::for_each_history_field<Law>([&](const auto& d) {
-    const auto &x = a.*d.member, &y = b.*d.member;
-    if constexpr (std::is_same_v<std::decay_t<decltype(x)>, contact::TurningPoints>)
-      same = same && x.count == y.count && x.xi == y.xi && x.direction == y.direction;
-    else
-      same = same && x == y;
-  });
+  contact::for_each_history_field<Law>([&](const auto& d) { same = same && a.*d.member == b.*d.member; });
   return same;
 }
 
@@ -150,6 +148,10 @@ TEST(HistoryTable, RebuildCarriesHistoriesInPlaceInColumns) {
   for (std::uint64_t seed : {1, 2, 3}) check_carry<ColumnLaw>(seed);
 }
 
+TEST(HistoryTable, RebuildCarriesHistoriesWithTurningPointsInPlaceInColumns) {
+  for (std::uint64_t seed : {6, 7}) check_carry<MemoryLaw>(seed);
+}
+
 TEST(HistoryTable, RebuildCarriesHistoriesInPlaceAsRows) {
   for (std::uint64_t seed : {4, 5}) check_carry<RowLaw>(seed);
 }
@@ -174,14 +176,14 @@ TEST(HistoryTable, RebuildToAnEmptyListAndBack) {
 // (a Granite whose law changed its history), are refused with both lists of fields.
 TEST(HistoryTable, CheckpointKeepsEveryFieldAndRefusesAnotherLayout) {
   std::mt19937_64 rng(12);
-  std::vector<RowLaw::History> rows;
-  for (int k = 0; k < 20; ++k) rows.push_back(random_history<RowLaw>(rng));
+  std::vector<MemoryLaw::History> rows;
+  for (int k = 0; k < 20; ++k) rows.push_back(random_history<MemoryLaw>(rng));
   BinaryWriter out;
-  save_histories<RowLaw>(out, rows);
+  save_histories<MemoryLaw>(out, rows);
   BinaryReader in(out.bytes());
-  const auto back = load_histories<RowLaw>(in);
+  const auto back = load_histories<MemoryLaw>(in);
   ASSERT_EQ(back.size(), rows.size());
-  for (std::size_t k = 0; k < rows.size(); ++k) EXPECT_TRUE(same_history<RowLaw>(back[k], rows[k])) << k;
+  for (std::size_t k = 0; k < rows.size(); ++k) EXPECT_TRUE(same_history<MemoryLaw>(back[k], rows[k])) << k;
   EXPECT_TRUE(in.done());
 
   BinaryReader other(out.bytes());
@@ -196,7 +198,7 @@ TEST(HistoryTable, CheckpointKeepsEveryFieldAndRefusesAnotherLayout) {
   save_histories<ChangedLaw>(changed, std::vector<contact::ProjectedSpring>(3));
   BinaryReader from_changed(changed.bytes());
   try {
-    load_histories<RowLaw>(from_changed);
+    load_histories<MemoryLaw>(from_changed);
     FAIL() << "histories with other fields were read";
   } catch (const CheckpointError& e) {
     EXPECT_THAT(std::string(e.what()), ::testing::StartsWith("the checkpoint's mindlin-deresiewicz contact histories hold spring "
@@ -252,5 +254,6 @@ void check_table_reorder_and_checkpoint(std::uint64_t seed) {
 
 TEST(ContactTable, KeepsKeysWithTheirHistoriesThroughReordersAndCheckpoints) {
   check_table_reorder_and_checkpoint<ColumnLaw>(21);
-  check_table_reorder_and_checkpoint<RowLaw>(22);
+  check_table_reorder_and_checkpoint<MemoryLaw>(22);
+  check_table_reorder_and_checkpoint<RowLaw>(23);
 }

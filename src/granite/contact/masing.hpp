@@ -11,34 +11,47 @@
 // with the tangent stiffness k_t = k_t0 u^(1/3), u = 1 - |xi - xi_r| / c (c = 1, xi_r = 0 for the
 // virgin curve). Advancing u^(2/3) linearly in z is exact, so a step of any size lands on the
 // closed-form curve: there is no integration error to control.
+// Branch-free and free of libm calls (u^(2/3) by core/cube_root.hpp, u^(3/2) = u sqrt(u)), so that
+// the contact pass vectorises a step along a branch and its scalar walk gives the same bits.
 #include <algorithm>
 #include <cmath>
 
+#include "granite/core/cube_root.hpp"
+
 namespace granite::contact::masing {
 
-// u^(2/3) on a branch from reference xi_r, direction d, scale c.
-inline double branch_u23(double xi, double xi_r, double d, double c) {
-  return std::cbrt(std::pow(std::clamp(1.0 - d * (xi - xi_r) / c, 0.0, 1.0), 2.0));
+// u on a branch from reference xi_r in direction d (1/c: 1 on the virgin curve, 1/2 on a Masing branch).
+[[gnu::always_inline]] inline double branch_u(double xi, double xi_r, double d, double inverse_c) {
+  return std::min(std::max(1.0 - d * (xi - xi_r) * inverse_c, 0.0), 1.0);
 }
-inline double xi_from_u23(double u23, double xi_r, double d, double c) {
-  const double u = std::pow(std::max(u23, 0.0), 1.5);
-  return xi_r + d * c * (1.0 - u);
+[[gnu::always_inline]] inline double u23_of(double u) { return cube_root(u * u); }
+[[gnu::always_inline]] inline double xi_from_u23(double u23, double xi_r, double d, double c) {
+  const double u23_clamped = std::max(u23, 0.0);
+  return xi_r + d * c * (1.0 - u23_clamped * std::sqrt(u23_clamped));
 }
 
-// Moves along a branch by dz (d * dz >= 0). Stops early at `target` (a turning point ahead, or
-// none when has_target is false) or at the branch's end u = 0. Returns the dz not consumed.
-inline double advance(double& xi, double xi_r, double d, double c, double dz, bool has_target, double target) {
-  const double u23 = branch_u23(xi, xi_r, d, c);
-  const double step = std::abs(dz);
-  double stop_u23 = 0.0;  // the end of the branch (full slip)
-  if (has_target) stop_u23 = branch_u23(target, xi_r, d, c);
-  const double reach = (u23 - stop_u23) * 1.5 * c;  // |dz| needed to get there
-  if (step < reach) {
-    xi = xi_from_u23(u23 - 2.0 * step / (3.0 * c), xi_r, d, c);
-    return 0.0;
-  }
-  xi = has_target ? target : xi_r + d * c;
-  return (step - reach) * d;
+// One move along a branch by |dz| = step (c = 2 on a Masing branch, 1 on the virgin curve): it stops
+// at `target` (a turning point ahead, or none when has_target is false) or at the branch's end
+// u = 0 (full slip), and then `reached` is set.
+struct BranchStep {
+  double xi;   // where it lands
+  double u23;  // u^(2/3) where it started
+  bool reached;
+};
+[[gnu::always_inline]] inline BranchStep branch_step(double xi, double xi_r, double d, bool masing, double step, bool has_target,
+                                                     double target) {
+  const double c = masing ? 2.0 : 1.0, inverse_c = masing ? 0.5 : 1.0;
+  BranchStep s;
+  s.u23 = u23_of(branch_u(xi, xi_r, d, inverse_c));
+  const double stop_u = has_target ? branch_u(target, xi_r, d, inverse_c) : 0.0;
+  const double next = std::max(s.u23 - step * (2.0 / 3.0) * inverse_c, 0.0);
+  s.reached = !(next * std::sqrt(next) > stop_u);  // compared in u: no second cube root on the way
+  s.xi = s.reached ? (has_target ? target : xi_r + d * c) : xi_from_u23(next, xi_r, d, c);
+  return s;
+}
+// The |dz| a step that reached its stop did not use (stop_u23: u^(2/3) at the stop, 0 at the end).
+[[gnu::always_inline]] inline double overshoot(const BranchStep& s, double step, double stop_u23, double c) {
+  return std::max(step - (s.u23 - stop_u23) * 1.5 * c, 0.0);
 }
 
 // The virgin curve of eq (5) alone, followed in both directions with no memory (the `mindlin`
@@ -47,7 +60,7 @@ inline double advance_virgin_without_memory(double& xi, double dz) {
   if (dz == 0.0) return 0.0;
   const double d = dz > 0.0 ? 1.0 : -1.0;
   if (xi * d < 0.0) {  // unloading towards zero along the same curve
-    const double u23 = branch_u23(-d * xi, 0.0, 1.0, 1.0) + 2.0 * std::abs(dz) / 3.0;
+    const double u23 = u23_of(branch_u(-d * xi, 0.0, 1.0, 1.0)) + 2.0 * std::abs(dz) / 3.0;
     if (u23 <= 1.0) {
       xi = -d * xi_from_u23(u23, 0.0, 1.0, 1.0);
       return 0.0;
@@ -55,16 +68,18 @@ inline double advance_virgin_without_memory(double& xi, double dz) {
     dz = d * (u23 - 1.0) * 1.5;
     xi = 0.0;
   }
-  const double rest = advance(xi, 0.0, d, 1.0, dz, false, 0.0);
-  return std::abs(rest);
+  const BranchStep s = branch_step(xi, 0.0, d, false, std::abs(dz), false, 0.0);
+  xi = s.xi;
+  return s.reached ? overshoot(s, std::abs(dz), 0.0, 1.0) : 0.0;
 }
 
-// The virgin curve's secant stiffness at |xi|, over k_t0: xi / z(xi) = xi / (1.5 (1 - (1 - |xi|)^(2/3))).
-// It goes from 1 (no load) to 2/3 (full slip) without the tangent's infinite slope at slip.
-inline double secant_factor(double xi) {
-  const double x = std::min(std::abs(xi), 1.0);
-  if (x < 1e-300) return 1.0;
-  return x / (-1.5 * std::expm1((2.0 / 3.0) * std::log1p(-x)));
+// The virgin curve's secant stiffness at |xi|, over k_t0: xi / z(xi) = xi / (1.5 (1 - w^2)) with
+// w = (1 - |xi|)^(1/3); as 1 - w^2 = |xi| (1 + w) / (1 + w + w^2), it is (1 + w + w^2) / (1.5 (1 + w)),
+// free of the cancellation at small |xi|. It goes from 1 (no load) to 2/3 (full slip) without the
+// tangent's infinite slope at slip.
+[[gnu::always_inline]] inline double secant_factor(double xi) {
+  const double w = cube_root(1.0 - std::min(std::abs(xi), 1.0));
+  return (1.0 + w + w * w) / (1.5 * (1.0 + w));
 }
 
 }  // namespace granite::contact::masing

@@ -52,7 +52,7 @@ class MindlinLaw {
   struct NoMemory {
     void scale(double) {}
     double advance(double& xi, double dz) { return masing::advance_virgin_without_memory(xi, dz); }
-    void forget() {}
+    void forget_if(bool) {}
   };
   Parameters p_;
   double damping_;

@@ -2,46 +2,49 @@
 
 namespace granite::contact {
 
-void TurningPoints::push(double at, double d) {
-  if (count == max_turning_points) {  // drop the oldest pair; directions still alternate
-    for (int i = 2; i < count; ++i) {
-      xi[i - 2] = xi[i];
-      direction[i - 2] = direction[i];
-    }
-    count -= 2;
-  }
-  xi[count] = at;
-  direction[count] = static_cast<std::int8_t>(d);
-  ++count;
+void TurningPoints::pop(int n) {
+  for (int k = 0; k < depth; ++k) xi[k] = k + n < depth ? xi[k + n] : 0.0;
+  count -= n;
+  if (count == 0.0) direction = 0.0;
 }
 
 double TurningPoints::advance(double& now, double dz) {
-  double slip = 0.0;
-  // Each pass either finishes dz, or stops at a turning point (reversal or a closed loop).
-  for (int guard = 0; dz != 0.0 && guard < 4 * max_turning_points + 8; ++guard) {
-    const double d = dz > 0.0 ? 1.0 : -1.0;
-    if (count == 0) {
-      if (now * d < 0.0) {  // reversal on the virgin curve
-        push(now, d);
-        continue;
-      }
-      const double rest = masing::advance(now, 0.0, d, 1.0, dz, false, 0.0);
-      slip += std::abs(rest);
+  {  // the common step first, so that a lane's result does not depend on the path that took it
+    TurningPoints trial = *this;
+    double moved = now;
+    double done = 0.0;
+    const double slip = trial.advance_common(moved, dz, done);
+    if (done != 0.0) {
+      *this = trial, now = moved;
       return slip;
     }
-    if (direction[count - 1] != d) {
-      push(now, d);
+  }
+  double slip = 0.0;
+  // Each pass either finishes dz, or stops at a turning point (reversal or a closed loop).
+  for (int guard = 0; dz != 0.0 && guard < 4 * depth + 8; ++guard) {
+    const double d = dz > 0.0 ? 1.0 : -1.0;
+    const double step = std::abs(dz);
+    if (count == 0.0) {
+      if (now * d < 0.0) {  // reversal on the virgin curve
+        push_if(true, now, d);
+        continue;
+      }
+      const masing::BranchStep s = masing::branch_step(now, 0.0, d, false, step, false, 0.0);
+      now = s.xi;
+      return slip + (s.reached ? masing::overshoot(s, step, 0.0, 1.0) : 0.0);
+    }
+    if (direction != d) {
+      push_if(true, now, d);
       continue;
     }
-    // The loop this branch closes: the previous turning point, or for the first branch the
-    // mirror of its own start, where it meets the virgin curve.
-    // A lone branch that starts on the side it moves to never meets the virgin curve (that
-    // happens only once the oldest pair was dropped): it runs on until Coulomb stops it.
-    const double target = count >= 2 ? xi[count - 2] : -xi[0];
-    const bool has_target = count >= 2 || xi[0] * d < 0.0;
-    const double rest = masing::advance(now, xi[count - 1], d, 2.0, dz, has_target, target);
-    if (rest != 0.0 || (has_target && now == target)) count -= (count >= 2 ? 2 : 1);
-    dz = rest;
+    const bool has_target = count >= 2.0 || xi[0] * d < 0.0;  // as in advance_common
+    const double target = count >= 2.0 ? xi[1] : -xi[0];
+    const masing::BranchStep s = masing::branch_step(now, xi[0], d, true, step, has_target, target);
+    now = s.xi;
+    if (!s.reached) return slip;
+    const double stop_u23 = has_target ? masing::u23_of(masing::branch_u(target, xi[0], d, 0.5)) : 0.0;
+    dz = masing::overshoot(s, step, stop_u23, 2.0) * d;
+    pop(count >= 2.0 ? 2 : 1);
   }
   return slip;
 }

@@ -9,11 +9,14 @@
 // Turning-point memory follows Masing's rules: each reversal pushes a turning point; a branch
 // that comes back to the turning point where the previous branch began closes that loop and the
 // older branch goes on (a first unloading branch from T* rejoins the virgin curve at -T*).
-// Up to `max_turning_points` are kept; past that the oldest pair is dropped, which can only
-// shorten a memory nobody can resolve at that depth. Full sliding erases the memory.
+// Up to `depth` are kept; past that the oldest pair is dropped, which can only shorten a memory
+// nobody can resolve at that depth. Full sliding erases the memory.
 // Varying normal force and a turning direction in 3-D: projected_tangential.hpp.
+// The engine vectorises the law: its history is plain numbers (columns), and the common step
+// (along the current branch, or one reversal, sliding or not) is branch-free (advance_common); a
+// lane whose step closes a loop or needs what the common step does not do is flagged and
+// evaluated again by `evaluate`, whose exact walk starts with the same common step.
 #include <array>
-#include <cstdint>
 
 #include "granite/contact/hertz_family.hpp"
 #include "granite/contact/masing.hpp"
@@ -22,19 +25,60 @@
 namespace granite::contact {
 
 struct TurningPoints {
-  static constexpr int max_turning_points = 8;
-  std::array<double, max_turning_points> xi{};          // turning points, T / (mu N)
-  std::array<std::int8_t, max_turning_points> direction{};  // of the branch that starts there
-  std::int8_t count = 0;
+  static constexpr int depth = 8;
+  std::array<double, depth> xi{};  // T / (mu N), newest first; zero past `count`
+  double count = 0.0;              // how many are held (a whole number: the history is numbers only)
+  // +-1, of the branch that starts at xi[0] (0 when empty): branches alternate, so the one from
+  // xi[k] goes in direction (-1)^k.
+  double direction = 0.0;
 
-  void scale(double factor) {
-    for (int i = 0; i < count; ++i) xi[i] *= factor;
+  [[gnu::always_inline]] void scale(double factor) {
+#pragma GCC unroll 8
+    for (double& x : xi) x *= factor;
   }
-  void forget() { count = 0; }
+  void forget() { *this = {}; }
+  [[gnu::always_inline]] void forget_if(bool c) {
+#pragma GCC unroll 8
+    for (double& x : xi) x = c ? 0.0 : x;
+    count = c ? 0.0 : count;
+    direction = c ? 0.0 : direction;
+  }
+  // The exact walk: moves xi by dz through any number of turning points; returns the slip.
   double advance(double& now, double dz);
+  // The common step, branch-free: along the current branch without reaching its turning point or
+  // end (the virgin curve may reach full slip), after at most one reversal. `done` is 0 when the
+  // step needs the exact walk (else 1: a number, as the vectoriser keeps the lane's other flags);
+  // the memory and xi are then not to be used.
+  [[gnu::always_inline]] double advance_common(double& now, double dz, double& done) {
+    const bool moving = dz != 0.0;
+    const double d = dz > 0.0 ? 1.0 : -1.0;
+    // Bitwise & and |, not && and ||: the vectoriser takes masks, not branches.
+    push_if(moving & (((count == 0.0) & (now * d < 0.0)) | ((count != 0.0) & (direction != d))), now, d);
+    const bool virgin = count == 0.0;
+    const bool has_target = (!virgin) & ((count >= 2.0) | (xi[0] * d < 0.0));
+    // The loop this branch closes: the previous turning point, or for the first branch the mirror
+    // of its own start, where it meets the virgin curve. A lone branch that starts on the side it
+    // moves to never meets the virgin curve (that happens only once the oldest pair was dropped):
+    // it runs on until Coulomb stops it.
+    const double target = count >= 2.0 ? xi[1] : -xi[0];
+    const double step = std::abs(dz);
+    const masing::BranchStep s = masing::branch_step(now, virgin ? 0.0 : xi[0], d, !virgin, step, has_target, target);
+    done = ((!moving) | virgin | (!s.reached)) ? 1.0 : 0.0;
+    now = moving ? s.xi : now;
+    return (moving & virgin & s.reached) ? masing::overshoot(s, step, 0.0, 1.0) : 0.0;
+  }
 
  private:
-  void push(double at, double d);
+  // Pushes a turning point where a branch in direction d starts, dropping the oldest pair when full.
+  [[gnu::always_inline]] void push_if(bool c, double at, double d) {
+    const double held = (count == depth ? depth - 2.0 : count) + 1.0;
+#pragma GCC unroll 8
+    for (int k = depth - 1; k > 0; --k) xi[k] = c ? (k < held ? xi[k - 1] : 0.0) : xi[k];
+    xi[0] = c ? at : xi[0];
+    count = c ? held : count;
+    direction = c ? d : direction;
+  }
+  void pop(int n);
 };
 
 class MindlinDeresiewiczLaw {
@@ -45,9 +89,7 @@ class MindlinDeresiewiczLaw {
     double restitution = 1.0;  // e in [0, 1]; 1 is no damping
     FrictionBound friction_bound = FrictionBound::total;
   };
-  struct History : ProjectedSpring {
-    TurningPoints memory;
-  };
+  struct History : ProjectedSpring, TurningPoints {};
   struct Energy {
     double normal = 0.0, tangential = 0.0;  // J
   };
@@ -57,8 +99,12 @@ class MindlinDeresiewiczLaw {
   }
   static constexpr auto history_schema() {
     return std::tuple_cat(projected_spring_schema(),
-                          std::tuple{history_field("memory", &History::memory, HistoryTransform::turning_points,
-                                                   "the turning points of the 1-D curve, T / (mu N), and their branches")});
+                          std::tuple{history_field("turning_points", &TurningPoints::xi, HistoryTransform::turning_points,
+                                                   "the turning points of the 1-D curve, T / (mu N), newest first"),
+                                     history_field("turning_count", &TurningPoints::count, HistoryTransform::scalar,
+                                                   "how many turning points are held"),
+                                     history_field("turning_direction", &TurningPoints::direction, HistoryTransform::scalar,
+                                                   "+-1, the direction of the branch from the newest turning point")});
   }
   static double critical_time_step(const Parameters&, double radius, double mass, const Material& m) {
     return rayleigh_time_step(radius, mass, m);
@@ -68,7 +114,19 @@ class MindlinDeresiewiczLaw {
   const Parameters& parameters() const { return p_; }
 
   ContactResult evaluate(const ContactKinematics& k, const PairProperties& pair, History& h) const {
-    return projected_mindlin_step(k, pair, damping_, p_.friction_bound, h, h.memory);
+    const std::array<double, 2> lengths{dot(h.spring, h.spring), dot(h.axis, h.axis)};
+    h.spring = rotate_about(h.spring, k.normal, k.twist);
+    h.axis = rotate_about(h.axis, k.normal, k.twist);
+    double redo = 0.0;
+    return projected_mindlin_turned<true>(k, pair, damping_, p_.friction_bound, h, static_cast<TurningPoints&>(h), lengths, redo);
+  }
+  // The common step once the engine's vectorised pass has turned the spring and the axis with the
+  // pair's twist (`lengths`: their squared lengths before): branch-free; `redo` = 1 flags a lane
+  // that `evaluate` must do again.
+  [[gnu::always_inline]] ContactResult evaluate_turned(const ContactKinematics& k, const PairProperties& pair, History& h,
+                                                       const std::array<double, 2>& lengths, double& redo) const {
+    return projected_mindlin_turned<false>(k, pair, damping_, p_.friction_bound, h, static_cast<TurningPoints&>(h), lengths,
+                                           redo);
   }
   double stored_tangential_energy(const History& h) const { return h.stored_energy(); }
   Energy elastic_energy(double overlap, const PairProperties& pair, const History& h) const {

@@ -28,6 +28,7 @@
 // friction is the exact dissipation (within a cycle the split runs ahead on loading and back on
 // unloading, since the Masing branches return more than |S|^2 / (2 k_t0)).
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "granite/contact/damping.hpp"
@@ -64,71 +65,124 @@ constexpr auto projected_spring_schema() {
 // Memory is the 1-D curve with its turning points: it provides
 //   void scale(double factor)                     multiply every stored turning point
 //   double advance(double& xi, double dz)         move along the curve; returns the slip |dz|
-//   void forget()                                 drop every turning point (sliding, separation)
-template <class Memory>
-ContactResult projected_mindlin_step(const ContactKinematics& k, const PairProperties& pair, double damping_coefficient,
-                                     FrictionBound bound, ProjectedSpring& s, Memory& memory) {
-  ContactResult r;
-  const double stored_before = s.stored_energy();
-  if (k.overlap <= 0.0) {  // an opening contact releases what its spring stored
-    r.friction_work = stored_before;
-    s = {};
-    memory.forget();
-    return r;
+//   void forget_if(bool c)                        drop every turning point (sliding, separation) when c
+// and, for the branch-free step (exact = false), advance_common(xi, dz, done), which clears `done`
+// where it cannot finish the move.
+//
+// The step once the spring and the axis have been turned with the pair's twist (`lengths`: their
+// squared lengths before the turn). exact: the law's scalar step, every case; otherwise the engine's
+// vectorised step, branch-free (selects), which sets `redo` to 1 for a touching lane it cannot finish
+// (no friction, no loading axis yet, a move that closes a loop: `evaluate` then redoes it). Both
+// do the same arithmetic, so a lane gets the same bits on either path.
+template <bool exact, class Memory>
+[[gnu::always_inline]] inline ContactResult projected_mindlin_turned(const ContactKinematics& k, const PairProperties& pair,
+                                                                     double damping_coefficient, FrictionBound bound,
+                                                                     ProjectedSpring& s, Memory& memory,
+                                                                     const std::array<double, 2>& lengths, double& redo) {
+  const double stored_before = s.stiffness > 0.0 ? lengths[0] / (2.0 * s.stiffness) : 0.0;
+  const bool touching = k.overlap > 0.0;
+  if constexpr (exact) {
+    if (!touching) {  // an opening contact releases what its spring stored
+      ContactResult r;
+      r.friction_work = stored_before;
+      s = {};
+      memory.forget_if(true);
+      return r;
+    }
   }
   const HertzNormal n(k, pair, damping_coefficient);
-  r = n.result(pair);
+  ContactResult r = n.result(pair);
   const double k0 = r.tangential_stiffness;
 
   const double limit = pair.friction * friction_normal_force(bound, n.elastic, n.total);
-  if (!(limit > 0.0)) {  // no friction (or no normal force): Mindlin's k_t vanishes with mu N
-    r.friction_work = stored_before;
-    s = ProjectedSpring{{}, {}, n.elastic, 0.0, k0};
-    memory.forget();
-    return r;
+  const bool no_friction = !(limit > 0.0);
+  if constexpr (exact) {
+    if (no_friction) {  // no friction (or no normal force): Mindlin's k_t vanishes with mu N
+      r.friction_work = stored_before;
+      s = ProjectedSpring{{}, {}, n.elastic, 0.0, k0};
+      memory.forget_if(true);
+      return r;
+    }
   }
-  s.spring = carry_into_tangent_plane(s.spring, k.normal, k.twist);
-  s.axis = carry_into_tangent_plane(s.axis, k.normal, k.twist);
+  s.spring = restore_in_tangent_plane(s.spring, k.normal, lengths[0]);
+  s.axis = restore_in_tangent_plane(s.axis, k.normal, lengths[1]);
   const Vec3 start = s.spring;  // the force of the previous step, carried into this plane
-  if (s.normal_force > 0.0 && s.limit > 0.0) {
-    const double shrink = std::min(n.elastic / s.normal_force, 1.0);
-    s.spring *= shrink;
-    memory.scale(shrink * s.limit / limit);  // turning points are stored as T / (mu N)
-  }
+  const bool previous = (s.normal_force > 0.0) & (s.limit > 0.0);
+  const double shrink = previous ? std::min(n.elastic / s.normal_force, 1.0) : 1.0;
+  s.spring *= shrink;
+  memory.scale(previous ? shrink * s.limit / limit : 1.0);  // turning points are stored as T / (mu N)
   s.normal_force = n.elastic;
   s.limit = limit;
   s.stiffness = k0;
   bool sliding = false;
   clamp_to_coulomb(s.spring, limit, sliding);  // a limit that fell below S (the dashpot's part)
-  if (sliding) memory.forget();
+  memory.forget_if(sliding);
 
   const Vec3 du = k.tangential_displacement();
-  if (dot(s.axis, s.axis) == 0.0) {
-    const double length = norm(du);
-    if (length == 0.0) {
-      r.friction_work = stored_before - s.stored_energy();
-      return r;
+  const bool no_axis = dot(s.axis, s.axis) == 0.0;
+  if constexpr (exact) {
+    if (no_axis) {
+      const double length = norm(du);
+      if (length == 0.0) {
+        r.friction_work = stored_before - s.stored_energy();
+        return r;
+      }
+      s.axis = du / length;
     }
-    s.axis = du / length;
   }
   const double du_along = dot(du, s.axis);
   const Vec3 du_across = du - s.axis * du_along;
 
   double xi = dot(s.spring, s.axis) / limit;
-  const double slip = memory.advance(xi, k0 * du_along / limit);
+  double slip;
+  if constexpr (exact) {
+    slip = memory.advance(xi, k0 * du_along / limit);
+  } else {
+    double done = 0.0;
+    slip = memory.advance_common(xi, k0 * du_along / limit, done);
+    // 1 or 0 in a double: a boolean flag combined from these masks is beyond GCC 12's vectoriser.
+    redo = touching ? (no_friction ? 1.0 : no_axis ? 1.0 : 1.0 - done) : 0.0;
+  }
   const double across_stiffness = k0 * masing::secant_factor(xi);
   s.spring = s.axis * (xi * limit) + du_across * across_stiffness;
 
   bool clamped = false;
   clamp_to_coulomb(s.spring, limit, clamped);
-  r.sliding = sliding || clamped || slip > 0.0;
-  if (r.sliding) memory.forget();
+  r.sliding = sliding | clamped | (slip > 0.0);
+  memory.forget_if(r.sliding);
   r.friction_work = tangential_dissipation(stored_before, start, s.spring, du, s.stored_energy());
 
   const double length = norm(s.spring);
-  if (length > 0.0) s.axis = s.spring * ((dot(s.spring, s.axis) >= 0.0 ? 1.0 : -1.0) / length);
+  s.axis = select(length > 0.0, s.spring * ((dot(s.spring, s.axis) >= 0.0 ? 1.0 : -1.0) / length), s.axis);
   r.tangential_force = -s.spring;
+  if constexpr (!exact) {  // a pair that does not touch: no force, its history cleared
+    r.normal_force = touching ? r.normal_force : 0.0;
+    r.normal_elastic = touching ? r.normal_elastic : 0.0;
+    r.tangential_force = select(touching, r.tangential_force, Vec3{});
+    r.sliding = r.sliding & touching;
+    r.friction_work = touching ? r.friction_work : stored_before;
+    r.damping_work = touching ? r.damping_work : 0.0;
+    r.normal_stiffness = touching ? r.normal_stiffness : 0.0;
+    r.tangential_stiffness = touching ? r.tangential_stiffness : 0.0;
+    s.spring = select(touching, s.spring, Vec3{});
+    s.axis = select(touching, s.axis, Vec3{});
+    s.normal_force = touching ? s.normal_force : 0.0;
+    s.limit = touching ? s.limit : 0.0;
+    s.stiffness = touching ? s.stiffness : 0.0;
+    memory.forget_if(!touching);
+  }
   return r;
+}
+
+// The scalar step from the history as stored: the spring and the axis turned with the pair first.
+template <class Memory>
+ContactResult projected_mindlin_step(const ContactKinematics& k, const PairProperties& pair, double damping_coefficient,
+                                     FrictionBound bound, ProjectedSpring& s, Memory& memory) {
+  const std::array<double, 2> lengths{dot(s.spring, s.spring), dot(s.axis, s.axis)};
+  s.spring = rotate_about(s.spring, k.normal, k.twist);
+  s.axis = rotate_about(s.axis, k.normal, k.twist);
+  double redo = 0.0;
+  return projected_mindlin_turned<true>(k, pair, damping_coefficient, bound, s, memory, lengths, redo);
 }
 
 }  // namespace granite::contact

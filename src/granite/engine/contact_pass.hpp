@@ -189,7 +189,7 @@ class ContactPass final : public ContactPassInterface {
     alignas(64) double normal_force[batch_size], friction_work[batch_size], damping_work[batch_size];
     alignas(64) double normal_stiffness[batch_size], tangential_stiffness[batch_size];
     // Flags as 0 or 1 in doubles: as wide as the rest, so the loop vectorises at 8 lanes, not 64.
-    alignas(64) double sliding[batch_size], touching[batch_size], large_twist[batch_size];
+    alignas(64) double sliding[batch_size], touching[batch_size], redo[batch_size];
   };
 
   Law law_;
@@ -245,16 +245,17 @@ class ContactPass final : public ContactPassInterface {
   }
 
   // Kinematics and law over a batch, in one loop. For a VectorisableLaw it vectorises, reading and
-  // writing the history columns in place: the stored spring is turned by the series form of the
-  // twist rotation, and the rare lane whose twist is too large for it keeps its history, to be
-  // evaluated again afterwards by the law's scalar form.
+  // writing the history columns in place: the stored tangent vectors are turned by the series form
+  // of the twist rotation, and a lane that the loop cannot finish (a twist too large for the
+  // series, or a lane the law flags) keeps its history, to be evaluated again afterwards by the
+  // law's scalar form.
   void evaluate_batch(Batch& s, HistoryTable<Law>& history, std::size_t c0, std::size_t count, const Mat3& L, double dt) const {
     if constexpr (VectorisableLaw<Law>) {
       // One instantiation per option that adds work to every lane, so the loop stays branch-free.
-      if (law_.tangential_dashpot())
-        evaluate_vectorised<true>(s, history, c0, count, L, dt);
-      else
-        evaluate_vectorised<false>(s, history, c0, count, L, dt);
+      if constexpr (requires { law_.tangential_dashpot(); }) {
+        if (law_.tangential_dashpot()) return evaluate_vectorised<true>(s, history, c0, count, L, dt);
+      }
+      evaluate_vectorised<false>(s, history, c0, count, L, dt);
     } else {
       for (std::size_t l = 0; l < count; ++l) {
         const LaneKinematics q = kinematics(s, l, L, dt);
@@ -263,33 +264,63 @@ class ContactPass final : public ContactPassInterface {
     }
   }
 
+  // Without partial redundancy elimination and jump threading: on mindlin-deresiewicz's lanes they
+  // turn selects back into branches, and booleans into selects between masks, which GCC 12 does not
+  // vectorise (the other laws' loops come out the same).
   template <bool with_tangential_dashpot>
-  void evaluate_vectorised(Batch& s, HistoryTable<Law>& history, std::size_t c0, std::size_t count, const Mat3& L_in,
-                           double dt) const {
+  [[gnu::optimize("no-tree-pre", "no-thread-jumps")]] void evaluate_vectorised(Batch& s, HistoryTable<Law>& history,
+                                                                               std::size_t c0, std::size_t count,
+                                                                               const Mat3& L_in, double dt) const {
     const Mat3 L = L_in;
     using Columns = HistoryColumns<Law>;
-    constexpr auto spring = std::get<tangent_field_index<Law>()>(Columns::schema).member;
+    constexpr auto tangents = tangent_field_indices<Law>();
     const Law law = law_;  // a local copy: the batch's stores cannot alias its parameters
     const typename Columns::Pointers columns = history.columns(c0);
-#pragma GCC ivdep
-    for (std::size_t l = 0; l < count; ++l) {
+    const auto lane = [&](std::size_t l) __attribute__((always_inline)) {
       const LaneKinematics q = kinematics(s, l, L, dt);
       History h = Columns::load(columns, l);
       const History before = h;
-      const double length2 = dot(h.*spring, h.*spring);
-      const bool large_twist = !is_small_rotation(q.k.twist);
-      s.large_twist[l] = large_twist ? 1.0 : 0.0;
-      h.*spring = rotate_about_small(h.*spring, q.k.normal, q.k.twist);
-      store(s, l, q, law.template evaluate_turned<with_tangential_dashpot>(q.k, properties(s, l), h, length2));
-      Columns::store(columns, l, large_twist, before, h);
-    }
+      TangentLengths<Law> lengths;
+      [&]<std::size_t... T>(std::index_sequence<T...>) {
+        (turn(h.*std::get<tangents[T]>(Columns::schema).member, length_at<T>(lengths), q.k), ...);
+      }
+      (std::make_index_sequence<tangents.size()>{});
+      double redo = is_small_rotation(q.k.twist) ? 0.0 : 1.0;
+      contact::ContactResult r;
+      if constexpr (LaneFlaggingLaw<Law>) {
+        double flagged = 0.0;  // 1 for a lane to redo
+        r = law.evaluate_turned(q.k, properties(s, l), h, lengths, flagged);
+        redo = flagged > redo ? flagged : redo;
+      } else {
+        r = law.template evaluate_turned<with_tangential_dashpot>(q.k, properties(s, l), h, lengths);
+      }
+      s.redo[l] = redo;
+      store(s, l, q, r);
+      Columns::store(columns, l, redo != 0.0, before, h);
+    };
+#pragma GCC ivdep
+    for (std::size_t l = 0; l < count; ++l) lane(l);
     for (std::size_t l = 0; l < count; ++l)
-      if (s.large_twist[l] != 0.0) {
+      if (s.redo[l] != 0.0) {
         const LaneKinematics q = kinematics(s, l, L, dt);
         History h = history.get(c0 + l);
         store(s, l, q, law_.evaluate(q.k, properties(s, l), h));
         history.set(c0 + l, h);
       }
+  }
+
+  // Turns a stored tangent vector with the pair's twist (the series form), keeping its squared
+  // length before the turn for the law.
+  [[gnu::always_inline]] static void turn(Vec3& v, double& length2, const contact::ContactKinematics& k) {
+    length2 = dot(v, v);
+    v = rotate_about_small(v, k.normal, k.twist);
+  }
+  template <std::size_t T>
+  [[gnu::always_inline]] static double& length_at(TangentLengths<Law>& lengths) {
+    if constexpr (std::is_same_v<TangentLengths<Law>, double>)
+      return lengths;
+    else
+      return lengths[T];
   }
 
   [[gnu::always_inline]] static void store(Batch& s, std::size_t l, const LaneKinematics& q, const contact::ContactResult& r) {

@@ -1,9 +1,9 @@
 #pragma once
 // The contacts' histories, one entry per listed pair, in list order, laid out from the law's
 // declared history fields (contact/law_schema.hpp). A history whose fields are all vectors and
-// numbers gets one array per component: the vectorised contact pass loads and stores them as
-// whole vectors, with no scalar copy in and out of its batches. Any other history (a
-// turning-point stack, an array of springs) is kept as an array of structs. A checkpoint holds
+// numbers (or fixed arrays of numbers) gets one array per component: the vectorised contact pass
+// loads and stores them as whole vectors, with no scalar copy in and out of its batches. Any
+// other history (an array of springs) is kept as an array of structs. A checkpoint holds
 // the rows field by field under the law's name and each field's tag, and refuses rows whose
 // fields are not the ones this law declares.
 #include <fmt/format.h>
@@ -38,44 +38,73 @@ using SchemaOf = decltype(D::history_schema());
 template <HistoryDescription D, std::size_t I>
 using FieldTypeOf = typename std::tuple_element_t<I, SchemaOf<D>>::type;
 
-// Whether every field is a Vec3 or a double (the history can be kept in columns).
+// How many doubles a field of type T takes in columns: a Vec3 three, a double one, an array of
+// doubles (a fixed-depth turning-point memory) its length; 0 for any other type.
+template <class T>
+constexpr std::size_t column_width = 0;
+template <>
+inline constexpr std::size_t column_width<Vec3> = 3;
+template <>
+inline constexpr std::size_t column_width<double> = 1;
+template <std::size_t N>
+inline constexpr std::size_t column_width<std::array<double, N>> = N;
+
+// Whether every field is a Vec3, a double or an array of doubles (the history can be kept in columns).
 template <HistoryDescription D>
 constexpr bool columnar_history() {
-  return []<std::size_t... I>(std::index_sequence<I...>) {
-    return ((std::is_same_v<FieldTypeOf<D, I>, Vec3> || std::is_same_v<FieldTypeOf<D, I>, double>)&&...);
-  }
+  return []<std::size_t... I>(std::index_sequence<I...>) { return ((column_width<FieldTypeOf<D, I>> > 0) && ...); }
   (std::make_index_sequence<std::tuple_size_v<SchemaOf<D>>>{});
 }
 
-// A law whose per-contact work after the twist turn is branch-free (evaluate_turned), so the
-// contact pass vectorises it; other laws are called one contact at a time. Its history is kept in
-// columns (vectors and numbers only, history_table.hpp), with one tangent vector, the spring,
-// which the pass turns with the pair before the law sees it.
+// The history fields that are tangent vectors (the spring, a loading axis), in schema order: the
+// vectorised pass turns them with the pair before the law sees them.
 template <class Law>
-consteval std::size_t tangent_field_index() {
-  std::size_t found = std::tuple_size_v<SchemaOf<Law>>, count = 0, k = 0;
+consteval auto tangent_field_indices() {
+  constexpr std::size_t n = [] {
+    std::size_t count = 0;
+    contact::for_each_history_field<Law>(
+        [&](const auto& d) { count += d.info.transform == contact::HistoryTransform::tangent_vector; });
+    return count;
+  }();
+  std::array<std::size_t, n> found{};
+  std::size_t k = 0, c = 0;
   contact::for_each_history_field<Law>([&](const auto& d) {
-    if (d.info.transform == contact::HistoryTransform::tangent_vector) found = k, ++count;
+    if (d.info.transform == contact::HistoryTransform::tangent_vector) found[c++] = k;
     ++k;
   });
-  return count == 1 ? found : std::tuple_size_v<SchemaOf<Law>>;
+  return found;
 }
-
+// Their squared lengths before the turn, handed to the law: one number, or one per vector.
 template <class Law>
-concept VectorisableLaw = HistoryDescription<Law> && columnar_history<Law>() && tangent_field_index<Law>()
-< std::tuple_size_v<SchemaOf<Law>>&& requires(const Law& law, const contact::ContactKinematics& k,
-                                              const contact::PairProperties& p, typename Law::History& h) {
-  { law.evaluate_turned(k, p, h, 0.0) } -> std::same_as<contact::ContactResult>;
-};
+using TangentLengths =
+    std::conditional_t<tangent_field_indices<Law>().size() == 1, double, std::array<double, tangent_field_indices<Law>().size()>>;
 
-// The columns of a columnar history: field I starts at column offset<I>, a Vec3 takes three.
+// A law whose per-contact work after the twist turn is branch-free (evaluate_turned), so the
+// contact pass vectorises it; other laws are called one contact at a time. Its history is kept in
+// columns (HistoryTable below), with at least one tangent vector, which the pass turns with the
+// pair before the law sees it. A law whose branch-free step covers the common lanes only flags the
+// others (LaneFlaggingLaw), which the pass evaluates again with the law's scalar `evaluate`.
+template <class Law>
+concept LaneFlaggingLaw = requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& p,
+                                   typename Law::History& h, const TangentLengths<Law>& lengths, double& redo) {
+  { law.evaluate_turned(k, p, h, lengths, redo) } -> std::same_as<contact::ContactResult>;
+};
+template <class Law>
+concept VectorisableLaw = HistoryDescription<Law> && columnar_history<Law>() &&(tangent_field_indices<Law>().size() > 0) &&
+                          (LaneFlaggingLaw<Law> ||
+                           requires(const Law& law, const contact::ContactKinematics& k, const contact::PairProperties& p,
+                                    typename Law::History& h, const TangentLengths<Law>& lengths) {
+                             { law.evaluate_turned(k, p, h, lengths) } -> std::same_as<contact::ContactResult>;
+                           });
+
+// The columns of a columnar history: field I starts at column offset<I> and takes width<I>.
 template <HistoryDescription D>
 requires(columnar_history<D>()) struct HistoryColumns {
   using History = typename D::History;
   static constexpr SchemaOf<D> schema = D::history_schema();
   static constexpr std::size_t fields = std::tuple_size_v<SchemaOf<D>>;
   template <std::size_t I>
-  static constexpr std::size_t width = std::is_same_v<FieldTypeOf<D, I>, Vec3> ? 3 : 1;
+  static constexpr std::size_t width = column_width<FieldTypeOf<D, I>>;
   template <std::size_t I>
   static constexpr std::size_t offset = [] {
     std::size_t o = 0;
@@ -92,10 +121,12 @@ requires(columnar_history<D>()) struct HistoryColumns {
     History h;
     each([&]<std::size_t I>() {
       auto& f = h.*std::get<I>(schema).member;
-      if constexpr (width<I> == 3)
+      if constexpr (std::is_same_v<FieldTypeOf<D, I>, Vec3>)
         f = {c[offset<I>][l], c[offset<I> + 1][l], c[offset<I> + 2][l]};
-      else
+      else if constexpr (std::is_same_v<FieldTypeOf<D, I>, double>)
         f = c[offset<I>][l];
+      else
+        each_element<I>([&](std::size_t e) { f[e] = c[offset<I> + e][l]; });
     });
     return h;
   }
@@ -104,12 +135,14 @@ requires(columnar_history<D>()) struct HistoryColumns {
     each([&]<std::size_t I>() {
       const auto& a = kept.*std::get<I>(schema).member;
       const auto& b = h.*std::get<I>(schema).member;
-      if constexpr (width<I> == 3) {
+      if constexpr (std::is_same_v<FieldTypeOf<D, I>, Vec3>) {
         c[offset<I>][l] = keep ? a.x : b.x;
         c[offset<I> + 1][l] = keep ? a.y : b.y;
         c[offset<I> + 2][l] = keep ? a.z : b.z;
-      } else {
+      } else if constexpr (std::is_same_v<FieldTypeOf<D, I>, double>) {
         c[offset<I>][l] = keep ? a : b;
+      } else {
+        each_element<I>([&](std::size_t e) { c[offset<I> + e][l] = keep ? a[e] : b[e]; });
       }
     });
   }
@@ -119,6 +152,12 @@ requires(columnar_history<D>()) struct HistoryColumns {
   [[gnu::always_inline]] static void each(F&& f) {
     [&]<std::size_t... I>(std::index_sequence<I...>) { (f.template operator()<I>(), ...); }
     (std::make_index_sequence<fields>{});
+  }
+  // Unrolled: the vectorised loop must see one load or store per column.
+  template <std::size_t I, class F>
+  [[gnu::always_inline]] static void each_element(F&& f) {
+    [&]<std::size_t... E>(std::index_sequence<E...>) { (f(E), ...); }
+    (std::make_index_sequence<width<I>>{});
   }
 };
 
