@@ -70,7 +70,8 @@ done
 declare -A best
 for ((r = 0; r < R; ++r)); do
   for law in $laws; do
-    rate=$("$GRANITE" run "$law.toml" --out "out-$law" --force --threads 1 | sed -E 's/.*\(([0-9.e+]+) particle-steps\/s\).*/\1/')
+    # granite run prints "... (packing T s, stages T s at X particle-steps/s) ...": the stages' rate.
+    rate=$("$GRANITE" run "$law.toml" --out "out-$law" --force --threads 1 | sed -E 's/.* ([0-9.e+-]+) particle-steps\/s.*/\1/')
     if [[ -z ${best[$law]:-} ]] || awk -v a="$rate" -v b="${best[$law]}" 'BEGIN { exit !(a > b) }'; then best[$law]=$rate; fi
   done
 done

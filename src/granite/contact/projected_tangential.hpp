@@ -106,11 +106,13 @@ template <bool exact, class Memory>
   }
   s.spring = restore_in_tangent_plane(s.spring, k.normal, lengths[0]);
   s.axis = restore_in_tangent_plane(s.axis, k.normal, lengths[1]);
+  // One division for the ratios to mu N: the vectorised pass is bound by its divider.
+  const double per_limit = 1.0 / limit;
   const Vec3 start = s.spring;  // the force of the previous step, carried into this plane
   const bool previous = (s.normal_force > 0.0) & (s.limit > 0.0);
   const double shrink = previous ? std::min(n.elastic / s.normal_force, 1.0) : 1.0;
   s.spring *= shrink;
-  memory.scale(previous ? shrink * s.limit / limit : 1.0);  // turning points are stored as T / (mu N)
+  memory.scale(previous ? shrink * s.limit * per_limit : 1.0);  // turning points are stored as T / (mu N)
   s.normal_force = n.elastic;
   s.limit = limit;
   s.stiffness = k0;
@@ -133,13 +135,13 @@ template <bool exact, class Memory>
   const double du_along = dot(du, s.axis);
   const Vec3 du_across = du - s.axis * du_along;
 
-  double xi = dot(s.spring, s.axis) / limit;
+  double xi = dot(s.spring, s.axis) * per_limit;
   double slip;
   if constexpr (exact) {
-    slip = memory.advance(xi, k0 * du_along / limit);
+    slip = memory.advance(xi, k0 * du_along * per_limit);
   } else {
     double done = 0.0;
-    slip = memory.advance_common(xi, k0 * du_along / limit, done);
+    slip = memory.advance_common(xi, k0 * du_along * per_limit, done);
     // 1 or 0 in a double: a boolean flag combined from these masks is beyond GCC 12's vectoriser.
     redo = touching ? (no_friction ? 1.0 : no_axis ? 1.0 : 1.0 - done) : 0.0;
   }

@@ -11,7 +11,7 @@
 // cut to 17 significant bits so that y0^3 is exact in double precision; then the root is
 // y0 (1 + rho)^(1/3), rho = (m 2^r - y0^3) / y0^3 (|rho| < 1e-4, the difference exact), by the
 // series 1 + rho/3 - rho^2/9 + 5 rho^3/81 (its remainder below 2e-18). The only rounding of
-// weight is the last addition: the error stays within 0.501 ulp (tests/core/test_cube_root.cpp
+// weight is the last addition: the error stays within 0.51 ulp (tests/core/test_cube_root.cpp
 // measures it against long-double and std::cbrt over the whole range). Integer work is shifts and
 // masks on the bits, so it vectorises on any x86-64 vector unit; no branch: selects.
 #include <bit>
