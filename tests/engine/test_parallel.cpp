@@ -23,10 +23,10 @@ Setup sheared_packing(const std::string& law) {
   s.materials = {test::paper_rock()};
   s.law = engine::LawSetup(law);
   test::set_if_any(s.law, "restitution", 0.5);
-  // Under this fast shear the total-force bound lets mindlin-deresiewicz's contacts slip enough
-  // that the lists are rebuilt about every 50 steps, which turns the inner list off (every pair
-  // active); the elastic bound keeps the inner list in play for the scalar pass's check.
-  if (law == "mindlin-deresiewicz") s.law.set_choice("friction_bound", "elastic");
+  // Under this fast shear the total-force bound lets the Mindlin laws' contacts slip enough that
+  // the lists are rebuilt about every 50 steps, which turns the inner list off (every pair
+  // active); the elastic bound keeps the inner list in play for their check.
+  if (law == "mindlin-deresiewicz" || law == "mindlin") s.law.set_choice("friction_bound", "elastic");
   test::set_if_any(s.law, "normal_stiffness", 1.395e5);
   if (law == "linear") s.law.set_number("kt_over_kn", 0.7);
   s.integration.time_step_fraction = 0.2;
@@ -102,7 +102,8 @@ void expect_identical(const Outcome& a, const Outcome& b, const std::string& wha
 }  // namespace
 
 TEST(Parallel, OneAndTwoThreadsGiveTheSameBits) {
-  for (const char* law : {"hertz-mindlin", "mindlin-deresiewicz"}) {  // the vectorised and the scalar contact pass
+  // The vectorised pass, the vectorised pass with lanes redone by the law's scalar walk, the scalar pass.
+  for (const char* law : {"hertz-mindlin", "mindlin-deresiewicz", "mindlin"}) {
     const engine::Setup s = sheared_packing(law);
     const Outcome one = run(s, 1, 0, 50, 200);
     EXPECT_GT(one.sliding_fraction, 0.01) << law;
