@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/case_text.hpp"
 #include "support/granite_process.hpp"
 
 namespace fs = std::filesystem;
@@ -21,18 +22,13 @@ namespace {
 
 fs::path scratch(const std::string& name) { return granite_test::scratch("cyclic-run", name); }
 
+std::string with_law(std::string text, const std::string& law) {
+  return text.replace(text.find("hertz-mindlin"), std::string("hertz-mindlin").size(), law);
+}
 // The affine FCC array of the paper's spheres, 3 cycles of 1e-4 axial strain at constant lateral
 // stress: about 90,000 steps, long enough to be killed in a cycle.
-constexpr const char* cyclic_case = R"(name = "cyclic"
-[[material]]
-name = "rock"
-young = "5e5kgf/cm2"
-poisson = 0.2
-density = "2650kg/m3"
-friction_angle = 25
-[law]
-name = "mindlin-deresiewicz"
-[packing]
+const std::string cyclic_case =
+    "name = \"cyclic\"\n" + with_law(granite_test::paper_rock_hertz_mindlin, "mindlin-deresiewicz") + R"([packing]
 kind = "fcc"
 cubes = [1, 1, 1]
 radius = "1e-2cm"

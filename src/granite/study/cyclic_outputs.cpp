@@ -26,6 +26,13 @@ std::optional<double> first_amplitude_above(const CyclicRun& r, double threshold
   return std::nullopt;
 }
 
+// A Markdown table's head: the law, then one column per amplitude.
+std::string table_head(const std::vector<double>& amplitudes) {
+  std::string head = "| law |", rule = "|---|";
+  for (const double a : amplitudes) head += fmt::format(" {:.0e} |", a), rule += "---|";
+  return head + "\n" + rule + "\n";
+}
+
 std::string report(const CyclicStudyResult& s) {
   const CyclicStudyOptions& o = s.options;
   const CyclicRun& md = s.runs.front();
@@ -57,11 +64,7 @@ std::string report(const CyclicStudyResult& s) {
                      run.E_0_measured,
                      run.strain_at_half ? fmt::format("at eps_r = {:.3g}", *run.strain_at_half) : "is not reached");
   }
-  r += "\nDamping ratio h against Mindlin-Deresiewicz's, amplitude by amplitude:\n\n| law |";
-  for (const double a : o.amplitudes) r += fmt::format(" {:.0e} |", a);
-  r += "\n|---|";
-  for (std::size_t k = 0; k < o.amplitudes.size(); ++k) r += "---|";
-  r += "\n";
+  r += "\nDamping ratio h against Mindlin-Deresiewicz's, amplitude by amplitude:\n\n" + table_head(o.amplitudes);
   for (const CyclicRun& run : s.runs) {
     r += "| " + run.name + " |";
     for (std::size_t k = 0; k < run.amplitudes.size(); ++k)
@@ -69,11 +72,7 @@ std::string report(const CyclicStudyResult& s) {
                        run.amplitudes[k].reported().damping_ratio - md.amplitudes[k].reported().damping_ratio);
     r += "\n";
   }
-  r += "\n(in brackets: h minus Mindlin-Deresiewicz's h)\n\nE_eq / E_0:\n\n| law |";
-  for (const double a : o.amplitudes) r += fmt::format(" {:.0e} |", a);
-  r += "\n|---|";
-  for (std::size_t k = 0; k < o.amplitudes.size(); ++k) r += "---|";
-  r += "\n";
+  r += "\n(in brackets: h minus Mindlin-Deresiewicz's h)\n\nE_eq / E_0:\n\n" + table_head(o.amplitudes);
   for (const CyclicRun& run : s.runs) {
     r += "| " + run.name + " |";
     for (const CyclicAmplitude& a : run.amplitudes) r += fmt::format(" {:.4f} |", a.reported().modulus / run.E_0);

@@ -212,22 +212,11 @@ CyclicStudyResult run_cyclic_study(const CyclicStudyOptions& o, const Progress& 
   Start random_start;
   if (o.random_packing) {
     progress(fmt::format("packing {} spheres (seed {})", o.particles, o.seed));
-    packing::RandomPackingSpec spec;
-    spec.count = o.particles;
-    spec.sizes.min_radius = 0.8 * c.radius;
-    spec.sizes.max_radius = 1.2 * c.radius;
-    spec.seed = o.seed;
-    spec.pressure = c.mean_stress;
-    spec.packing_friction = 0.1;
-    spec.material = rock(c);
-    const packing::RandomPacking pk = packing::random_packing(spec);
+    const packing::RandomPacking pk = paper_random_packing(c, o.particles, o.seed);
     random_start = {pk.particles, pk.cell};
     result.coordination = pk.coordination;
     result.solid_fraction = pk.solid_fraction;
-    input.packing = contact::GeneralPacking{pk.coordination, pk.solid_fraction};
-    double mean_radius = 0.0;
-    for (const auto& p : pk.particles) mean_radius += p.radius;
-    input.radius = mean_radius / static_cast<double>(pk.particles.size());
+    input = random_packing_calibration_input(c, pk);
   } else {
     result.solid_fraction = std::numbers::pi / (3.0 * std::numbers::sqrt2);
   }

@@ -45,6 +45,25 @@ double fcc_isotropic_overlap(const PaperConstants& c, const engine::LawSetup& la
   return overlap;
 }
 
+packing::RandomPacking paper_random_packing(const PaperConstants& c, std::size_t count, std::uint64_t seed) {
+  packing::RandomPackingSpec spec;
+  spec.count = count;
+  spec.sizes.min_radius = 0.8 * c.radius;
+  spec.sizes.max_radius = 1.2 * c.radius;
+  spec.seed = seed;
+  spec.pressure = c.mean_stress;
+  spec.packing_friction = 0.1;
+  spec.material = rock(c);
+  return packing::random_packing(spec);
+}
+
+contact::CalibrationInput random_packing_calibration_input(const PaperConstants& c, const packing::RandomPacking& pk) {
+  double mean_radius = 0.0;
+  for (const auto& p : pk.particles) mean_radius += p.radius;
+  return {c.young, c.poisson, mean_radius / static_cast<double>(pk.particles.size()), c.mean_stress,
+          contact::GeneralPacking{pk.coordination, pk.solid_fraction}};
+}
+
 namespace {
 
 double interpolate(const std::vector<CurvePoint>& c, double strain, double CurvePoint::*field) {
@@ -191,22 +210,11 @@ StudyResult run_paper_study(const PaperStudyOptions& o, const Progress& progress
   contact::CalibrationInput input{c.young, c.poisson, c.radius, c.mean_stress, contact::FccPacking{24}};
   if (o.random_packing) {
     progress(fmt::format("packing {} spheres (seed {})", o.particles, o.seed));
-    packing::RandomPackingSpec spec;
-    spec.count = o.particles;
-    spec.sizes.min_radius = 0.8 * c.radius;
-    spec.sizes.max_radius = 1.2 * c.radius;
-    spec.seed = o.seed;
-    spec.pressure = c.mean_stress;
-    spec.packing_friction = 0.1;
-    spec.material = rock(c);
-    const packing::RandomPacking pk = packing::random_packing(spec);
+    const packing::RandomPacking pk = paper_random_packing(c, o.particles, o.seed);
     random_start = {pk.particles, pk.cell};
     result.coordination = pk.coordination;
     result.solid_fraction = pk.solid_fraction;
-    input.packing = contact::GeneralPacking{pk.coordination, pk.solid_fraction};
-    double mean_radius = 0.0;
-    for (const auto& p : pk.particles) mean_radius += p.radius;
-    input.radius = mean_radius / static_cast<double>(pk.particles.size());
+    input = random_packing_calibration_input(c, pk);
   } else {
     result.solid_fraction = std::numbers::pi / (3.0 * std::numbers::sqrt2);
   }

@@ -14,6 +14,7 @@
 
 #include "granite/contact/calibration.hpp"
 #include "granite/engine/runner.hpp"
+#include "granite/packing/random.hpp"
 
 namespace granite::study {
 
@@ -84,6 +85,10 @@ struct StudyResult {
 contact::Material rock(const PaperConstants& c);
 engine::LawSetup linear(double normal_stiffness, double kt_over_kn);
 engine::LawSetup hertz_law(const std::string& name, double kt_over_kn = 0.0);
+// The studies' random packing: radii uniform in [0.8, 1.2] x the paper's, packing friction 0.1,
+// packed to the paper's p; and the calibration input from its coordination and solid fraction.
+packing::RandomPacking paper_random_packing(const PaperConstants& c, std::size_t count, std::uint64_t seed);
+contact::CalibrationInput random_packing_calibration_input(const PaperConstants& c, const packing::RandomPacking& packing);
 // The overlap at which an FCC array of this law carries the paper's mean stress.
 double fcc_isotropic_overlap(const PaperConstants& c, const engine::LawSetup& law);
 
