@@ -107,18 +107,8 @@ CyclicRun run_law(const std::string& name, const engine::LawSetup& law, const St
   const double quasi_static_rate = o.inertial_number / (mean_diameter * std::sqrt(c.density / c.mean_stress));
 
   // The isotropic state, once: every amplitude starts from its bits.
-  control::StressPath iso;
-  iso.kind = control::StressPath::Kind::isotropic;
-  iso.mean_stress = c.mean_stress;
-  iso.relaxation_steps = affine ? 2.0 : 10.0;
-  iso.max_strain_rate = affine ? 0.0 : 10.0 * quasi_static_rate;
-  iso.stress_tolerance = affine ? 1e-7 : 1e-4;
-  engine::StageSetup compress;
-  compress.name = "isotropic";
-  compress.control = iso;
-  compress.end.stress_reached = true;
-  if (!affine) compress.end.unbalanced_force = 1e-4;
-  compress.end.steps = affine ? 20000 : 400000;
+  const engine::StageSetup compress = isotropic_stage(c, affine, quasi_static_rate);
+  const control::StressPath& iso = *compress.control;
   engine::Simulation prepared(s);
   LoopRecorder iso_rows;
   engine::run_stages(prepared, {compress}, s.output, iso_rows);

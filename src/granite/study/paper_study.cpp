@@ -45,6 +45,22 @@ double fcc_isotropic_overlap(const PaperConstants& c, const engine::LawSetup& la
   return overlap;
 }
 
+engine::StageSetup isotropic_stage(const PaperConstants& c, bool affine, double rate) {
+  control::StressPath iso;
+  iso.kind = control::StressPath::Kind::isotropic;
+  iso.mean_stress = c.mean_stress;
+  iso.relaxation_steps = affine ? 2.0 : 10.0;
+  iso.max_strain_rate = affine ? 0.0 : 10.0 * rate;
+  iso.stress_tolerance = affine ? 1e-7 : 1e-4;
+  engine::StageSetup compress;
+  compress.name = "isotropic";
+  compress.control = iso;
+  compress.end.stress_reached = true;
+  if (!affine) compress.end.unbalanced_force = 1e-4;
+  compress.end.steps = affine ? 20000 : 400000;
+  return compress;
+}
+
 packing::RandomPacking paper_random_packing(const PaperConstants& c, std::size_t count, std::uint64_t seed) {
   packing::RandomPackingSpec spec;
   spec.count = count;
@@ -125,18 +141,8 @@ RunResult run_one(const std::string& name, const engine::LawSetup& law, const St
   const double rate = affine ? 2.5e-7 / dt : o.inertial_number / (mean_diameter * std::sqrt(c.density / c.mean_stress));
   const auto steps_for = [&](double strain) { return static_cast<std::int64_t>(strain / (rate * dt)); };
 
-  control::StressPath iso;
-  iso.kind = control::StressPath::Kind::isotropic;
-  iso.mean_stress = c.mean_stress;
-  iso.relaxation_steps = affine ? 2.0 : 10.0;
-  iso.max_strain_rate = affine ? 0.0 : 10.0 * rate;
-  iso.stress_tolerance = affine ? 1e-7 : 1e-4;
-  engine::StageSetup compress;
-  compress.name = "isotropic";
-  compress.control = iso;
-  compress.end.stress_reached = true;
-  if (!affine) compress.end.unbalanced_force = 1e-4;
-  compress.end.steps = affine ? 20000 : 400000;
+  const engine::StageSetup compress = isotropic_stage(c, affine, rate);
+  const control::StressPath& iso = *compress.control;
 
   control::StressPath shear_path = iso;
   shear_path.kind = control::StressPath::Kind::lode_shear;

@@ -85,6 +85,9 @@ struct StudyResult {
 contact::Material rock(const PaperConstants& c);
 engine::LawSetup linear(double normal_stiffness, double kt_over_kn);
 engine::LawSetup hertz_law(const std::string& name, double kt_over_kn = 0.0);
+// The studies' isotropic compression to the paper's p: affine (servo relaxation 2 steps, to 1e-7
+// of p) or free (10 steps, rates capped at 10 x `rate`, to 1e-4 of p and an unbalanced force of 1e-4).
+engine::StageSetup isotropic_stage(const PaperConstants& c, bool affine, double rate);
 // The studies' random packing: radii uniform in [0.8, 1.2] x the paper's, packing friction 0.1,
 // packed to the paper's p; and the calibration input from its coordination and solid fraction.
 packing::RandomPacking paper_random_packing(const PaperConstants& c, std::size_t count, std::uint64_t seed);
