@@ -1,6 +1,6 @@
-// A cyclic stage through the real `granite` binary: cycles.csv and summary.json's loops, and a
-// run killed in the middle of a cycle resumes to the same bits (the turning points, the loop
-// traced so far and the held stresses are in the checkpoint).
+// A cyclic stage through the real `granite` binary: cycles.csv and summary.json's loops; a run
+// killed in the middle of a cycle resumes to the same bits (the turning points, the loop traced
+// so far and the held stresses are in the checkpoint); a free packing's loop is quasi-static.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -109,4 +109,65 @@ TEST(CyclicRun, KilledMidCycleResumesBitIdentically) {
   EXPECT_EQ(slurp(d / "out" / "cycles.csv"), slurp(ref / "out" / "cycles.csv"));
   const auto stages = [](const fs::path& o) { return nlohmann::json::parse(slurp(o / "summary.json"))["stages"]; };
   EXPECT_EQ(stages(d / "out"), stages(ref / "out"));
+}
+
+// Quasi-static: a free random packing's loop at 1e-3, driven at inertial number 1e-4, is the
+// loop at half that rate within 2% in E_eq and h. Not under the sanitizers: the runs are the
+// length the physics needs (ten times longer there), and the tests above cover the same code.
+TEST(CyclicRun, FreePackingLoopDoesNotDependOnTheRate) {
+#ifdef __SANITIZE_ADDRESS__
+  GTEST_SKIP() << "physics run, too long under the sanitizers";
+#endif
+  const fs::path d = scratch("rate");
+  const std::string rock = with_law(granite_test::paper_rock_hertz_mindlin, "mindlin-deresiewicz");
+  std::ofstream(d / "prep.toml") << "name = \"prep\"\n"
+                                 << rock << R"([packing]
+kind = "random"
+count = 200
+min_radius = "0.8e-2cm"
+max_radius = "1.2e-2cm"
+pressure = "5kgf/cm2"
+packing_friction = 0.1
+seed = 1
+[integration]
+local_damping = 0.05
+[[stage]]
+name = "isotropic"
+control = { kind = "isotropic", mean_stress = "5kgf/cm2", relaxation_steps = 10, max_strain_rate = 68 }
+stress_reached = true
+unbalanced_force = 1e-4
+steps = 400000
+[output]
+vtk = false
+progress = false
+)";
+  std::ofstream(d / "cycles.toml") << "name = \"cycles\"\n"
+                                   << rock << R"([packing]
+kind = "file"
+from = "prep"
+[[stage]]
+name = "cycles"
+[stage.control]
+kind = "cyclic"
+amplitude = 1e-3
+cycles = 2
+strain_rate = 6.8   # inertial number 1e-4 for d = 2e-4 m, rho = 2650, p = 5 kgf/cm2
+relaxation_steps = 10
+max_strain_rate = 68
+[output]
+vtk = false
+progress = false
+)";
+  ASSERT_EQ(run_granite({"run", (d / "prep.toml").string(), "--out", (d / "prep").string()}).code, 0);
+  const auto loop = [&](const std::string& rate, const std::string& out) {
+    EXPECT_EQ(run_granite({"run", (d / "cycles.toml").string(), "--set", "stage[0].control.strain_rate=" + rate, "--out",
+                           (d / out).string()})
+                  .code,
+              0);
+    return nlohmann::json::parse(slurp(d / out / "summary.json"))["stages"][0]["cycles"].back();
+  };
+  const nlohmann::json fast = loop("6.8", "fast"), slow = loop("3.4", "slow");
+  EXPECT_NEAR(slow["modulus"].get<double>() / fast["modulus"].get<double>(), 1.0, 0.02);
+  EXPECT_NEAR(slow["damping_ratio"].get<double>() / fast["damping_ratio"].get<double>(), 1.0, 0.02);
+  EXPECT_GT(fast["damping_ratio"].get<double>(), 0.05);  // the contacts slide at 1e-3
 }
