@@ -34,8 +34,9 @@ namespace granite::contact::masing {
 // at `target` (a turning point ahead, or none when has_target is false) or at the branch's end
 // u = 0 (full slip), and then `reached` is set.
 struct BranchStep {
-  double xi;   // where it lands
-  double u23;  // u^(2/3) where it started
+  double xi;      // where it lands
+  double u23;     // u^(2/3) where it started
+  double stop_u;  // u at the stop (0: the branch's end)
   bool reached;
 };
 [[gnu::always_inline]] inline BranchStep branch_step(double xi, double xi_r, double d, bool masing, double step, bool has_target,
@@ -43,9 +44,9 @@ struct BranchStep {
   const double c = masing ? 2.0 : 1.0, inverse_c = masing ? 0.5 : 1.0;
   BranchStep s;
   s.u23 = u23_of(branch_u(xi, xi_r, d, inverse_c));
-  const double stop_u = has_target ? branch_u(target, xi_r, d, inverse_c) : 0.0;
+  s.stop_u = has_target ? branch_u(target, xi_r, d, inverse_c) : 0.0;
   const double next = std::max(s.u23 - step * (2.0 / 3.0) * inverse_c, 0.0);
-  s.reached = !(next * std::sqrt(next) > stop_u);  // compared in u: no second cube root on the way
+  s.reached = !(next * std::sqrt(next) > s.stop_u);  // compared in u: no second cube root on the way
   s.xi = s.reached ? (has_target ? target : xi_r + d * c) : xi_from_u23(next, xi_r, d, c);
   return s;
 }

@@ -19,6 +19,10 @@ double TurningPoints::advance(double& now, double dz) {
       return slip;
     }
   }
+  return walk(now, dz);
+}
+
+double TurningPoints::walk(double& now, double dz) {
   double slip = 0.0;
   // Each pass either finishes dz, or stops at a turning point (reversal or a closed loop).
   for (int guard = 0; dz != 0.0 && guard < 4 * depth + 8; ++guard) {
@@ -37,13 +41,10 @@ double TurningPoints::advance(double& now, double dz) {
       push_if(true, now, d);
       continue;
     }
-    const bool has_target = count >= 2.0 || xi[0] * d < 0.0;  // as in advance_common
-    const double target = count >= 2.0 ? xi[1] : -xi[0];
-    const masing::BranchStep s = masing::branch_step(now, xi[0], d, true, step, has_target, target);
+    const masing::BranchStep s = masing::branch_step(now, xi[0], d, true, step, has_target(d), target());
     now = s.xi;
     if (!s.reached) return slip;
-    const double stop_u23 = has_target ? masing::u23_of(masing::branch_u(target, xi[0], d, 0.5)) : 0.0;
-    dz = masing::overshoot(s, step, stop_u23, 2.0) * d;
+    dz = masing::overshoot(s, step, masing::u23_of(s.stop_u), 2.0) * d;
     pop(count >= 2.0 ? 2 : 1);
   }
   return slip;

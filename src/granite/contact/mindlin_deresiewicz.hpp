@@ -43,10 +43,14 @@ struct TurningPoints {
     count = c ? 0.0 : count;
     direction = c ? 0.0 : direction;
   }
-  // The exact walk: moves xi by dz through any number of turning points; returns the slip.
+  // Moves xi by dz through any number of turning points; returns the slip. The common step where
+  // it applies, else the walk.
   double advance(double& now, double dz);
-  // The common step, branch-free: along the current branch without reaching its turning point or
-  // end (the virgin curve may reach full slip), after at most one reversal. `done` is 0 when the
+  // The exact walk alone, one turning point at a time.
+  double walk(double& now, double dz);
+  // The common step, branch-free: along the current branch, after at most one reversal, through
+  // at most one closed loop (the older branch then goes on), without reaching a second turning
+  // point or a Masing branch's end (the virgin curve may reach full slip). `done` is 0 when the
   // step needs the exact walk (else 1: a number, as the vectoriser keeps the lane's other flags);
   // the memory and xi are then not to be used.
   [[gnu::always_inline]] double advance_common(double& now, double dz, double& done) {
@@ -55,17 +59,26 @@ struct TurningPoints {
     // Bitwise & and |, not && and ||: the vectoriser takes masks, not branches.
     push_if(moving & (((count == 0.0) & (now * d < 0.0)) | ((count != 0.0) & (direction != d))), now, d);
     const bool virgin = count == 0.0;
-    const bool has_target = (!virgin) & ((count >= 2.0) | (xi[0] * d < 0.0));
-    // The loop this branch closes: the previous turning point, or for the first branch the mirror
-    // of its own start, where it meets the virgin curve. A lone branch that starts on the side it
-    // moves to never meets the virgin curve (that happens only once the oldest pair was dropped):
-    // it runs on until Coulomb stops it.
-    const double target = count >= 2.0 ? xi[1] : -xi[0];
+    const bool first_has_target = has_target(d);
+    const double first_target = target();
     const double step = std::abs(dz);
-    const masing::BranchStep s = masing::branch_step(now, virgin ? 0.0 : xi[0], d, !virgin, step, has_target, target);
-    done = ((!moving) | virgin | (!s.reached)) ? 1.0 : 0.0;
-    now = moving ? s.xi : now;
-    return (moving & virgin & s.reached) ? masing::overshoot(s, step, 0.0, 1.0) : 0.0;
+    const masing::BranchStep s = masing::branch_step(now, virgin ? 0.0 : xi[0], d, !virgin, step, first_has_target, first_target);
+    // A Masing branch that reaches its target closes that loop: the rest of the step goes on along
+    // the older branch (the virgin curve once the memory is empty), in the same direction.
+    const bool closes = moving & (!virgin) & s.reached & first_has_target;
+    const double rest = closes ? masing::overshoot(s, step, masing::u23_of(s.stop_u), 2.0) : 0.0;
+    close_if(closes);
+    const bool virgin_after = count == 0.0;
+    const masing::BranchStep s2 =
+        masing::branch_step(first_target, virgin_after ? 0.0 : xi[0], d, !virgin_after, rest, has_target(d), target());
+    const bool goes_on = closes & (rest > 0.0);
+    // The walk's cases: a second turning point ahead, and a return to the virgin curve on the side
+    // away from the move (the 3-D update can carry xi past a turning point), a reversal there.
+    const bool second_done = (!goes_on) | (virgin_after & (first_target * d >= 0.0)) | ((!virgin_after) & (!s2.reached));
+    done = ((!moving) | virgin | (!s.reached) | (closes & second_done)) ? 1.0 : 0.0;
+    now = goes_on ? s2.xi : moving ? s.xi : now;
+    const double slip = goes_on ? masing::overshoot(s2, rest, 0.0, 1.0) : masing::overshoot(s, step, 0.0, 1.0);
+    return (goes_on ? virgin_after & s2.reached : moving & virgin & s.reached) ? slip : 0.0;
   }
 
  private:
@@ -77,6 +90,24 @@ struct TurningPoints {
     xi[0] = c ? at : xi[0];
     count = c ? held : count;
     direction = c ? d : direction;
+  }
+  // Whether the branch in direction d from xi[0] has a target, and where: the loop this branch
+  // closes, at the previous turning point, or for the first branch the mirror of its own
+  // start, where it meets the virgin curve. A lone branch that starts on the side it moves to never
+  // meets the virgin curve (that happens only once the oldest pair was dropped): it runs on until
+  // Coulomb stops it.
+  [[gnu::always_inline]] bool has_target(double d) const { return (count != 0.0) & ((count >= 2.0) | (xi[0] * d < 0.0)); }
+  [[gnu::always_inline]] double target() const { return count >= 2.0 ? xi[1] : -xi[0]; }
+  // Closes the newest loop when c: drops the two newest turning points, or the only one.
+  [[gnu::always_inline]] void close_if(bool c) {
+    const bool two = c & (count >= 2.0), one = c & (count < 2.0);
+#pragma GCC unroll 8
+    for (int k = 0; k < depth; ++k) {
+      const double after_one = k + 1 < depth ? xi[k + 1] : 0.0, after_two = k + 2 < depth ? xi[k + 2] : 0.0;
+      xi[k] = two ? after_two : one ? after_one : xi[k];
+    }
+    count = two ? count - 2.0 : one ? count - 1.0 : count;
+    direction = count == 0.0 ? 0.0 : direction;
   }
   void pop(int n);
 };

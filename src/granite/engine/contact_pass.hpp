@@ -186,7 +186,8 @@ class ContactPass final : public ContactPassInterface {
     alignas(64) double young[batch_size], shear[batch_size], friction[batch_size];
     // results
     Lanes3 normal, force, torque_i, torque_j;
-    alignas(64) double overlap[batch_size], distance[batch_size], arm_i[batch_size];
+    alignas(64) double overlap[batch_size], distance[batch_size], arm_i[batch_size], arm_j[batch_size], twist[batch_size];
+    Lanes3 relative;
     alignas(64) double normal_force[batch_size], friction_work[batch_size], damping_work[batch_size];
     alignas(64) double normal_stiffness[batch_size], tangential_stiffness[batch_size];
     // Flags as 0 or 1 in doubles: as wide as the rest, so the loop vectorises at 8 lanes, not 64.
@@ -277,8 +278,17 @@ class ContactPass final : public ContactPassInterface {
     constexpr auto tangents = tangent_field_indices<Law>();
     const Law law = law_;  // a local copy: the batch's stores cannot alias its parameters
     const typename Columns::Pointers columns = history.columns(c0);
+    if constexpr (LaneFlaggingLaw<Law>) {
+#pragma GCC ivdep
+      for (std::size_t l = 0; l < count; ++l) keep_kinematics(s, l, kinematics(s, l, L, dt));
+    }
     const auto lane = [&](std::size_t l) __attribute__((always_inline)) {
-      const LaneKinematics q = kinematics(s, l, L, dt);
+      const LaneKinematics q = [&] {
+        if constexpr (LaneFlaggingLaw<Law>)
+          return kept_kinematics(s, l, dt);
+        else
+          return kinematics(s, l, L, dt);
+      }();
       History h = Columns::load(columns, l);
       const History before = h;
       TangentLengths<Law> lengths;
@@ -308,6 +318,20 @@ class ContactPass final : public ContactPassInterface {
         store(s, l, q, law_.evaluate(q.k, properties(s, l), h));
         history.set(c0 + l, h);
       }
+  }
+
+  [[gnu::always_inline]] static void keep_kinematics(Batch& s, std::size_t l, const LaneKinematics& q) {
+    s.normal.set(l, q.k.normal);
+    s.relative.set(l, q.k.velocity);
+    s.overlap[l] = q.k.overlap, s.distance[l] = q.distance, s.arm_i[l] = q.arm_i, s.arm_j[l] = q.arm_j;
+    s.twist[l] = q.k.twist, s.touching[l] = q.touching ? 1.0 : 0.0;
+  }
+  [[gnu::always_inline]] static LaneKinematics kept_kinematics(const Batch& s, std::size_t l, double dt) {
+    LaneKinematics q;
+    q.k.normal = s.normal.get(l), q.k.velocity = s.relative.get(l);
+    q.k.overlap = s.overlap[l], q.distance = s.distance[l], q.arm_i = s.arm_i[l], q.arm_j = s.arm_j[l];
+    q.k.twist = s.twist[l], q.touching = s.touching[l] != 0.0, q.k.dt = dt;
+    return q;
   }
 
   // Turns a stored tangent vector with the pair's twist (the series form), keeping its squared
