@@ -78,7 +78,8 @@ struct TurningPoints {
     done = ((!moving) | virgin | (!s.reached) | (closes & second_done)) ? 1.0 : 0.0;
     now = goes_on ? s2.xi : moving ? s.xi : now;
     const double slip = goes_on ? masing::overshoot(s2, rest, 0.0, 1.0) : masing::overshoot(s, step, 0.0, 1.0);
-    return (goes_on ? virgin_after & s2.reached : moving & virgin & s.reached) ? slip : 0.0;
+    const bool slips = (goes_on & virgin_after & s2.reached) | ((!goes_on) & moving & virgin & s.reached);
+    return slips ? slip : 0.0;
   }
 
  private:
