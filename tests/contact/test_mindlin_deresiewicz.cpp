@@ -238,3 +238,37 @@ TEST(MindlinDeresiewicz, CommonStepGivesTheScalarLawsBitsOnEveryLaneItKeeps) {
   }
   for (int kind = 0; kind < kinds; ++kind) EXPECT_GT(seen[kind], 5) << "lane kind " << kind;
 }
+
+// The branch-free common step must be the exact walk wherever it says it finished, in any state
+// of the memory, reachable by a 1-D path or not (the 3-D update can carry xi past a turning
+// point): random turning points, counts, directions, positions and moves, bit for bit. Among the
+// moves it finishes are loops that close, to an older branch or to the virgin curve.
+TEST(MindlinDeresiewicz, CommonStepIsTheWalkWhereverItFinishes) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int finished = 0, closed_to_branch = 0, closed_to_virgin = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    TurningPoints memory;
+    const int count = static_cast<int>(rng() % (TurningPoints::depth + 1));
+    for (int k = 0; k < count; ++k) memory.xi[k] = u(rng);
+    memory.count = count;
+    memory.direction = count == 0 ? 0.0 : u(rng) < 0.0 ? -1.0 : 1.0;
+    const double start = u(rng);
+    const double move = rng() % 20 == 0 ? 0.0 : (u(rng) < 0.0 ? -2.0 : 2.0) * std::pow(10.0, -3.0 * std::abs(u(rng)));
+    TurningPoints common = memory, walked = memory;
+    double common_xi = start, walked_xi = start, done = 0.0;
+    const double common_slip = common.advance_common(common_xi, move, done);
+    ASSERT_TRUE(done == 0.0 || done == 1.0);
+    if (done == 0.0) continue;
+    ++finished;
+    const double walked_slip = walked.walk(walked_xi, move);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(common_xi), std::bit_cast<std::uint64_t>(walked_xi)) << "trial " << trial;
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(common_slip), std::bit_cast<std::uint64_t>(walked_slip)) << "trial " << trial;
+    ASSERT_EQ(std::memcmp(&common, &walked, sizeof common), 0) << "trial " << trial;
+    if (walked.count < memory.count && walked.count > 0.0) ++closed_to_branch;
+    if (walked.count == 0.0 && memory.count > 0.0 && walked_slip == 0.0) ++closed_to_virgin;
+  }
+  EXPECT_GT(finished, 100000);
+  EXPECT_GT(closed_to_branch, 10000);
+  EXPECT_GT(closed_to_virgin, 1000);
+}

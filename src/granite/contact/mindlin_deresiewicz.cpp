@@ -2,12 +2,6 @@
 
 namespace granite::contact {
 
-void TurningPoints::pop(int n) {
-  for (int k = 0; k < depth; ++k) xi[k] = k + n < depth ? xi[k + n] : 0.0;
-  count -= n;
-  if (count == 0.0) direction = 0.0;
-}
-
 double TurningPoints::advance(double& now, double dz) {
   {  // the common step first, so that a lane's result does not depend on the path that took it
     TurningPoints trial = *this;
@@ -23,7 +17,6 @@ double TurningPoints::advance(double& now, double dz) {
 }
 
 double TurningPoints::walk(double& now, double dz) {
-  double slip = 0.0;
   // Each pass either finishes dz, or stops at a turning point (reversal or a closed loop).
   for (int guard = 0; dz != 0.0 && guard < 4 * depth + 8; ++guard) {
     const double d = dz > 0.0 ? 1.0 : -1.0;
@@ -35,7 +28,7 @@ double TurningPoints::walk(double& now, double dz) {
       }
       const masing::BranchStep s = masing::branch_step(now, 0.0, d, false, step, false, 0.0);
       now = s.xi;
-      return slip + (s.reached ? masing::overshoot(s, step, 0.0, 1.0) : 0.0);
+      return s.reached ? masing::overshoot(s, step, 0.0, 1.0) : 0.0;  // the slip
     }
     if (direction != d) {
       push_if(true, now, d);
@@ -43,11 +36,11 @@ double TurningPoints::walk(double& now, double dz) {
     }
     const masing::BranchStep s = masing::branch_step(now, xi[0], d, true, step, has_target(d), target());
     now = s.xi;
-    if (!s.reached) return slip;
+    if (!s.reached) return 0.0;
     dz = masing::overshoot(s, step, masing::u23_of(s.stop_u), 2.0) * d;
-    pop(count >= 2.0 ? 2 : 1);
+    close_if(true);
   }
-  return slip;
+  return 0.0;
 }
 
 }  // namespace granite::contact

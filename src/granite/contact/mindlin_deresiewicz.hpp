@@ -13,9 +13,9 @@
 // nobody can resolve at that depth. Full sliding erases the memory.
 // Varying normal force and a turning direction in 3-D: projected_tangential.hpp.
 // The engine vectorises the law: its history is plain numbers (columns), and the common step
-// (along the current branch, or one reversal, sliding or not) is branch-free (advance_common); a
-// lane whose step closes a loop or needs what the common step does not do is flagged and
-// evaluated again by `evaluate`, whose exact walk starts with the same common step.
+// (along the current branch after at most one reversal, through at most one closed loop, sliding
+// or not) is branch-free (advance_common); a lane that needs what the common step does not do is
+// flagged and evaluated again by `evaluate`, whose exact walk starts with the same common step.
 #include <array>
 
 #include "granite/contact/hertz_family.hpp"
@@ -99,7 +99,8 @@ struct TurningPoints {
   // Coulomb stops it.
   [[gnu::always_inline]] bool has_target(double d) const { return (count != 0.0) & ((count >= 2.0) | (xi[0] * d < 0.0)); }
   [[gnu::always_inline]] double target() const { return count >= 2.0 ? xi[1] : -xi[0]; }
-  // Closes the newest loop when c: drops the two newest turning points, or the only one.
+  // Closes the newest loop when c: drops the two newest turning points, or the only one (the
+  // first branch has met the virgin curve).
   [[gnu::always_inline]] void close_if(bool c) {
     const bool two = c & (count >= 2.0), one = c & (count < 2.0);
 #pragma GCC unroll 8
@@ -110,7 +111,6 @@ struct TurningPoints {
     count = two ? count - 2.0 : one ? count - 1.0 : count;
     direction = count == 0.0 ? 0.0 : direction;
   }
-  void pop(int n);
 };
 
 class MindlinDeresiewiczLaw {

@@ -13,6 +13,7 @@
 #include <optional>
 #include <string_view>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -186,12 +187,19 @@ class ContactPass final : public ContactPassInterface {
     alignas(64) double young[batch_size], shear[batch_size], friction[batch_size];
     // results
     Lanes3 normal, force, torque_i, torque_j;
-    alignas(64) double overlap[batch_size], distance[batch_size], arm_i[batch_size], arm_j[batch_size], twist[batch_size];
-    Lanes3 relative;
+    alignas(64) double overlap[batch_size], distance[batch_size], arm_i[batch_size];
     alignas(64) double normal_force[batch_size], friction_work[batch_size], damping_work[batch_size];
     alignas(64) double normal_stiffness[batch_size], tangential_stiffness[batch_size];
     // Flags as 0 or 1 in doubles: as wide as the rest, so the loop vectorises at 8 lanes, not 64.
-    alignas(64) double sliding[batch_size], touching[batch_size], redo[batch_size];
+    alignas(64) double sliding[batch_size], touching[batch_size];
+    // The law's flag, narrower for a lane-flagging law: its smallest type sets how many lanes the
+    // vectoriser takes per iteration, and a float makes it 16, two vectors of 8 doubles. Their
+    // chains of divisions and roots, in series within a lane, then overlap: mindlin-deresiewicz's
+    // lane is bound by their latency (bench/README.md), the other laws' are not.
+    alignas(64) std::conditional_t<LaneFlaggingLaw<Law>, float, double> redo[batch_size];
+    // A lane-flagging law's kinematics, computed in a loop of their own (the same reason)
+    Lanes3 relative_velocity;
+    alignas(64) double arm_j[batch_size], twist[batch_size];
   };
 
   Law law_;
@@ -246,7 +254,8 @@ class ContactPass final : public ContactPassInterface {
     return q;
   }
 
-  // Kinematics and law over a batch, in one loop. For a VectorisableLaw it vectorises, reading and
+  // Kinematics and law over a batch, in one loop (two for a lane-flagging law: the kinematics
+  // first, stored in the batch). For a VectorisableLaw it vectorises, reading and
   // writing the history columns in place: the stored tangent vectors are turned by the series form
   // of the twist rotation, and a lane that the loop cannot finish (a twist too large for the
   // series, or a lane the law flags) keeps its history, to be evaluated again afterwards by the
@@ -283,12 +292,7 @@ class ContactPass final : public ContactPassInterface {
       for (std::size_t l = 0; l < count; ++l) keep_kinematics(s, l, kinematics(s, l, L, dt));
     }
     const auto lane = [&](std::size_t l) __attribute__((always_inline)) {
-      const LaneKinematics q = [&] {
-        if constexpr (LaneFlaggingLaw<Law>)
-          return kept_kinematics(s, l, dt);
-        else
-          return kinematics(s, l, L, dt);
-      }();
+      const LaneKinematics q = LaneFlaggingLaw<Law> ? kept_kinematics(s, l, dt) : kinematics(s, l, L, dt);
       History h = Columns::load(columns, l);
       const History before = h;
       TangentLengths<Law> lengths;
@@ -305,14 +309,14 @@ class ContactPass final : public ContactPassInterface {
       } else {
         r = law.template evaluate_turned<with_tangential_dashpot>(q.k, properties(s, l), h, lengths);
       }
-      s.redo[l] = redo;
+      s.redo[l] = static_cast<std::remove_cvref_t<decltype(s.redo[0])>>(redo);
       store(s, l, q, r);
       Columns::store(columns, l, redo != 0.0, before, h);
     };
 #pragma GCC ivdep
     for (std::size_t l = 0; l < count; ++l) lane(l);
     for (std::size_t l = 0; l < count; ++l)
-      if (s.redo[l] != 0.0) {
+      if (s.redo[l] != 0) {
         const LaneKinematics q = kinematics(s, l, L, dt);
         History h = history.get(c0 + l);
         store(s, l, q, law_.evaluate(q.k, properties(s, l), h));
@@ -322,13 +326,13 @@ class ContactPass final : public ContactPassInterface {
 
   [[gnu::always_inline]] static void keep_kinematics(Batch& s, std::size_t l, const LaneKinematics& q) {
     s.normal.set(l, q.k.normal);
-    s.relative.set(l, q.k.velocity);
+    s.relative_velocity.set(l, q.k.velocity);
     s.overlap[l] = q.k.overlap, s.distance[l] = q.distance, s.arm_i[l] = q.arm_i, s.arm_j[l] = q.arm_j;
     s.twist[l] = q.k.twist, s.touching[l] = q.touching ? 1.0 : 0.0;
   }
   [[gnu::always_inline]] static LaneKinematics kept_kinematics(const Batch& s, std::size_t l, double dt) {
     LaneKinematics q;
-    q.k.normal = s.normal.get(l), q.k.velocity = s.relative.get(l);
+    q.k.normal = s.normal.get(l), q.k.velocity = s.relative_velocity.get(l);
     q.k.overlap = s.overlap[l], q.distance = s.distance[l], q.arm_i = s.arm_i[l], q.arm_j = s.arm_j[l];
     q.k.twist = s.twist[l], q.touching = s.touching[l] != 0.0, q.k.dt = dt;
     return q;
