@@ -151,7 +151,7 @@ template <bool exact, class Memory>
   bool clamped = false;
   clamp_to_coulomb(s.spring, limit, clamped);
   r.sliding = sliding | clamped | (slip > 0.0);
-  memory.forget_if(r.sliding);
+  memory.forget_if(r.sliding | !touching);  // (a lane that does not touch: the vectorised step only)
   r.friction_work = tangential_dissipation(stored_before, start, s.spring, du, s.stored_energy());
 
   const double length = norm(s.spring);
@@ -171,7 +171,6 @@ template <bool exact, class Memory>
     s.normal_force = touching ? s.normal_force : 0.0;
     s.limit = touching ? s.limit : 0.0;
     s.stiffness = touching ? s.stiffness : 0.0;
-    memory.forget_if(!touching);
   }
   return r;
 }
