@@ -197,9 +197,6 @@ class ContactPass final : public ContactPassInterface {
     // chains of divisions and roots, in series within a lane, then overlap: mindlin-deresiewicz's
     // lane is bound by their latency (bench/README.md), the other laws' are not.
     alignas(64) std::conditional_t<LaneFlaggingLaw<Law>, float, double> redo[batch_size];
-    // A lane-flagging law's kinematics, computed in a loop of their own (the same reason)
-    Lanes3 relative_velocity;
-    alignas(64) double arm_j[batch_size], twist[batch_size];
   };
 
   Law law_;
@@ -254,8 +251,7 @@ class ContactPass final : public ContactPassInterface {
     return q;
   }
 
-  // Kinematics and law over a batch, in one loop (two for a lane-flagging law: the kinematics
-  // first, stored in the batch). For a VectorisableLaw it vectorises, reading and
+  // Kinematics and law over a batch, in one loop. For a VectorisableLaw it vectorises, reading and
   // writing the history columns in place: the stored tangent vectors are turned by the series form
   // of the twist rotation, and a lane that the loop cannot finish (a twist too large for the
   // series, or a lane the law flags) keeps its history, to be evaluated again afterwards by the
@@ -287,12 +283,8 @@ class ContactPass final : public ContactPassInterface {
     constexpr auto tangents = tangent_field_indices<Law>();
     const Law law = law_;  // a local copy: the batch's stores cannot alias its parameters
     const typename Columns::Pointers columns = history.columns(c0);
-    if constexpr (LaneFlaggingLaw<Law>) {
-#pragma GCC ivdep
-      for (std::size_t l = 0; l < count; ++l) keep_kinematics(s, l, kinematics(s, l, L, dt));
-    }
     const auto lane = [&](std::size_t l) __attribute__((always_inline)) {
-      const LaneKinematics q = LaneFlaggingLaw<Law> ? kept_kinematics(s, l, dt) : kinematics(s, l, L, dt);
+      const LaneKinematics q = kinematics(s, l, L, dt);
       History h = Columns::load(columns, l);
       const History before = h;
       TangentLengths<Law> lengths;
@@ -322,20 +314,6 @@ class ContactPass final : public ContactPassInterface {
         store(s, l, q, law_.evaluate(q.k, properties(s, l), h));
         history.set(c0 + l, h);
       }
-  }
-
-  [[gnu::always_inline]] static void keep_kinematics(Batch& s, std::size_t l, const LaneKinematics& q) {
-    s.normal.set(l, q.k.normal);
-    s.relative_velocity.set(l, q.k.velocity);
-    s.overlap[l] = q.k.overlap, s.distance[l] = q.distance, s.arm_i[l] = q.arm_i, s.arm_j[l] = q.arm_j;
-    s.twist[l] = q.k.twist, s.touching[l] = q.touching ? 1.0 : 0.0;
-  }
-  [[gnu::always_inline]] static LaneKinematics kept_kinematics(const Batch& s, std::size_t l, double dt) {
-    LaneKinematics q;
-    q.k.normal = s.normal.get(l), q.k.velocity = s.relative_velocity.get(l);
-    q.k.overlap = s.overlap[l], q.distance = s.distance[l], q.arm_i = s.arm_i[l], q.arm_j = s.arm_j[l];
-    q.k.twist = s.twist[l], q.touching = s.touching[l] != 0.0, q.k.dt = dt;
-    return q;
   }
 
   // Turns a stored tangent vector with the pair's twist (the series form), keeping its squared
