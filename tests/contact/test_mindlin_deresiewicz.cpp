@@ -178,12 +178,13 @@ bool same_result(const ContactResult& a, const ContactResult& b) {
 // turn of the spring and the axis) and redoes the lanes it flags with `evaluate`. Over a batch of
 // contacts in every state the memory reaches (histories driven along random paths of shrinking
 // reversals, up to a full memory), each lane the common step does not flag gets the same bits,
-// result and history, as `evaluate`; and the batch holds every kind of lane.
+// result and history, as `evaluate`; and the batch holds every kind of lane, closed loops among
+// them.
 TEST(MindlinDeresiewicz, CommonStepGivesTheScalarLawsBitsOnEveryLaneItKeeps) {
   const MindlinDeresiewiczLaw law({.restitution = 0.7});
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  enum Kind { open, virgin_on, branch_on, reversal, full_push, virgin_slip, sliding, flagged, kinds };
+  enum Kind { open, virgin_on, branch_on, reversal, full_push, closes, virgin_slip, sliding, flagged, kinds };
   int seen[kinds] = {};
   for (int lane = 0; lane < 4000; ++lane) {
     PairProperties p = pair;
@@ -235,6 +236,8 @@ TEST(MindlinDeresiewicz, CommonStepGivesTheScalarLawsBitsOnEveryLaneItKeeps) {
       ++seen[reversal];
     else if (scalar.count == before.count)
       ++seen[before.count == 0.0 ? virgin_on : branch_on];
+    else if (scalar.count < before.count)
+      ++seen[closes];
   }
   for (int kind = 0; kind < kinds; ++kind) EXPECT_GT(seen[kind], 5) << "lane kind " << kind;
 }

@@ -72,7 +72,7 @@ constexpr auto projected_spring_schema() {
 // The step once the spring and the axis have been turned with the pair's twist (`lengths`: their
 // squared lengths before the turn). exact: the law's scalar step, every case; otherwise the engine's
 // vectorised step, branch-free (selects), which sets `redo` to 1 for a touching lane it cannot finish
-// (no friction, no loading axis yet, a move that closes a loop: `evaluate` then redoes it). Both
+// (no friction, no loading axis yet, a move past a second turning point: `evaluate` then redoes it). Both
 // do the same arithmetic, so a lane gets the same bits on either path.
 template <bool exact, class Memory>
 [[gnu::always_inline]] inline ContactResult projected_mindlin_turned(const ContactKinematics& k, const PairProperties& pair,

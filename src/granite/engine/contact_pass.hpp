@@ -192,10 +192,11 @@ class ContactPass final : public ContactPassInterface {
     alignas(64) double normal_stiffness[batch_size], tangential_stiffness[batch_size];
     // Flags as 0 or 1 in doubles: as wide as the rest, so the loop vectorises at 8 lanes, not 64.
     alignas(64) double sliding[batch_size], touching[batch_size];
-    // The law's flag, narrower for a lane-flagging law: its smallest type sets how many lanes the
-    // vectoriser takes per iteration, and a float makes it 16, two vectors of 8 doubles. Their
-    // chains of divisions and roots, in series within a lane, then overlap: mindlin-deresiewicz's
-    // lane is bound by their latency (bench/README.md), the other laws' are not.
+    // The law's flag, narrower for a lane-flagging law: the loop's smallest type sets how many
+    // lanes the vectoriser takes per iteration, and a float makes it 16, two vectors of 8 doubles
+    // whose chains of divisions and roots (in series within a lane) overlap. mindlin-deresiewicz's
+    // lane is bound by their latency: 16 lanes gain it 25-30% (bench/README.md); the other laws
+    // keep the 8 they were measured with.
     alignas(64) std::conditional_t<LaneFlaggingLaw<Law>, float, double> redo[batch_size];
   };
 
