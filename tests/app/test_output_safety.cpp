@@ -134,6 +134,15 @@ TEST(OutputSafety, OutUnderAFileIsAnError) {
   EXPECT_NE(e.stderr_text.find("cannot create the directory"), std::string::npos) << e.stderr_text;
 }
 
+// A study refuses its bad options before it makes or touches its output directory.
+TEST(OutputSafety, AStudyWithBadOptionsMakesNoDirectory) {
+  const fs::path d = scratch("study-bad-options");
+  const Exit e = run_granite({"study", "cyclic", "--amplitudes", "0.1", "--out", (d / "cyclic").string()});
+  EXPECT_EQ(e.code, 2);
+  EXPECT_NE(e.stderr_text.find("--amplitudes"), std::string::npos) << e.stderr_text;
+  EXPECT_FALSE(fs::exists(d / "cyclic"));
+}
+
 // Writes past RLIMIT_FSIZE fail with EFBIG, as writes on a full disk fail with ENOSPC: each kind
 // of output in turn meets the limit first.
 TEST(DiskFull, HistoryRowsStayWholeAndTheFileIsNamed) {

@@ -36,10 +36,15 @@ struct StudyOptions {
   std::vector<double> amplitudes;  // cyclic: absent = the study's own
 };
 
+// Refuses a directory that is not a study's own; says what it keeps that an earlier study did not write.
+void prepare_study_directory(const std::string& out, bool force) {
+  for (const std::string& kept : io::prepare_output_directory(out, io::OutputKind::study, force))
+    fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", out, kept);
+}
+
 void run_impact_study(const StudyOptions& o) {
   const std::string out = o.out.empty() ? "results/impacts" : o.out;
-  for (const std::string& kept : io::prepare_output_directory(out, io::OutputKind::study, o.force))
-    fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", out, kept);
+  prepare_study_directory(out, o.force);
   const study::ImpactStudyResult result = study::run_impact_study([](const std::string& law) { fmt::print(stderr, "study: {}\n", law); });
   study::write_impact_outputs(result, out);
   plot("plot_impacts.py", {out}, "test1.png ... test8.png");
@@ -62,8 +67,6 @@ void run_cyclic_study(const StudyOptions& given) {
   if (o.out.empty()) o.out = "results/cyclic-study";
   if (o.particles == 0) o.particles = 1000;
   check_particles(o);
-  for (const std::string& kept : io::prepare_output_directory(o.out, io::OutputKind::study, o.force))
-    fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", o.out, kept);
   study::CyclicStudyOptions options;
   options.random_packing = o.packing == "random";
   options.particles = o.particles;
@@ -72,6 +75,7 @@ void run_cyclic_study(const StudyOptions& given) {
   if (!std::is_sorted(options.amplitudes.begin(), options.amplitudes.end()) ||
       !(options.amplitudes.front() > 0.0 && options.amplitudes.back() < 0.05))
     throw InputError("--amplitudes: expected increasing strain amplitudes in (0, 0.05)");
+  prepare_study_directory(o.out, o.force);
   const study::CyclicStudyResult result =
       study::run_cyclic_study(options, [](const std::string& what) { fmt::print(stderr, "study: {}\n", what); });
   study::write_cyclic_study_outputs(result, o.out);
@@ -94,8 +98,7 @@ void run_study(const StudyOptions& given) {
   if (o.particles == 0) o.particles = 2000;
   check_particles(o);
   if (!(o.final_strain > 0.0 && o.final_strain < 0.2)) throw InputError("--strain: expected an axial strain in (0, 0.2)");
-  for (const std::string& kept : io::prepare_output_directory(o.out, io::OutputKind::study, o.force))
-    fmt::print(stderr, "granite: warning: {}: kept {}, which an earlier study did not write\n", o.out, kept);
+  prepare_study_directory(o.out, o.force);
   study::PaperStudyOptions options;
   options.random_packing = o.packing == "random";
   options.particles = o.particles;

@@ -244,11 +244,12 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     std::optional<CyclicControl> cyclic;
     if (stage.control) {
       if (!w.cell) throw std::invalid_argument("stage '" + stage.name + "': a stress-path control needs a periodic cell");
-      if (stage.cyclic)
+      if (stage.cyclic) {
         cyclic.emplace(w, *stage.control, *stage.cyclic, state.cyclic);
-      else
+      } else {
         control.emplace(*stage.control, StressPathControl::Ending{stage.end.stress_reached, stage.end.unbalanced_force}, state.unbalanced);
-      r.inertial_number = inertial_number(w, *stage.control);
+        r.inertial_number = inertial_number(w, *stage.control);  // a cyclic stage's: at its end, from its p
+      }
     }
     const control::CellServo* const servo = control ? &control->servo() : cyclic ? &cyclic->servo() : nullptr;
     StepControl* const attached_control = control ? static_cast<StepControl*>(&*control) : cyclic ? &*cyclic : nullptr;

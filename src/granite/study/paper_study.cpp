@@ -212,7 +212,7 @@ StudyResult run_paper_study(const PaperStudyOptions& o, const Progress& progress
 
   // The packing and its calibration (eqs 1-8; the 24-contact count for the FCC array, the
   // measured coordination and solid fraction for a random packing).
-  Start fcc_affine, fcc_free, random_start;
+  Start random_start;
   contact::CalibrationInput input{c.young, c.poisson, c.radius, c.mean_stress, contact::FccPacking{24}};
   if (o.random_packing) {
     progress(fmt::format("packing {} spheres (seed {})", o.particles, o.seed));
