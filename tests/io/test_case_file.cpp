@@ -906,3 +906,36 @@ zz = { strain_rate = "1/s" }
 }
 
 }  // namespace
+
+// [law.rolling] and [law.twisting]: read with units, refused with their key and line when wrong.
+TEST(CaseFile, RollingAndTwistingResistanceTables) {
+  const std::string law = std::string(minimal_case).substr(0, std::string(minimal_case).find("[[particle]]"));
+  const std::string rest = std::string(minimal_case).substr(std::string(minimal_case).find("[[particle]]"));
+  const granite::engine::Setup s = read_case_text(law + R"([law.rolling]
+friction = 0.1
+stiffness = "2 kgf*cm/rad"
+damping = 0.3
+[law.twisting]
+model = "constant-torque"
+friction = 0.05
+)" + rest,
+                                                  "t.toml");
+  const auto& r = s.law.resistance();
+  EXPECT_TRUE(r.rolling.on() && r.twisting.on());
+  EXPECT_EQ(r.rolling.model, granite::contact::ResistanceModel::epsd);
+  EXPECT_NEAR(r.rolling.stiffness, 2 * 9.80665 * 0.01, 1e-15);
+  EXPECT_EQ(r.rolling.damping, 0.3);
+  EXPECT_EQ(r.twisting.model, granite::contact::ResistanceModel::constant_torque);
+  EXPECT_EQ(r.twisting.friction, 0.05);
+  EXPECT_FALSE(read_case_text(minimal_case, "t.toml").law.resistance().on());
+
+  EXPECT_THAT(error_of(law + "[law.rolling]\nmodel = \"epsd\"\n" + rest), HasSubstr("t.toml:10: key 'law.rolling.friction': missing"));
+  EXPECT_THAT(error_of(law + "[law.rolling]\nmodel = \"constant-torque\"\nfriction = 0.1\nstiffness = 1\n" + rest),
+              HasSubstr("t.toml:13: key 'law.rolling.stiffness': applies to model \"epsd\" only"));
+  EXPECT_THAT(error_of(law + "[law.twisting]\nfriction = 0.1\nfrction = 0.2\n" + rest),
+              HasSubstr("t.toml:12: unknown key 'law.twisting.frction'"));
+  EXPECT_THAT(error_of(law + "[law.rolling]\nfriction = 0.1\nstiffness = \"3 N\"\n" + rest), HasSubstr("key 'law.rolling.stiffness'"));
+  EXPECT_THAT(error_of(law + "[law.rolling]\nmodel = \"cdt\"\nfriction = 0.1\n" + rest),
+              HasSubstr("key 'law.rolling.model': unknown model \"cdt\""));
+  EXPECT_THAT(error_of(law + "rolling = 0.1\n" + rest), HasSubstr("key 'law.rolling': expected a table"));
+}

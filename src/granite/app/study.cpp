@@ -34,7 +34,15 @@ struct StudyOptions {
   bool free_runs = true;
   bool force = false;
   std::vector<double> amplitudes;  // cyclic: absent = the study's own
+  double rolling_friction = 0.0;   // paper, cyclic: mu_r of an epsd rolling resistance; 0 = none
 };
+
+// Checked before the output directory is made.
+double rolling_friction_of(const StudyOptions& o) {
+  if (!(o.rolling_friction >= 0.0 && o.rolling_friction <= 1.0))
+    throw InputError(fmt::format("--rolling-friction {}: expected a coefficient mu_r in [0, 1]", o.rolling_friction));
+  return o.rolling_friction;
+}
 
 // Refuses a directory that is not a study's own; says what it keeps that an earlier study did not write.
 void prepare_study_directory(const std::string& out, bool force) {
@@ -72,6 +80,7 @@ void run_cyclic_study(const StudyOptions& given) {
   options.particles = o.particles;
   options.seed = o.seed;
   if (!o.amplitudes.empty()) options.amplitudes = o.amplitudes;
+  options.rolling_friction = rolling_friction_of(o);
   if (!std::is_sorted(options.amplitudes.begin(), options.amplitudes.end()) ||
       !(options.amplitudes.front() > 0.0 && options.amplitudes.back() < 0.05))
     throw InputError("--amplitudes: expected increasing strain amplitudes in (0, 0.05)");
@@ -98,6 +107,7 @@ void run_study(const StudyOptions& given) {
   if (o.particles == 0) o.particles = 2000;
   check_particles(o);
   if (!(o.final_strain > 0.0 && o.final_strain < 0.2)) throw InputError("--strain: expected an axial strain in (0, 0.2)");
+  const double rolling_friction = rolling_friction_of(o);
   prepare_study_directory(o.out, o.force);
   study::PaperStudyOptions options;
   options.random_packing = o.packing == "random";
@@ -105,6 +115,7 @@ void run_study(const StudyOptions& given) {
   options.seed = o.seed;
   options.final_strain = o.final_strain;
   options.free_runs = o.free_runs;
+  options.rolling_friction = rolling_friction;
   const study::StudyResult result =
       study::run_paper_study(options, [](const std::string& what) { fmt::print(stderr, "study: {}\n", what); });
   study::write_study_outputs(result, o.out);
@@ -131,6 +142,8 @@ void add_study_command(CLI::App& app) {
   study->add_option("--amplitudes", o->amplitudes,
                     "cyclic: the axial strain amplitudes, increasing (default 1e-6 3e-6 1e-5 3e-5 1e-4 3e-4 1e-3; add 3e-3 "
                     "for the large-strain end)");
+  study->add_option("--rolling-friction", o->rolling_friction,
+                    "paper, cyclic: mu_r of an epsd rolling resistance on every run (default 0: none; acts on free runs only)");
   study->add_flag("--force", o->force, "replace an earlier Granite study's files in the output directory (only its own)");
   study->callback([o] { run_study(*o); });
 }

@@ -20,7 +20,8 @@ enum class Quantity {
   angle,
   mass,
   energy,
-  acceleration  // m/s2
+  acceleration,  // m/s2
+  rotational_stiffness  // N m/rad
 };
 
 struct Range {

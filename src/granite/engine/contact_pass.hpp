@@ -3,7 +3,9 @@
 // listed sphere pairs (gather, a vectorised pass for the kinematics and the law, scatter of the
 // forces) and the particle-wall contacts. It is the engine's only per-law template; the engine
 // (engine.hpp) calls it through ContactPassInterface, once per block and once for the walls per
-// step. The law is copied in; every other piece of state is the engine's, handed in.
+// step. The law is copied in, with the run's rolling and twisting resistance, which adds its
+// moments to a batch once the law is done (contact/rolling_resistance.hpp); every other piece of
+// state is the engine's, handed in.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -19,6 +21,7 @@
 
 #include "granite/contact/kinematics.hpp"
 #include "granite/contact/pair.hpp"
+#include "granite/contact/rolling_resistance.hpp"
 #include "granite/core/vec3.hpp"
 #include "granite/engine/contact_table.hpp"
 #include "granite/engine/history_table.hpp"
@@ -76,6 +79,8 @@ class ContactPassInterface {
   virtual ~ContactPassInterface() = default;
   virtual std::string_view law_name() const = 0;
   virtual std::unique_ptr<HistoryStore> make_histories() const = 0;
+  // The rolling and twisting resistance's histories; null in a run without it.
+  virtual std::unique_ptr<HistoryStore> make_resistance_histories() const = 0;
   // Block b's active pairs: the forces on its own particles (their loads zeroed first), its export
   // slots, its totals. Blocks are evaluated in parallel; a block touches only its own particles,
   // its slots, its totals and its pairs' rows.
@@ -91,10 +96,14 @@ class ContactPass final : public ContactPassInterface {
  public:
   using History = typename Law::History;
 
-  explicit ContactPass(Law law) : law_(std::move(law)) {}
+  explicit ContactPass(Law law, const contact::Resistance& resistance = {}) : law_(std::move(law)), resistance_(resistance) {}
   const Law& law() const { return law_; }
   std::string_view law_name() const override { return Law::name; }
   std::unique_ptr<HistoryStore> make_histories() const override { return std::make_unique<LawHistories<Law>>(); }
+  std::unique_ptr<HistoryStore> make_resistance_histories() const override {
+    if (!resistance_.on()) return nullptr;
+    return std::make_unique<LawHistories<contact::ResistanceHistories>>();
+  }
 
   void evaluate_block(const PairPassContext& step, const Block& block, BlockTotals& totals) const override {
     BlockTotals t;
@@ -110,6 +119,7 @@ class ContactPass final : public ContactPassInterface {
       std::fill_n(batch.friction, batch_size, e.friction);
     }
     HistoryTable<Law>& history = step.pairs.template histories_of<Law>();
+    ResistanceTable* const resistance = step.pairs.resistance_histories();
     for (std::size_t c0 = block.first_pair; c0 < block.end_active; c0 += batch_size) {
       const std::size_t count = std::min(batch_size, block.end_active - c0);
       if (one_material)
@@ -117,7 +127,8 @@ class ContactPass final : public ContactPassInterface {
       else
         gather<false>(step, batch, c0, count);
       evaluate_batch(batch, history, c0, count, step.L_last, step.dt);
-      scatter(step, batch, history, c0, count, block, slot, row, t);
+      if (resistance) resist_batch(batch, *resistance, c0, count, step.dt);
+      scatter(step, batch, history, resistance, c0, count, block, slot, row, t);
     }
     row.flush(ps);
     totals = std::move(t);
@@ -127,6 +138,7 @@ class ContactPass final : public ContactPassInterface {
                    std::optional<OverlapFault>& fault) const override {
     ParticleStore& ps = w.particles;
     HistoryTable<Law>& history = contacts.template histories_of<Law>();
+    ResistanceTable* const resistance = contacts.resistance_histories();
     const double dt = w.time_step;
     for (auto& wall : w.walls) wall.force = {};
     for (std::size_t c = 0; c < contacts.size(); ++c) {
@@ -139,6 +151,7 @@ class ContactPass final : public ContactPassInterface {
         if (pair.touching) {  // the contact opens and releases what its spring stored
           w.energy.friction += law_.stored_tangential_energy(history.get(c));
           history.set(c, History{}), pair.touching = 0;
+          if (resistance) w.energy.friction += contact::stored_energy((*resistance)[c]), (*resistance)[c] = {};
         }
         continue;
       }
@@ -158,11 +171,21 @@ class ContactPass final : public ContactPassInterface {
       wall.force -= f;
       w.energy.friction += r.friction_work;
       w.energy.contact_damping += r.damping_work;
+      if (resistance) {  // the wall neither spins nor moves in rotation: I_j infinite
+        const double mass = ps.mass(i), inertia = ps.inertia(i), radius = ps.radius(i);
+        const contact::ResistanceInput in{k.normal, wi, k.twist, dt, r.normal_force, radius, k.overlap, r.normal_stiffness,
+                                          r.tangential_stiffness, inertia + mass * radius * radius, inertia};
+        const contact::ResistanceResult m = contact::resist(resistance_, in, (*resistance)[c]);
+        ps.load[i].t += m.moment_on_i;
+        w.energy.friction += m.friction_work;
+        w.energy.contact_damping += m.damping_work;
+      }
       w.energy.boundary_work += dot(f, wall.velocity) * dt;
       if (sums && sums->full) {
         ++sums->wall_contacts;
         const auto energy = law_.elastic_energy(k.overlap, props, h);
         sums->add_state(r.sliding, r.normal_force, energy.normal, energy.tangential);
+        if (resistance) sums->elastic_rolling += contact::stored_energy((*resistance)[c]);
         ++sums->per_particle[i];
         if (sums->keep_records) sums->records.push_back({i, UINT32_MAX, ps.position(i) + k.normal * arm, -f, k.normal * arm, pair.wall, r.sliding});
       }
@@ -201,6 +224,8 @@ class ContactPass final : public ContactPassInterface {
   };
 
   Law law_;
+  contact::Resistance resistance_;
+  using ResistanceTable = HistoryTable<contact::ResistanceHistories>;
 
   // Loads what a batch of pairs needs from the particles. Scalar loads: on the AMD machine these
   // figures come from, AVX-512 gathers were slower than the loads they replace (bench/README.md).
@@ -331,6 +356,39 @@ class ContactPass final : public ContactPassInterface {
       return lengths[T];
   }
 
+  // The resistance's moments on the batch's touching pairs, added to the law's torques; an opening
+  // pair releases what its springs stored. One lane at a time: a run with resistance is not a
+  // benchmark's, and the moments need the law's normal force and stiffnesses first.
+  void resist_batch(Batch& s, ResistanceTable& history, std::size_t c0, std::size_t count, double dt) const {
+    for (std::size_t l = 0; l < count; ++l) {
+      contact::ResistanceHistory& h = history[c0 + l];
+      if (s.touching[l] == 0.0) {
+        s.friction_work[l] += contact::stored_energy(h);
+        h = {};
+        continue;
+      }
+      const Vec3 n = s.normal.get(l), wi = s.spin_i.get(l), wj = s.spin_j.get(l);
+      const double ri = s.radius_i[l], rj = s.radius_j[l], mi = s.mass_i[l], mj = s.mass_j[l];
+      const double ii = 0.4 * mi * ri * ri, ij = 0.4 * mj * rj * rj;  // ParticleStore::inertia
+      const contact::ResistanceInput in{n,
+                                        wi - wj,
+                                        0.5 * dot(wi + wj, n) * dt,
+                                        dt,
+                                        s.normal_force[l],
+                                        ri * rj / (ri + rj),
+                                        s.overlap[l],
+                                        s.normal_stiffness[l],
+                                        s.tangential_stiffness[l],
+                                        contact::rolling_inertia(ii, mi, ri, ij, mj, rj),
+                                        contact::twisting_inertia(ii, ij)};
+      const contact::ResistanceResult r = contact::resist(resistance_, in, h);
+      s.torque_i.set(l, s.torque_i.get(l) + r.moment_on_i);
+      s.torque_j.set(l, s.torque_j.get(l) - r.moment_on_i);
+      s.friction_work[l] += r.friction_work;
+      s.damping_work[l] += r.damping_work;
+    }
+  }
+
   [[gnu::always_inline]] static void store(Batch& s, std::size_t l, const LaneKinematics& q, const contact::ContactResult& r) {
     const Vec3& n = q.k.normal;
     s.touching[l] = q.touching ? 1.0 : 0.0;
@@ -368,8 +426,8 @@ class ContactPass final : public ContactPassInterface {
     }
   };
 
-  void scatter(const PairPassContext& step, const Batch& s, const HistoryTable<Law>& history, std::size_t c0, std::size_t count,
-               const Block& block, std::size_t& slot, RowSum& row, BlockTotals& t) const {
+  void scatter(const PairPassContext& step, const Batch& s, const HistoryTable<Law>& history, const ResistanceTable* resistance,
+               std::size_t c0, std::size_t count, const Block& block, std::size_t& slot, RowSum& row, BlockTotals& t) const {
     ParticleStore& ps = step.world.particles;
     std::vector<Pair>& keys = step.pairs.keys();
     const bool deforming = step.periodic && !(step.L == Mat3{});
@@ -412,6 +470,7 @@ class ContactPass final : public ContactPassInterface {
         ++m.contacts;
         const auto energy = law_.elastic_energy(s.overlap[l], properties(s, l), history.get(c));
         m.add_state(s.sliding[l] != 0.0, s.normal_force[l], energy.normal, energy.tangential);
+        if (resistance) m.elastic_rolling += contact::stored_energy(resistance->get(c));
         std::atomic_ref<std::uint16_t>(full->per_particle[i]).fetch_add(1, std::memory_order_relaxed);
         std::atomic_ref<std::uint16_t>(full->per_particle[j]).fetch_add(1, std::memory_order_relaxed);
         if (full->keep_records) m.records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch, 0, s.sliding[l] != 0.0});

@@ -1,8 +1,9 @@
 #pragma once
 // A contact list: each listed contact's key (its particles, or a particle and a wall, and the
 // flags the engine keeps with it) and its history, kept in step through every reorder. The keys
-// are the same for every law; the histories are the law's (history_table.hpp), behind
-// HistoryStore, so the engine's list operations (rebuild, inner-list update, re-sort,
+// are the same for every law; the histories are the law's (history_table.hpp), and, in a run with
+// rolling or twisting resistance, the resistance's beside them (contact/rolling_resistance.hpp),
+// behind HistoryStore, so the engine's list operations (rebuild, inner-list update, re-sort,
 // checkpoint) are written once for every law, with one virtual call per operation, not per
 // contact. The contact pass reads and writes the histories typed, through histories_of<Law>.
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "granite/contact/rolling_resistance.hpp"
 #include "granite/core/binary.hpp"
 #include "granite/core/permute.hpp"
 #include "granite/engine/history_table.hpp"
@@ -109,14 +111,20 @@ class LawHistories final : public HistoryStore {
 template <class Key>
 class ContactTable {
  public:
-  explicit ContactTable(std::unique_ptr<HistoryStore> histories) : histories_(std::move(histories)) {}
+  // `resistance`: null in a run without rolling or twisting resistance.
+  explicit ContactTable(std::unique_ptr<HistoryStore> histories, std::unique_ptr<HistoryStore> resistance = nullptr)
+      : histories_(std::move(histories)), resistance_(std::move(resistance)) {}
 
   std::size_t size() const { return keys_.size(); }
   std::vector<Key>& keys() { return keys_; }
   const std::vector<Key>& keys() const { return keys_; }
   Key& operator[](std::size_t c) { return keys_[c]; }
   const Key& operator[](std::size_t c) const { return keys_[c]; }
-  HistoryStore& histories() { return *histories_; }
+  // Row c without a history (the contact is open).
+  void clear_history(std::size_t c) {
+    histories_->clear(c);
+    if (resistance_) resistance_->clear(c);
+  }
   // The histories typed, for the law's contact pass (a table made for another law is a bug).
   template <HistoryDescription D>
   HistoryTable<D>& histories_of() {
@@ -126,6 +134,14 @@ class ContactTable {
   const HistoryTable<D>& histories_of() const {
     return static_cast<const LawHistories<D>&>(*histories_).table;
   }
+  using ResistanceTable = HistoryTable<contact::ResistanceHistories>;
+  // The resistance's histories; null without resistance.
+  ResistanceTable* resistance_histories() {
+    return resistance_ ? &static_cast<LawHistories<contact::ResistanceHistories>&>(*resistance_).table : nullptr;
+  }
+  const ResistanceTable* resistance_histories() const {
+    return resistance_ ? &static_cast<const LawHistories<contact::ResistanceHistories>&>(*resistance_).table : nullptr;
+  }
 
   // A rebuild: the sorted fresh list replaces the sorted list; a contact listed before keeps its
   // history and touching flag, a new one starts from none.
@@ -134,6 +150,7 @@ class ContactTable {
     std::vector<Key>().swap(keys_);
     keys_ = std::move(fresh);
     histories_->carry(match);
+    if (resistance_) resistance_->carry(match);
   }
 
   // Moves keys and histories together so that row c holds what was at from[c], in place; `from`
@@ -142,6 +159,10 @@ class ContactTable {
     std::vector<std::uint32_t> for_keys = from;
     permute_by_cycles(
         for_keys, [this](std::size_t c) { return keys_[c]; }, [this](std::size_t c, const Key& k) { keys_[c] = k; });
+    if (resistance_) {
+      std::vector<std::uint32_t> for_resistance = from;
+      resistance_->permute(for_resistance);
+    }
     histories_->permute(from);
   }
   void sort_by_key() {
@@ -150,7 +171,7 @@ class ContactTable {
   }
 
   // In key order (the engine keeps its list in blocks' active-first order): every key, then the
-  // touching ones' histories.
+  // touching ones' histories (the law's, then the resistance's).
   void save(BinaryWriter& out) const {
     std::vector<Key> sorted;
     std::vector<std::uint32_t> touching;
@@ -161,6 +182,7 @@ class ContactTable {
     }
     out.put(sorted);
     histories_->save(out, touching);
+    if (resistance_) resistance_->save(out, touching);
   }
   // The list as saved (key order), each key checked by `valid`.
   template <class Valid>
@@ -173,13 +195,14 @@ class ContactTable {
       if (saved[c].touching) touching.push_back(static_cast<std::uint32_t>(c));
     }
     histories_->load(in, saved.size(), touching);
+    if (resistance_) resistance_->load(in, saved.size(), touching);
     std::vector<Key>().swap(keys_);
     keys_ = std::move(saved);
   }
 
  private:
   std::vector<Key> keys_;
-  std::unique_ptr<HistoryStore> histories_;
+  std::unique_ptr<HistoryStore> histories_, resistance_;
 
   std::vector<std::uint32_t> key_order() const {
     std::vector<std::uint32_t> order(keys_.size());

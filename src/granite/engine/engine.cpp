@@ -53,7 +53,8 @@ Vec3 branch(const Body& i, const Body& j, const Pair& p, const Mat3& H) {
 }  // namespace
 
 Engine::Engine(std::unique_ptr<ContactPassInterface> pass, World& world)
-    : pass_(std::move(pass)), w_(world), pairs_(pass_->make_histories()), wall_pairs_(pass_->make_histories()) {
+    : pass_(std::move(pass)), w_(world), pairs_(pass_->make_histories(), pass_->make_resistance_histories()),
+      wall_pairs_(pass_->make_histories(), pass_->make_resistance_histories()) {
   sort_interval_ = w_.particles.size() >= spatial_sort_threshold ? default_spatial_sort_interval : 0;
   if (sort_interval_ > 0) sort_particles();
   rebuild();
@@ -302,7 +303,6 @@ void Engine::activate(bool fresh_list) {
   const ParticleStore& ps = w_.particles;
   const Mat3 H = w_.cell ? w_.cell->edges : Mat3{};
   const double inner = inner_skin();
-  HistoryStore& histories = pairs_.histories();
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pairs_.size());
 #pragma omp parallel for schedule(static) if (n > 65536)
   for (std::ptrdiff_t c = 0; c < n; ++c) {
@@ -311,7 +311,7 @@ void Engine::activate(bool fresh_list) {
     const Body& bj = ps.body[p.j];
     const double gap = norm(branch(bi, bj, p, H)) - bi.radius - bj.radius;
     p.active = gap < inner;
-    if (!p.active) histories.clear(static_cast<std::size_t>(c)), p.touching = 0;
+    if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
   }
   if (fresh_list) {
     make_blocks();

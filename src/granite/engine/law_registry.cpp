@@ -82,6 +82,11 @@ void add_law(LawEntry entry) {
   registry().add(std::move(entry));
 }
 
+std::string contact_history_kind(std::string_view law, const contact::Resistance& resistance) {
+  // Rolling or twisting alone keep both springs: one kind.
+  return resistance.on() ? fmt::format("{} with rolling and twisting resistance", law) : std::string(law);
+}
+
 LawSetup::LawSetup() : LawSetup(std::string_view(contact::HertzMindlinLaw::name)) {}
 
 LawSetup::LawSetup(std::string_view name) : entry_(find_law(name)) {

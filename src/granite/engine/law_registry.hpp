@@ -15,6 +15,7 @@
 
 #include "granite/contact/law_schema.hpp"
 #include "granite/contact/material.hpp"
+#include "granite/contact/rolling_resistance.hpp"
 
 namespace granite::engine {
 
@@ -31,8 +32,8 @@ struct LawEntry {
   // in (the linear law's k_t from kt_over_kn). Throws std::invalid_argument when they are not valid.
   std::any (*resolved)(const std::any& parameters) = nullptr;
   double (*critical_time_step)(const std::any& parameters, double radius, double mass, const contact::Material& m) = nullptr;
-  // The law's part of the engine's step (contact_pass.hpp).
-  std::unique_ptr<ContactPassInterface> (*make_pass)(const std::any& parameters) = nullptr;
+  // The law's part of the engine's step (contact_pass.hpp), with the run's rolling and twisting resistance.
+  std::unique_ptr<ContactPassInterface> (*make_pass)(const std::any& parameters, const contact::Resistance& resistance) = nullptr;
 
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
   std::size_t index_of(std::string_view key) const;
@@ -47,7 +48,11 @@ const LawEntry* find_law(std::string_view name);
 // Adds a law; throws std::invalid_argument when its name is taken.
 void add_law(LawEntry entry);
 
-// A run's contact law and its parameters (SI).
+// What a run's contact histories follow: its law, and its resistance if any (a saved state's
+// contacts can be taken only by a run whose histories are the same).
+std::string contact_history_kind(std::string_view law, const contact::Resistance& resistance);
+
+// A run's contact law and its parameters (SI), with its rolling and twisting resistance.
 class LawSetup {
  public:
   LawSetup();  // hertz-mindlin with its defaults
@@ -80,10 +85,16 @@ class LawSetup {
   }
   const std::any& values() const { return values_; }
 
+  // [law.rolling] and [law.twisting]: a sub-model any law can take (contact/rolling_resistance.hpp).
+  const contact::Resistance& resistance() const { return resistance_; }
+  void set_resistance(const contact::Resistance& r) { resistance_ = r; }
+  std::string history_kind() const { return contact_history_kind(name(), resistance_); }
+
  private:
   std::size_t index(std::string_view key, contact::ParameterKind kind) const;
   const LawEntry* entry_;
   std::any values_;
+  contact::Resistance resistance_;
 };
 
 }  // namespace granite::engine

@@ -56,8 +56,8 @@ LawEntry describe_law() {
   e.critical_time_step = [](const std::any& values, double radius, double mass, const contact::Material& m) {
     return Law::critical_time_step(std::any_cast<const P&>(values), radius, mass, m);
   };
-  e.make_pass = [](const std::any& values) -> std::unique_ptr<ContactPassInterface> {
-    return std::make_unique<ContactPass<Law>>(Law(std::any_cast<const P&>(values)));
+  e.make_pass = [](const std::any& values, const contact::Resistance& resistance) -> std::unique_ptr<ContactPassInterface> {
+    return std::make_unique<ContactPass<Law>>(Law(std::any_cast<const P&>(values)), resistance);
   };
   return e;
 }

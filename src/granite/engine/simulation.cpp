@@ -20,7 +20,8 @@ Simulation::Simulation(Setup&& setup, Warn warn) : Simulation(release_particles(
 
 Simulation::Simulation(World world, const Setup& setup)
     : world_(std::make_unique<World>(std::move(world))),
-      engine_(std::make_unique<Engine>(setup.law.entry().make_pass(setup.law.values()), *world_)) {
+      history_kind_(setup.law.history_kind()),
+      engine_(std::make_unique<Engine>(setup.law.entry().make_pass(setup.law.values(), setup.law.resistance()), *world_)) {
   if (setup.start) adopt(*setup.start);
 }
 
@@ -115,7 +116,7 @@ measure::Measurement Simulation::measured_step(bool measuring, bool keep_contact
       if (!ps.fixed(p))
         kinetic += 0.5 * (ps.mass(p) * dot(ps.velocity(p), ps.velocity(p)) + ps.inertia(p) * dot(ps.spin(p), ps.spin(p)));
     engine_->step(&sums_);
-    world_->initial_energy = kinetic + sums_.elastic_normal + sums_.elastic_tangential;
+    world_->initial_energy = kinetic + sums_.elastic_normal + sums_.elastic_tangential + sums_.elastic_rolling;
     initial_energy_set_ = true;
   } else {
     engine_->step(&sums_);

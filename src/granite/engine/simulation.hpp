@@ -23,6 +23,8 @@ class Simulation {
   World& world() { return *world_; }
   const World& world() const { return *world_; }
   std::string_view law_name() const;
+  // What its contact histories follow (law_registry.hpp, contact_history_kind).
+  const std::string& history_kind() const { return history_kind_; }
   std::int64_t rebuilds() const;
   std::size_t listed_pairs() const;
   std::size_t active_pairs() const;     // the listed pairs evaluated at each step (engine.hpp, inner list)
@@ -60,6 +62,7 @@ class Simulation {
   // first step's measurement, the energy reference, is the simulation's own).
   measure::Measurement measured_step(bool measuring, bool keep_contact_records);
   std::unique_ptr<World> world_;  // the engine keeps a reference: the world must not move
+  std::string history_kind_;
   std::unique_ptr<Engine> engine_;
   measure::ContactSums sums_;
   bool initial_energy_set_ = false;

@@ -6,7 +6,7 @@ namespace granite::engine {
 
 void write_start_state(const Simulation& sim, BinaryWriter& out) {
   const World& w = sim.world();
-  out.put(std::string(sim.law_name()));
+  out.put(sim.history_kind());
   out.put<std::uint64_t>(w.walls.size());
   for (const auto& wall : w.walls) out.put(wall.name);
   out.put(static_cast<std::uint32_t>(w.materials.size()));

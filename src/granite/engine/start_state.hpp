@@ -26,7 +26,7 @@ class Simulation;
 
 // What the section says about the run it came from, ahead of the state itself.
 struct StartHeader {
-  std::string law;                 // the saved run's contact law
+  std::string law;                 // what the saved run's contacts follow (contact_history_kind)
   std::vector<std::string> walls;  // its walls' names, in order
   std::uint32_t materials = 0;     // how many materials it had
 };

@@ -54,9 +54,18 @@ using Keys = std::span<const std::string_view>;
 
 constexpr double pi = std::numbers::pi;
 
-// The [law] table's keys: "name" and every registered law's parameters (law_registry.hpp).
+// The keys of [law.rolling] and [law.twisting] (contact/rolling_resistance.hpp).
+std::vector<std::string_view> resistance_keys() {
+  std::vector<std::string_view> keys;
+  contact::for_each_parameter<contact::ResistanceSchema>([&](const auto& d) { keys.push_back(d.info.key); });
+  return keys;
+}
+constexpr std::array<std::string_view, 2> resistance_tables{"rolling", "twisting"};
+
+// The [law] table's keys: "name", the resistance's tables and every registered law's parameters
+// (law_registry.hpp).
 std::vector<std::string_view> law_keys() {
-  std::vector<std::string_view> keys{"name"};
+  std::vector<std::string_view> keys{"name", resistance_tables[0], resistance_tables[1]};
   for (const engine::LawEntry* law : engine::laws())
     for (const contact::ParameterInfo& p : law->parameters)
       if (std::find(keys.begin(), keys.end(), p.key) == keys.end()) keys.push_back(p.key);
@@ -560,8 +569,12 @@ void check_keys(const Context& cx, const toml::table& root) {
     std::vector<std::string_view> listed{"name"};
     if (entry != nullptr)
       for (const contact::ParameterInfo& p : entry->parameters) listed.push_back(p.key);
+    listed.insert(listed.end(), resistance_tables.begin(), resistance_tables.end());
     const std::string what = entry != nullptr ? fmt::format("the {} law's keys", entry->name) : "known keys";
     collect_unknown(*law, "law", known, found, entry != nullptr ? Keys(listed) : Keys(known), what);
+    const std::vector<std::string_view> resistance = resistance_keys();
+    for (const std::string_view table : resistance_tables)
+      if (const auto* t = law->get_as<toml::table>(table)) collect_unknown(*t, fmt::format("law.{}", table), resistance, found);
   }
   if (found.empty()) return;
   const auto first = std::min_element(found.begin(), found.end(), [](const Unknown& a, const Unknown& b) {
@@ -755,43 +768,71 @@ class Reader {
     s_.law = engine::LawSetup(*entry);
     for (std::size_t i = 0; i < entry->parameters.size(); ++i) {
       const contact::ParameterInfo& p = entry->parameters[i];
+      if (p.kind == contact::ParameterKind::number && !p.alternative.empty() && entry->index_of(p.alternative) > i)
+        check_alternatives(*law, *entry, p);
       contact::ParameterValue v{p.kind};
-      switch (p.kind) {
-        case contact::ParameterKind::number: {
-          if (!p.alternative.empty() && entry->index_of(p.alternative) > i) check_alternatives(*law, *entry, p);
-          const std::optional<double> x = law->number(p);
-          if (!x && p.required) law->fail_missing(p.key);
-          if (!x) continue;
-          v.number = *x;
-          break;
-        }
-        case contact::ParameterKind::flag: {
-          const std::optional<bool> b = law->boolean(p.key);
-          if (!b) continue;
-          v.flag = *b;
-          break;
-        }
-        case contact::ParameterKind::choice: {
-          const std::optional<std::string> c = law->string(p.key);
-          if (!c) continue;
-          const auto at = std::find(p.choices.begin(), p.choices.end(), *c);
-          if (at == p.choices.end()) {
-            std::string words(p.key);
-            std::replace(words.begin(), words.end(), '_', ' ');
-            law->fail(p.key, fmt::format("unknown {} \"{}\"{}", words, clipped(*c), hint(*c, p.choices, "expected one of")));
-          }
-          v.choice = static_cast<std::size_t>(at - p.choices.begin());
-          break;
-        }
-      }
-      s_.law.set(i, v);
+      if (read_parameter(*law, p, v)) s_.law.set(i, v);
     }
+    s_.law.set_resistance({read_resistance(*law, resistance_tables[0]), read_resistance(*law, resistance_tables[1])});
     law->finish();
     try {
       entry->resolved(s_.law.values());
     } catch (const std::invalid_argument& e) {
       cx_.fail(law->line(), fmt::format("key 'law': {}", e.what()));
     }
+  }
+
+  // A parameter of a schema (contact/law_schema.hpp) into v; false when the table does not give it.
+  static bool read_parameter(Table& t, const contact::ParameterInfo& p, contact::ParameterValue& v) {
+    switch (p.kind) {
+      case contact::ParameterKind::number: {
+        const std::optional<double> x = t.number(p);
+        if (!x && p.required) t.fail_missing(p.key);
+        if (!x) return false;
+        v.number = *x;
+        return true;
+      }
+      case contact::ParameterKind::flag: {
+        const std::optional<bool> b = t.boolean(p.key);
+        if (!b) return false;
+        v.flag = *b;
+        return true;
+      }
+      case contact::ParameterKind::choice: {
+        const std::optional<std::string> c = t.string(p.key);
+        if (!c) return false;
+        const auto at = std::find(p.choices.begin(), p.choices.end(), *c);
+        if (at == p.choices.end()) {
+          std::string words(p.key);
+          std::replace(words.begin(), words.end(), '_', ' ');
+          t.fail(p.key, fmt::format("unknown {} \"{}\"{}", words, clipped(*c), hint(*c, p.choices, "expected one of")));
+        }
+        v.choice = static_cast<std::size_t>(at - p.choices.begin());
+        return true;
+      }
+    }
+    return false;
+  }
+
+  // [law.rolling] or [law.twisting] (contact/rolling_resistance.hpp): off when absent.
+  contact::ResistanceParameters read_resistance(Table& law, std::string_view key) {
+    contact::ResistanceParameters r;
+    const toml::node* n = law.get(key);
+    if (n == nullptr) return r;
+    const auto* raw = n->as_table();
+    if (raw == nullptr) law.fail(key, fmt::format("expected a table ([{}]), got {}", law.key_path(key), describe(*n)));
+    Table t(cx_, *raw, law.key_path(key), nullptr);
+    r.enabled = true;
+    contact::for_each_parameter<contact::ResistanceSchema>([&](const auto& d) {
+      contact::ParameterValue v{d.info.kind};
+      if (read_parameter(t, d.info, v)) contact::set_value(d, r, v);
+    });
+    if (r.model == contact::ResistanceModel::constant_torque)
+      for (const std::string_view spring_key : {"stiffness", "damping"})
+        if (t.has(spring_key))
+          t.fail(spring_key, "applies to model \"epsd\" only: the constant-torque model has no spring and no dashpot");
+    t.finish();
+    return r;
   }
 
   // Two numbers of which exactly one is given (the linear law's tangential_stiffness and kt_over_kn).
@@ -907,7 +948,7 @@ class Reader {
                    fmt::format("the saved particles use {} materials (by their order in the saved case); this case has {}", used,
                                s_.materials.size()));
     if (!s_.start->contacts) return;
-    const std::string_view law = s_.law.entry().name;
+    const std::string law = s_.law.history_kind();
     if (start_->header.law != law)
       cx_.fail_key(start_line_, "packing.contacts",
                    fmt::format("the saved contacts follow the '{}' law and this case's law is '{}', so their histories do "

@@ -100,6 +100,7 @@ std::vector<ReferenceTable> case_reference_tables(const std::vector<const engine
   add_section(out, schema::root);
   add_section(out, schema::material);
   out.push_back({"law", law_reference_table(laws)});
+  out.push_back({"law-resistance", resistance_reference_table()});
   add_section(out, schema::particle);
   add_section(out, schema::packing);
   add_section(out, schema::wall);

@@ -358,6 +358,7 @@ constexpr std::array units{
     Unit{Quantity::rate, Unit::normal, "a rate", "rates", "1/s"},
     Unit{Quantity::angle, Unit::degrees, "an angle", "angles", "deg"},
     Unit{Quantity::acceleration, Unit::normal, "an acceleration", "accelerations", "m/s2"},
+    Unit{Quantity::rotational_stiffness, Unit::normal, "a rotational stiffness", "rotational stiffnesses", "N*m/rad"},
 };
 }  // namespace
 

@@ -20,7 +20,7 @@ std::string HistoryCsv::header() {
   for (const char* s : suffix) h += fmt::format(",kinetic_stress_{}", s);
   for (const char* s : suffix) h += fmt::format(",fabric_{}", s);
   h += ",mechanical_coordination,contacts,wall_contacts,mean_normal_force,unbalanced_force,kinetic_rotational,"
-       "elastic_normal,elastic_tangential,boundary_work,body_work,volume,fluctuation,max_spin";
+       "elastic_normal,elastic_tangential,boundary_work,body_work,volume,fluctuation,max_spin,elastic_rolling";
   return h;
 }
 
@@ -38,10 +38,10 @@ void HistoryCsv::write(const std::string& stage, const measure::Measurement& m) 
   components(m.log_strain);
   components(m.kinetic_stress);
   components(m.fabric);
-  r += fmt::format(",{:.10g},{},{},{:.10g},{:.6g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.6g},{:.6g}\n",
+  r += fmt::format(",{:.10g},{},{},{:.10g},{:.6g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.6g},{:.6g},{:.10g}\n",
                    m.mechanical_coordination, m.contacts, m.wall_contacts, m.mean_normal_force, m.unbalanced_force,
                    e.kinetic_rotational, e.elastic_normal, e.elastic_tangential, e.boundary_work, e.body_work, m.volume,
-                   m.fluctuation, m.max_spin);
+                   m.fluctuation, m.max_spin, e.elastic_rolling);
   file_.write(r);
 }
 

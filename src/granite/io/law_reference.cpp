@@ -87,4 +87,24 @@ std::string law_reference_table(const std::vector<const engine::LawEntry*>& laws
   return t;
 }
 
+std::string resistance_reference_table() {
+  std::string t = "| Key | Kind | Default | Range | Meaning |\n|---|---|---|---|---|\n";
+  const contact::ResistanceParameters defaults;
+  contact::for_each_parameter<contact::ResistanceSchema>([&](const auto& d) {
+    const contact::ParameterInfo& p = d.info;
+    std::string fallback;
+    if (p.required) {
+      fallback = "required";
+    } else {
+      const contact::ParameterValue v = contact::get_value(d, defaults);
+      fallback = p.kind == contact::ParameterKind::choice ? fmt::format("`{}`", p.choices[v.choice])
+                 : p.range.contains(v.number)            ? fmt::format("{}", v.number)
+                                                         : std::string("the model's");
+    }
+    const std::string range = p.kind == contact::ParameterKind::choice ? quoted_choices(p) : std::string(p.range.text);
+    t += fmt::format("| `{}` | {} | {} | {} | {} |\n", p.key, kind_of(p), fallback, range, p.doc);
+  });
+  return t;
+}
+
 }  // namespace granite::io

@@ -11,5 +11,7 @@ namespace granite::io {
 // A Markdown table: one row per key, with its kind, default, range, the laws that read it and
 // what it means (for each law where they read it differently).
 std::string law_reference_table(const std::vector<const engine::LawEntry*>& laws = engine::laws());
+// The keys of [law.rolling] and [law.twisting] (contact/rolling_resistance.hpp), any law's.
+std::string resistance_reference_table();
 
 }  // namespace granite::io

@@ -44,6 +44,7 @@ nlohmann::json measurement_json(const measure::Measurement& m) {
             {"kinetic_rotational", e.kinetic_rotational},
             {"elastic_normal", e.elastic_normal},
             {"elastic_tangential", e.elastic_tangential},
+            {"elastic_rolling", e.elastic_rolling},
             {"dissipated_friction", e.friction},
             {"dissipated_contact_damping", e.contact_damping},
             {"dissipated_local_damping", e.local_damping},
@@ -65,6 +66,19 @@ nlohmann::json law_json(const engine::LawSetup& setup) {
       case contact::ParameterKind::choice: law[std::string(p.key)] = std::string(p.choices[v.choice]); break;
     }
   }
+  // The resistance, where the case has it: its keys as [law.rolling] and [law.twisting] take them
+  // (a stiffness of 0 is the model's default, which depends on the contact).
+  const auto resistance = [](const contact::ResistanceParameters& r) {
+    nlohmann::json j = {{"model", std::string(contact::resistance_model_names[static_cast<std::size_t>(r.model)])},
+                        {"friction", r.friction}};
+    if (r.model == contact::ResistanceModel::epsd) {
+      j["stiffness"] = r.stiffness > 0.0 ? nlohmann::json(r.stiffness) : nlohmann::json("default");
+      j["damping"] = r.damping;
+    }
+    return j;
+  };
+  if (setup.resistance().rolling.on()) law["rolling"] = resistance(setup.resistance().rolling);
+  if (setup.resistance().twisting.on()) law["twisting"] = resistance(setup.resistance().twisting);
   return law;
 }
 

@@ -73,6 +73,7 @@ constexpr Dimension dimension_of(Quantity q) {
     case Quantity::mass: return mass_dim;
     case Quantity::energy: return energy_dim;
     case Quantity::acceleration: return {0, 1, -2, 0};
+    case Quantity::rotational_stiffness: return {1, 2, -2, -1};
   }
   return {};
 }
@@ -80,7 +81,7 @@ constexpr Dimension dimension_of(Quantity q) {
 constexpr std::array all_quantities{Quantity::dimensionless, Quantity::length,   Quantity::force, Quantity::pressure,
                                     Quantity::stiffness,     Quantity::density,  Quantity::time,  Quantity::velocity,
                                     Quantity::rate,          Quantity::angle,    Quantity::mass,  Quantity::energy,
-                                    Quantity::acceleration};
+                                    Quantity::acceleration,  Quantity::rotational_stiffness};
 
 std::string with_article(Quantity q) {
   if (q == Quantity::dimensionless) return "a dimensionless number";
@@ -307,6 +308,7 @@ std::string_view quantity_name(Quantity q) {
     case Quantity::mass: return "mass";
     case Quantity::energy: return "energy";
     case Quantity::acceleration: return "acceleration";
+    case Quantity::rotational_stiffness: return "rotational stiffness";
   }
   return "unknown";
 }
@@ -326,6 +328,7 @@ std::string accepted_units(Quantity q) {
     case Quantity::mass: return "kg, g";
     case Quantity::energy: return "J, N*m, kgf*cm";
     case Quantity::acceleration: return "m/s2, cm/s2";
+    case Quantity::rotational_stiffness: return "N*m/rad, kN*m/rad, kgf*cm/rad";
   }
   return "";
 }

@@ -30,6 +30,7 @@ struct ContactSums {
   double normal_force = 0.0;         // sum of the total normal forces, N
   double elastic_normal = 0.0;       // J
   double elastic_tangential = 0.0;   // J
+  double elastic_rolling = 0.0;      // J, in the rolling and twisting springs
   std::vector<std::uint16_t> per_particle;  // contacts of each particle (walls included)
   bool keep_records = false;
   std::vector<ContactRecord> records;
@@ -51,6 +52,7 @@ struct ContactSums {
     normal_force += part.normal_force;
     elastic_normal += part.elastic_normal;
     elastic_tangential += part.elastic_tangential;
+    elastic_rolling += part.elastic_rolling;
     records.insert(records.end(), part.records.begin(), part.records.end());
   }
   // What every contact adds, sphere-sphere or wall.

@@ -71,6 +71,7 @@ Measurement measure(const engine::World& w, const ContactSums& sums) {
   Energies& e = m.energy;
   e.elastic_normal = sums.elastic_normal;
   e.elastic_tangential = sums.elastic_tangential;
+  e.elastic_rolling = sums.elastic_rolling;
   e.friction = w.energy.friction;
   e.contact_damping = w.energy.contact_damping;
   e.local_damping = w.energy.local_damping;

@@ -22,12 +22,13 @@ namespace granite::measure {
 struct Energies {
   double kinetic_translational = 0.0, kinetic_rotational = 0.0;  // J, fluctuating motion
   double elastic_normal = 0.0, elastic_tangential = 0.0;         // J, stored in the contacts
+  double elastic_rolling = 0.0;                                  // J, in their rolling and twisting springs
   double friction = 0.0, contact_damping = 0.0, local_damping = 0.0;  // J dissipated so far
   double boundary_work = 0.0, body_work = 0.0;                   // J done on the particles so far
   double balance_error = 0.0;  // (stored + dissipated - work - initial) / scale
 
   double kinetic() const { return kinetic_translational + kinetic_rotational; }
-  double elastic() const { return elastic_normal + elastic_tangential; }
+  double elastic() const { return elastic_normal + elastic_tangential + elastic_rolling; }
   double dissipated_damping() const { return contact_damping + local_damping; }
 };
 

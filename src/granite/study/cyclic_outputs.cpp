@@ -141,6 +141,7 @@ nlohmann::json cyclic_study_summary(const CyclicStudyResult& s) {
           {"kinematics", s.options.random_packing ? "free" : "affine"},
           {"particles", s.options.random_packing ? s.options.particles : 4},
           {"cycles_per_amplitude", s.options.cycles},
+          {"rolling_friction", s.options.rolling_friction},
           {"coordination", s.coordination},
           {"solid_fraction", s.solid_fraction},
           {"normal_stiffness_calibrated", s.calibration.normal_stiffness},

@@ -94,6 +94,7 @@ CyclicRun run_law(const std::string& name, const engine::LawSetup& law, const St
   s.name = name;
   s.materials = {rock(c)};
   s.law = law;
+  if (o.rolling_friction > 0.0) s.law.set_resistance(contact::epsd_rolling(o.rolling_friction));
   s.particles = start.particles;
   s.cell = start.cell;
   s.integration.affine = affine;

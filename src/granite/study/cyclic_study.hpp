@@ -29,6 +29,9 @@ struct CyclicStudyOptions {
   double inertial_number = 1e-4;        // random: the drive's at most
   std::int64_t steps_per_cycle = 8000;  // FCC: exactly; random: at least
   bool half_speed_check = true;         // random: rerun the largest amplitude at half the rate
+  // mu_r of an epsd rolling resistance on every run (contact/rolling_resistance.hpp); 0: none.
+  // The affine FCC runs do not rotate their spheres, so it acts on a random packing only.
+  double rolling_friction = 0.0;
   // The linear-fit law's k_t/k_n; absent: fitted as `study paper` does on the affine FCC array.
   std::optional<double> kt_over_kn_fit;
 };

@@ -25,6 +25,9 @@ struct PaperStudyOptions {
   double final_strain = 0.005;     // axial (x) strain at the end of shear
   bool free_runs = true;           // FCC: also run the free (non-affine) array
   double inertial_number = 1e-4;   // of the free runs' axial strain rate
+  // mu_r of an epsd rolling resistance on every run (contact/rolling_resistance.hpp); 0: none.
+  // Affine runs do not rotate their spheres, so it acts in the free runs only.
+  double rolling_friction = 0.0;
 };
 
 // The paper's data (section 3), SI.

@@ -75,6 +75,7 @@ nlohmann::json study_summary(const StudyResult& s) {
           {"packing", s.options.random_packing ? "random" : "fcc"},
           {"coordination", s.coordination},
           {"solid_fraction", s.solid_fraction},
+          {"rolling_friction", s.options.rolling_friction},
           {"paper",
            {{"young", s.paper.young},
             {"poisson", s.paper.poisson},

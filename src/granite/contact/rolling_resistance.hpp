@@ -1,0 +1,207 @@
+#pragma once
+// Rolling and twisting resistance: a moment at the contact that opposes the relative rotation of
+// the two bodies, added to whichever contact law the run uses ([law.rolling], [law.twisting]).
+// Spheres roll far more easily than angular grains; this moment stands for the contact's width
+// and the grains' interlocking (docs/theory.md, "Rolling and twisting resistance").
+//
+// Kinematics. The relative spin w = w_i - w_j (a wall does not spin) splits at the contact into
+// its rolling part w_r = w - (w.n) n, in the tangent plane, and its twisting part w_t = w.n. A
+// rigid rotation of the pair adds the same spin to both bodies, which cancels: the measure is
+// objective. R* = R_i R_j / (R_i + R_j) (R_i for a wall), F_n the total normal force (>= 0).
+//
+// epsd, the elastic-plastic spring-dashpot model ("model C" of Ai, Chen, Rotter & Ooi, Powder
+// Technol. 206, 2011, after Iwashita & Oda, J. Eng. Mech. 124, 1998):
+//   M_k <- M_k - k_r w_r dt          the spring's moment on i (j takes -M), carried into the new
+//                                    tangent plane as the normal turns, its length kept
+//   |M_k| <= M_m = mu_r R* F_n        full mobilisation: the spring's moment is held at M_m
+//   M_d = -eta_r C_crit w_r           only while |M_k| < M_m (Ai et al.'s f = 0 at full mobilisation)
+//   C_crit = 2 sqrt(I_r k_r),  I_r = [1/(I_i + m_i R_i^2) + 1/(I_j + m_j R_j^2)]^-1
+//   k_r given, or by default 2.25 k_n mu_r^2 R*^2 (Ai et al., from the contact width of Iwashita &
+//   Oda; k_n the law's tangent normal stiffness, so a Hertz contact stiffens in rolling too).
+// constant-torque, "model A": M = -M_m w_r / |w_r|. It has no spring, so it cannot hold a sphere
+// at rest: once the sphere stops, the moment reverses its spin every step, a chatter of amplitude
+// M_m dt / I about zero (Ai et al. section 3.1). It suits flows, not packings at rest.
+// Twisting: the same two models on the scalar w_t, with the limit mu_t R* F_n, the default
+// stiffness k_t a^2 / 2 (a disc of contact of radius a = sqrt(R* delta) with a uniform tangential
+// compliance, k_t the law's tangential stiffness) and I_t = [1/I_i + 1/I_j]^-1.
+//
+// Energy. The springs store |M_k|^2 / (2 k) (k of the step they were loaded at, kept in the
+// history). The work the bodies do on a spring over a step is the trapezoid -(M_start + M_end) .
+// w dt / 2 (M_start carried into this step's plane); what it does not store is dissipated, booked
+// as friction, so the ledger closes as for the tangential springs; the dashpot's work
+// eta C_crit |w|^2 dt is contact damping.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string_view>
+#include <tuple>
+
+#include "granite/contact/kinematics.hpp"
+#include "granite/contact/law_schema.hpp"
+#include "granite/core/vec3.hpp"
+
+namespace granite::contact {
+
+enum class ResistanceModel : std::uint8_t { epsd, constant_torque };
+inline constexpr std::array<std::string_view, 2> resistance_model_names{"epsd", "constant-torque"};
+
+// One of the two resistances, rolling or twisting, as [law.rolling] or [law.twisting] gives it.
+struct ResistanceParameters {
+  bool enabled = false;  // the case has the table
+  ResistanceModel model = ResistanceModel::epsd;
+  double friction = 0.0;   // mu_r (or mu_t), dimensionless: the limiting moment is mu R* F_n
+  double stiffness = 0.0;  // N m/rad; 0: the model's default
+  double damping = 0.0;    // eta, the viscous damping's ratio to critical (epsd only)
+  bool on() const { return enabled; }
+};
+
+// The keys of [law.rolling] and [law.twisting], as a law declares its own (law_schema.hpp).
+struct ResistanceSchema {
+  static constexpr auto parameter_schema() {
+    using P = ResistanceParameters;
+    return std::tuple{choice("model", &P::model, resistance_model_names, "epsd (spring, limit, dashpot) or constant-torque"),
+                      required_number("friction", &P::friction, Quantity::dimensionless, non_negative,
+                                      "mu: the limiting moment is mu R* F_n, R* = R_i R_j / (R_i + R_j)"),
+                      number("stiffness", &P::stiffness, Quantity::rotational_stiffness, positive,
+                             "N m/rad; default 2.25 k_n mu^2 R*^2 (rolling), k_t a^2 / 2 (twisting); epsd only"),
+                      number("damping", &P::damping, Quantity::dimensionless, non_negative,
+                             "ratio of the viscous damping to its critical value; 0 = none; epsd only")};
+  }
+};
+
+struct Resistance {
+  ResistanceParameters rolling, twisting;
+  bool on() const { return rolling.on() || twisting.on(); }
+};
+// epsd rolling resistance with its default stiffness, no damping (the studies' --rolling-friction).
+inline Resistance epsd_rolling(double friction) {
+  Resistance r;
+  r.rolling = {true, ResistanceModel::epsd, friction, 0.0, 0.0};
+  return r;
+}
+
+struct ResistanceHistory {
+  Vec3 rolling;                     // N m, the rolling spring's moment on i
+  double rolling_stiffness = 0.0;   // N m/rad, k_r when it was loaded
+  double twisting = 0.0;            // N m, the twisting spring's moment on i about n
+  double twisting_stiffness = 0.0;  // N m/rad
+};
+
+// The histories' description (law_schema.hpp): a contact table keeps them beside the law's.
+struct ResistanceHistories {
+  static constexpr const char* name = "rolling-resistance";
+  using History = ResistanceHistory;
+  static constexpr auto history_schema() {
+    using H = ResistanceHistory;
+    return std::tuple{
+        history_field("rolling_moment", &H::rolling, HistoryTransform::tangent_vector, "N m, the rolling spring's moment"),
+        history_field("rolling_stiffness", &H::rolling_stiffness, HistoryTransform::scalar, "N m/rad, k_r when loaded"),
+        history_field("twisting_moment", &H::twisting, HistoryTransform::scalar, "N m, the twisting spring's moment"),
+        history_field("twisting_stiffness", &H::twisting_stiffness, HistoryTransform::scalar, "N m/rad, k_t when loaded")};
+  }
+};
+
+// What the resistance needs of a contact at a step.
+struct ResistanceInput {
+  Vec3 normal;                        // unit, i towards j
+  Vec3 relative_spin;                 // w_i - w_j, rad/s
+  double twist = 0.0;                 // the pair's rigid turn about n over the step (kinematics.hpp), rad
+  double dt = 0.0;                    // s
+  double normal_force = 0.0;          // N, total, >= 0
+  double radius = 0.0;                // R*, m
+  double overlap = 0.0;               // m
+  double normal_stiffness = 0.0;      // N/m, the law's tangent k_n
+  double tangential_stiffness = 0.0;  // N/m, the law's k_t
+  double rolling_inertia = 0.0;       // I_r, kg m2
+  double twisting_inertia = 0.0;      // I_t, kg m2
+};
+
+struct ResistanceResult {
+  Vec3 moment_on_i;            // N m (j takes the opposite)
+  double friction_work = 0.0;  // J dissipated by the springs' plastic slip
+  double damping_work = 0.0;   // J dissipated by the dashpots
+  bool rolling_mobilised = false, twisting_mobilised = false;
+};
+
+// The inertias the dashpots are scaled with: body j's terms vanish for a wall (pass infinite mass).
+inline double rolling_inertia(double inertia_i, double mass_i, double radius_i, double inertia_j, double mass_j,
+                              double radius_j) {
+  return 1.0 / (1.0 / (inertia_i + mass_i * radius_i * radius_i) + 1.0 / (inertia_j + mass_j * radius_j * radius_j));
+}
+inline double twisting_inertia(double inertia_i, double inertia_j) { return 1.0 / (1.0 / inertia_i + 1.0 / inertia_j); }
+
+namespace resistance_detail {
+inline double stored(double moment2, double stiffness) { return stiffness > 0.0 ? moment2 / (2.0 * stiffness) : 0.0; }
+inline double dashpot(double ratio, double inertia, double stiffness) {
+  const double c = ratio * 2.0 * std::sqrt(inertia * stiffness);
+  return std::isfinite(c) ? c : 0.0;  // two driven bodies: nothing to damp
+}
+}  // namespace resistance_detail
+
+// The energy the springs store, J.
+inline double stored_energy(const ResistanceHistory& h) {
+  return resistance_detail::stored(dot(h.rolling, h.rolling), h.rolling_stiffness) +
+         resistance_detail::stored(h.twisting * h.twisting, h.twisting_stiffness);
+}
+
+// One step of a touching contact: the moment on i, with h updated.
+inline ResistanceResult resist(const Resistance& model, const ResistanceInput& in, ResistanceHistory& h) {
+  using namespace resistance_detail;
+  ResistanceResult r;
+  const Vec3& n = in.normal;
+  const double spin_n = dot(in.relative_spin, n);
+  const ResistanceParameters& roll = model.rolling;
+  if (roll.on()) {
+    const Vec3 w = in.relative_spin - n * spin_n;
+    const double limit = roll.friction * in.radius * in.normal_force;
+    if (roll.model == ResistanceModel::epsd) {
+      const double k = roll.stiffness > 0.0 ? roll.stiffness
+                                            : 2.25 * in.normal_stiffness * roll.friction * roll.friction * in.radius * in.radius;
+      const Vec3 start = carry_into_tangent_plane(h.rolling, n, in.twist);
+      const double stored_before = stored(dot(h.rolling, h.rolling), h.rolling_stiffness);
+      Vec3 spring = start - w * (k * in.dt);
+      const double magnitude = norm(spring);
+      r.rolling_mobilised = magnitude > limit;
+      if (r.rolling_mobilised) spring *= magnitude > 0.0 ? limit / magnitude : 0.0;
+      const double c = r.rolling_mobilised ? 0.0 : dashpot(roll.damping, in.rolling_inertia, k);
+      r.friction_work += stored_before - 0.5 * dot(start + spring, w) * in.dt - stored(dot(spring, spring), k);
+      r.damping_work += c * dot(w, w) * in.dt;
+      r.moment_on_i += spring - w * c;
+      h.rolling = spring, h.rolling_stiffness = k;
+    } else {
+      const double speed = norm(w);
+      const Vec3 m = speed > 0.0 ? w * (-limit / speed) : Vec3{};
+      r.rolling_mobilised = speed > 0.0;
+      r.friction_work -= dot(m, w) * in.dt;
+      r.moment_on_i += m;
+    }
+  }
+  const ResistanceParameters& twist = model.twisting;
+  if (twist.on()) {
+    const double limit = twist.friction * in.radius * in.normal_force;
+    double moment = 0.0;
+    if (twist.model == ResistanceModel::epsd) {
+      const double k =
+          twist.stiffness > 0.0 ? twist.stiffness : 0.5 * in.tangential_stiffness * in.radius * std::max(in.overlap, 0.0);
+      const double start = h.twisting;
+      double spring = start - spin_n * k * in.dt;
+      r.twisting_mobilised = std::abs(spring) > limit;
+      if (r.twisting_mobilised) spring = std::copysign(limit, spring);
+      const double c = r.twisting_mobilised ? 0.0 : dashpot(twist.damping, in.twisting_inertia, k);
+      r.friction_work +=
+          stored(start * start, h.twisting_stiffness) - 0.5 * (start + spring) * spin_n * in.dt - stored(spring * spring, k);
+      r.damping_work += c * spin_n * spin_n * in.dt;
+      moment = spring - c * spin_n;
+      h.twisting = spring, h.twisting_stiffness = k;
+    } else {
+      moment = spin_n > 0.0 ? -limit : spin_n < 0.0 ? limit : 0.0;
+      r.twisting_mobilised = spin_n != 0.0;
+      r.friction_work -= moment * spin_n * in.dt;
+    }
+    r.moment_on_i += n * moment;
+  }
+  return r;
+}
+
+}  // namespace granite::contact
