@@ -96,8 +96,10 @@ TEST(ConstantTorqueResistance, OpposesTheSpinAtTheLimit) {
   EXPECT_NEAR(r.moment_on_i.x, -limit * 0.6, 1e-15);
   EXPECT_NEAR(r.moment_on_i.y, limit * 0.8, 1e-15);
   EXPECT_NEAR(r.moment_on_i.z, -limit, 1e-15);
-  EXPECT_NEAR(r.friction_work, limit * (5.0 + 2.0) * dt, 1e-15);
+  // Its work over a step is the trapezoid between the moments of this step and the last (none).
+  EXPECT_NEAR(r.friction_work, 0.5 * limit * (5.0 + 2.0) * dt, 1e-15);
   EXPECT_TRUE(r.rolling_mobilised && r.twisting_mobilised);
+  EXPECT_NEAR(resist(model, contact_along_z(spin, dt), h).friction_work, limit * (5.0 + 2.0) * dt, 1e-15);
   const ResistanceResult still = resist(model, contact_along_z({}, dt), h);
   EXPECT_EQ(still.moment_on_i, Vec3{});
 }
@@ -123,7 +125,9 @@ TEST(EpsdResistance, DefaultStiffnessesAndDashpot) {
                ct = eta * 2.0 * std::sqrt(in.twisting_inertia * stiffness);
   EXPECT_NEAR(d.moment_on_i.x, -stiffness * w * dt - cr * w, 1e-12 * cr * w);
   EXPECT_NEAR(d.moment_on_i.z, -stiffness * w * dt - ct * w, 1e-12 * ct * w);
-  EXPECT_NEAR(d.damping_work, (cr + ct) * w * w * dt, 1e-12 * (cr + ct) * w * w * dt);
+  EXPECT_NEAR(d.damping_work, 0.5 * (cr + ct) * w * w * dt, 1e-12 * (cr + ct) * w * w * dt);  // from no moment
+  const double again = resist(epsd(stiffness, eta), in, damped).damping_work;
+  EXPECT_NEAR(again, (cr + ct) * w * w * dt, 1e-12 * (cr + ct) * w * w * dt);
   // Fully mobilised (a rotation far beyond the yield in one step): the spring's moment alone.
   ResistanceHistory mobilised;
   const ResistanceResult m = resist(epsd(stiffness, eta), contact_along_z({1e5, 0, 0}, dt), mobilised);

@@ -1,7 +1,7 @@
 // Rolling and twisting resistance in the engine, against the closed forms of a sphere on a plane
 // under gravity: rolling at v_0 it decelerates at (5/7) mu_r g and stops after v_0^2 / (2 (5/7)
 // mu_r g); below the limit the rolling spring oscillates at sqrt(k_r / I); spinning about the
-// normal it stops after the angle I w_0^2 / (2 mu_t R m g). The energy ledger closes, between
+// normal it stops after the angle I w_0^2 / (2 mu_t R m g). The energy ledger holds, between
 // spheres too, and a resumed run is the uninterrupted one, bit for bit.
 #include <gtest/gtest.h>
 
@@ -164,4 +164,41 @@ TEST(RollingResistance, LedgerClosesAndACheckpointResumesBitForBit) {
   Simulation other(plain);
   BinaryReader again(saved.bytes());
   EXPECT_THROW(other.load(again), CheckpointError);
+}
+
+// Resting on the floor without a normal dashpot, a sphere that slides, rolls and spins, with every
+// part of the resistance acting (springs that slip, dashpots, constant torques): the resistance
+// dissipates most of its energy, and the ledger holds within what the leapfrog's energies at the
+// force evaluation swing by anyway (3.7e-4 of the scale here without any resistance).
+TEST(RollingResistance, LedgerHoldsWhileTheSphereSlidesRollsAndSpins) {
+  using contact::ResistanceModel;
+  for (const bool swap : {false, true}) {
+    contact::Resistance r;
+    r.rolling = {true, swap ? ResistanceModel::constant_torque : ResistanceModel::epsd, 0.2, 0.0, swap ? 0.0 : 0.5};
+    r.twisting = {true, swap ? ResistanceModel::epsd : ResistanceModel::constant_torque, 0.05, 0.0, swap ? 0.7 : 0.0};
+    engine::Setup s = sphere_on_floor(r);
+    s.law.set_number("restitution", 1.0);
+    const contact::Material& m = s.materials[0];
+    const double mass = m.density * 4.0 / 3.0 * pi * radius * radius * radius;
+    const double e_star = m.young / (1.0 - m.poisson * m.poisson);  // on a rigid wall
+    const double overlap = std::pow(mass * g / (4.0 / 3.0 * e_star * std::sqrt(radius)), 2.0 / 3.0);
+    s.particles[0].position.z = radius - overlap;
+    s.particles[0].velocity = {0.05, 0.0, 0.0};
+    s.particles[0].angular_velocity = {20.0, 0.0, 30.0};
+    s.integration.allow_initial_overlap = true;
+    Simulation sim(s);
+    double worst = 0.0, rolling_energy = 0.0;
+    for (int k = 0; k < 20; ++k) {
+      sim.advance(200);
+      const measure::Measurement e = sim.step_and_measure();
+      ASSERT_EQ(e.wall_contacts, 1);
+      worst = std::max(worst, std::abs(e.energy.balance_error));
+      rolling_energy = std::max(rolling_energy, e.energy.elastic_rolling);
+    }
+    EXPECT_GT(rolling_energy, 0.0);
+    const measure::Measurement end = sim.step_and_measure();
+    EXPECT_GT(end.energy.contact_damping, 0.0);
+    EXPECT_GT(end.energy.friction + end.energy.contact_damping, 0.5 * sim.world().initial_energy);
+    EXPECT_LT(worst, 2e-3) << (swap ? "constant-torque rolling" : "epsd rolling");
+  }
 }

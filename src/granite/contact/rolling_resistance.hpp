@@ -26,10 +26,12 @@
 // compliance, k_t the law's tangential stiffness) and I_t = [1/I_i + 1/I_j]^-1.
 //
 // Energy. The springs store |M_k|^2 / (2 k) (k of the step they were loaded at, kept in the
-// history). The work the bodies do on a spring over a step is the trapezoid -(M_start + M_end) .
-// w dt / 2 (M_start carried into this step's plane); what it does not store is dissipated, booked
-// as friction, so the ledger closes as for the tangential springs; the dashpot's work
-// eta C_crit |w|^2 dt is contact damping.
+// history). Each part of the moment does the trapezoid of work -(M_before + M_now) . w dt / 2 over
+// a step (M_before the previous step's, carried into this step's plane): with the leapfrog's spins
+// between two evaluations, these sum to exactly the rotational energy the moment takes from the
+// bodies. What a spring does not store, its plastic slip, is booked as friction; the dashpot's
+// work as contact damping, the constant torque's as friction. So the history keeps the previous
+// moment of the dashpot (or of the constant torque) too, and the ledger closes.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -83,8 +85,10 @@ inline Resistance epsd_rolling(double friction) {
 
 struct ResistanceHistory {
   Vec3 rolling;                     // N m, the rolling spring's moment on i
+  Vec3 rolling_viscous;             // N m, the rest of the rolling moment at the last step (dashpot or constant torque)
   double rolling_stiffness = 0.0;   // N m/rad, k_r when it was loaded
   double twisting = 0.0;            // N m, the twisting spring's moment on i about n
+  double twisting_viscous = 0.0;    // N m, the rest of the twisting moment at the last step
   double twisting_stiffness = 0.0;  // N m/rad
 };
 
@@ -96,8 +100,11 @@ struct ResistanceHistories {
     using H = ResistanceHistory;
     return std::tuple{
         history_field("rolling_moment", &H::rolling, HistoryTransform::tangent_vector, "N m, the rolling spring's moment"),
+        history_field("rolling_viscous", &H::rolling_viscous, HistoryTransform::tangent_vector,
+                      "N m, the rest of the rolling moment (dashpot or constant torque)"),
         history_field("rolling_stiffness", &H::rolling_stiffness, HistoryTransform::scalar, "N m/rad, k_r when loaded"),
         history_field("twisting_moment", &H::twisting, HistoryTransform::scalar, "N m, the twisting spring's moment"),
+        history_field("twisting_viscous", &H::twisting_viscous, HistoryTransform::scalar, "N m, the rest of the twisting moment"),
         history_field("twisting_stiffness", &H::twisting_stiffness, HistoryTransform::scalar, "N m/rad, k_t when loaded")};
   }
 };
@@ -155,6 +162,7 @@ inline ResistanceResult resist(const Resistance& model, const ResistanceInput& i
   if (roll.on()) {
     const Vec3 w = in.relative_spin - n * spin_n;
     const double limit = roll.friction * in.radius * in.normal_force;
+    const Vec3 viscous_before = carry_into_tangent_plane(h.rolling_viscous, n, in.twist);
     if (roll.model == ResistanceModel::epsd) {
       const double k = roll.stiffness > 0.0 ? roll.stiffness
                                             : 2.25 * in.normal_stiffness * roll.friction * roll.friction * in.radius * in.radius;
@@ -165,16 +173,18 @@ inline ResistanceResult resist(const Resistance& model, const ResistanceInput& i
       r.rolling_mobilised = magnitude > limit;
       if (r.rolling_mobilised) spring *= magnitude > 0.0 ? limit / magnitude : 0.0;
       const double c = r.rolling_mobilised ? 0.0 : dashpot(roll.damping, in.rolling_inertia, k);
+      const Vec3 viscous = w * -c;
       r.friction_work += stored_before - 0.5 * dot(start + spring, w) * in.dt - stored(dot(spring, spring), k);
-      r.damping_work += c * dot(w, w) * in.dt;
-      r.moment_on_i += spring - w * c;
-      h.rolling = spring, h.rolling_stiffness = k;
+      r.damping_work -= 0.5 * dot(viscous_before + viscous, w) * in.dt;
+      r.moment_on_i += spring + viscous;
+      h.rolling = spring, h.rolling_viscous = viscous, h.rolling_stiffness = k;
     } else {
       const double speed = norm(w);
       const Vec3 m = speed > 0.0 ? w * (-limit / speed) : Vec3{};
       r.rolling_mobilised = speed > 0.0;
-      r.friction_work -= dot(m, w) * in.dt;
+      r.friction_work -= 0.5 * dot(viscous_before + m, w) * in.dt;
       r.moment_on_i += m;
+      h.rolling_viscous = m;
     }
   }
   const ResistanceParameters& twist = model.twisting;
@@ -189,15 +199,17 @@ inline ResistanceResult resist(const Resistance& model, const ResistanceInput& i
       r.twisting_mobilised = std::abs(spring) > limit;
       if (r.twisting_mobilised) spring = std::copysign(limit, spring);
       const double c = r.twisting_mobilised ? 0.0 : dashpot(twist.damping, in.twisting_inertia, k);
+      const double viscous = -c * spin_n;
       r.friction_work +=
           stored(start * start, h.twisting_stiffness) - 0.5 * (start + spring) * spin_n * in.dt - stored(spring * spring, k);
-      r.damping_work += c * spin_n * spin_n * in.dt;
-      moment = spring - c * spin_n;
-      h.twisting = spring, h.twisting_stiffness = k;
+      r.damping_work -= 0.5 * (h.twisting_viscous + viscous) * spin_n * in.dt;
+      moment = spring + viscous;
+      h.twisting = spring, h.twisting_viscous = viscous, h.twisting_stiffness = k;
     } else {
       moment = spin_n > 0.0 ? -limit : spin_n < 0.0 ? limit : 0.0;
       r.twisting_mobilised = spin_n != 0.0;
-      r.friction_work -= moment * spin_n * in.dt;
+      r.friction_work -= 0.5 * (h.twisting_viscous + moment) * spin_n * in.dt;
+      h.twisting_viscous = moment;
     }
     r.moment_on_i += n * moment;
   }
