@@ -3,7 +3,7 @@
 // and the two measuring steps around it excluded), peak resident set size per particle, and the
 // mean number of contacts per sphere.
 //
-//   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--particles N] [--steps S] [--threads T]
+//   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--rolling-friction MU] [--particles N] [--steps S] [--threads T]
 //                       [--rebuild-every K] [--json] [--packing FILE] [--write-particles FILE] [--write-liggghts FILE]
 //                       [--final-state FILE]
 //
@@ -295,11 +295,12 @@ engine::LawSetup bench_law(const std::string& law) {
 }
 
 // Takes the packing's particles (one copy of the list fewer at the peak).
-engine::Setup make_setup(Packing&& p, const std::string& name, const std::string& law) {
+engine::Setup make_setup(Packing&& p, const std::string& name, const std::string& law, double rolling_friction) {
   engine::Setup s;
   s.name = name;
   s.materials = {rock()};
   s.law = bench_law(law);
+  if (rolling_friction > 0.0) s.law.set_resistance(contact::epsd_rolling(rolling_friction));
   s.particles = std::move(p.particles);
   s.cell.periodic = true;
   s.cell.edges = Mat3::diagonal(p.box.x, p.box.y, p.box.z);
@@ -330,6 +331,7 @@ void write_final_state(const std::string& file, const engine::ParticleStore& ps)
 struct Options {
   std::string benchmark;
   std::string law = contact::HertzMindlinLaw::name;
+  double rolling_friction = 0.0;  // mu_r of an epsd rolling resistance; 0: none
   std::size_t particles = 32000;
   std::int64_t steps = 2000;
   int threads = 1;
@@ -378,7 +380,7 @@ int run(const Options& o) {
 
   // Setup: the world, the neighbour lists, one measuring step (contacts at the start).
   const auto setup_started = std::chrono::steady_clock::now();
-  engine::Simulation sim(make_setup(std::move(packing), o.benchmark, o.law), nullptr);
+  engine::Simulation sim(make_setup(std::move(packing), o.benchmark, o.law, o.rolling_friction), nullptr);
   const double kinetic_start = sim.step_and_measure().energy.kinetic();
   const double contacts_start = 2.0 * static_cast<double>(sim.last_sums().contacts) / static_cast<double>(n);
   const double setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_started).count();
@@ -408,6 +410,7 @@ int run(const Options& o) {
     j["code"] = "granite";
     j["benchmark"] = o.benchmark;
     j["law"] = o.law;
+    j["rolling_friction"] = o.rolling_friction;
     j["particles"] = n;
     j["steps"] = o.steps;
     j["threads"] = o.threads;
@@ -462,6 +465,9 @@ int main(int argc, char** argv) {
   app.add_option("--law", o.law, "the contact law (restitution 0.5 in either)")
       ->check(CLI::IsMember({contact::HertzMindlinLaw::name, contact::MindlinDeresiewiczLaw::name}))
       ->capture_default_str();
+  app.add_option("--rolling-friction", o.rolling_friction,
+                 "mu_r of an epsd rolling resistance on every contact (default 0: none; the cost of the resistance)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--particles,-n", o.particles, "number of spheres (B1: rounded to 4 n^3)")->capture_default_str();
   app.add_option("--steps,-s", o.steps, "time steps in the timed loop")->capture_default_str();
   app.add_option("--threads,-t", o.threads, "threads (sets OMP_NUM_THREADS)")->capture_default_str();

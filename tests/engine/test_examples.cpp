@@ -96,3 +96,20 @@ TEST(Examples, ObliqueImpactSlidesAsCoulombSays) {
   EXPECT_NEAR((0.6 - t.at(last, "vx")) / (2.0 * mu * vn), 1.0, 0.005);
   EXPECT_NEAR(t.at(last, "wy") * 1e-4 / (2.5 * 2.0 * mu * vn), 1.0, 0.005);
 }
+
+// A ball rolling on a floor with epsd rolling resistance stops where (5/7) mu_r g says.
+TEST(Examples, RollingBallStopsWhereTheRollingResistanceSays) {
+  const auto dir = run_example("sphere-rolling-resistance");
+  const Table t = read_csv(dir / "particles.csv");
+  const double v0 = 0.2, deceleration = 5.0 / 7.0 * 0.2 * 9.81;
+  double stop_x = -1.0, stop_time = -1.0;
+  for (std::size_t r = 1; r < t.rows.size() && stop_x < 0.0; ++r)
+    if (t.at(r, "vx") <= 0.0) {
+      const double f = t.at(r - 1, "vx") / (t.at(r - 1, "vx") - t.at(r, "vx"));
+      stop_x = t.at(r - 1, "x") + f * (t.at(r, "x") - t.at(r - 1, "x"));
+      stop_time = t.at(r - 1, "time") + f * (t.at(r, "time") - t.at(r - 1, "time"));
+    }
+  ASSERT_GT(stop_x, 0.0) << "the ball did not stop";
+  EXPECT_NEAR(stop_x / (v0 * v0 / (2.0 * deceleration)), 1.0, 0.005);
+  EXPECT_NEAR(stop_time / (v0 / deceleration), 1.0, 0.005);
+}

@@ -123,7 +123,9 @@ TEST(TwistingResistance, SpinningSphereStopsAtTheClosedFormAngle) {
     const bool spring = model == contact::ResistanceModel::epsd;
     const double windup = spring ? 0.5 * limit / twisting_stiffness : 0.0;
     EXPECT_NEAR(angle / (w0 * w0 / (2.0 * deceleration) + windup), 1.0, 0.005) << contact::resistance_model_names[int(model)];
-    if (!spring) EXPECT_NEAR((sim.world().time - t0) / (w0 / deceleration), 1.0, 0.005);
+    if (!spring) {
+      EXPECT_NEAR((sim.world().time - t0) / (w0 / deceleration), 1.0, 0.005);
+    }
   }
 }
 

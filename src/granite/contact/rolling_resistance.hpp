@@ -36,6 +36,8 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
+#include <numbers>
 #include <string_view>
 #include <tuple>
 
@@ -63,7 +65,7 @@ struct ResistanceSchema {
   static constexpr auto parameter_schema() {
     using P = ResistanceParameters;
     return std::tuple{choice("model", &P::model, resistance_model_names, "epsd (spring, limit, dashpot) or constant-torque"),
-                      required_number("friction", &P::friction, Quantity::dimensionless, non_negative,
+                      required_number("friction", &P::friction, Quantity::dimensionless, unit_interval,
                                       "mu: the limiting moment is mu R* F_n, R* = R_i R_j / (R_i + R_j)"),
                       number("stiffness", &P::stiffness, Quantity::rotational_stiffness, positive,
                              "N m/rad; default 2.25 k_n mu^2 R*^2 (rolling), k_t a^2 / 2 (twisting); epsd only"),
@@ -76,6 +78,19 @@ struct Resistance {
   ResistanceParameters rolling, twisting;
   bool on() const { return rolling.on() || twisting.on(); }
 };
+// The time step a given stiffness allows a sphere of this radius and mass, in the linear law's
+// terms (linear.hpp): 12 contacts' springs on the sphere's rotation, each seeing half its inertia.
+// Infinite for the default stiffnesses, which are softer than the law's normal spring for
+// mu <= 1 (docs/theory.md, "Rolling and twisting resistance").
+inline double critical_time_step(const Resistance& r, double radius, double mass) {
+  double k = 0.0;
+  for (const ResistanceParameters* p : {&r.rolling, &r.twisting})
+    if (p->on() && p->model == ResistanceModel::epsd) k = std::max(k, p->stiffness);
+  if (k <= 0.0) return std::numeric_limits<double>::infinity();
+  const double inertia = 0.4 * mass * radius * radius;
+  return 2.0 * std::numbers::pi * std::sqrt(0.5 * inertia / (12.0 * k));
+}
+
 // epsd rolling resistance with its default stiffness, no damping (the studies' --rolling-friction).
 inline Resistance epsd_rolling(double friction) {
   Resistance r;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <numeric>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -26,9 +27,14 @@ namespace granite::engine {
 struct WallPair {
   std::uint32_t particle, wall;
   std::uint8_t touching = 0;  // in contact at the last force evaluation (not part of the key)
+  // The struct's padding, named and zeroed: checkpoints write the list as bytes, and padding left
+  // to chance made two saves of the same state differ.
+  std::uint8_t unused[3] = {};
   friend bool operator<(const WallPair& a, const WallPair& b) { return a.particle != b.particle ? a.particle < b.particle : a.wall < b.wall; }
   friend bool same_contact(const WallPair& a, const WallPair& b) { return a.particle == b.particle && a.wall == b.wall; }
 };
+
+static_assert(sizeof(WallPair) == 12 && std::has_unique_object_representations_v<WallPair>);
 
 inline constexpr std::uint32_t unmatched_contact = UINT32_MAX;
 

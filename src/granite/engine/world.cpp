@@ -19,7 +19,8 @@ double smallest_critical_time_step(const LawSetup& law, const std::vector<contac
                                    Radius radius, Mass mass, MaterialOf material) {
   double smallest = 1e300;
   for (std::size_t p = 0; p < n; ++p)
-    smallest = std::min(smallest, law.entry().critical_time_step(law.values(), radius(p), mass(p), materials[material(p)]));
+    smallest = std::min({smallest, law.entry().critical_time_step(law.values(), radius(p), mass(p), materials[material(p)]),
+                         contact::critical_time_step(law.resistance(), radius(p), mass(p))});
   return smallest;
 }
 }  // namespace
