@@ -110,6 +110,7 @@ struct ResistanceHistory {
 // The histories' description (law_schema.hpp): a contact table keeps them beside the law's.
 struct ResistanceHistories {
   static constexpr const char* name = "rolling-resistance";
+  static constexpr bool kept_in_columns = true;  // the contact pass evaluates it in vector lanes
   using History = ResistanceHistory;
   static constexpr auto history_schema() {
     using H = ResistanceHistory;
@@ -147,46 +148,94 @@ struct ResistanceResult {
 };
 
 // The inertias the dashpots are scaled with: body j's terms vanish for a wall (pass infinite mass).
-inline double rolling_inertia(double inertia_i, double mass_i, double radius_i, double inertia_j, double mass_j,
-                              double radius_j) {
+[[gnu::always_inline]] inline double rolling_inertia(double inertia_i, double mass_i, double radius_i, double inertia_j,
+                                                     double mass_j, double radius_j) {
   return 1.0 / (1.0 / (inertia_i + mass_i * radius_i * radius_i) + 1.0 / (inertia_j + mass_j * radius_j * radius_j));
 }
-inline double twisting_inertia(double inertia_i, double inertia_j) { return 1.0 / (1.0 / inertia_i + 1.0 / inertia_j); }
+[[gnu::always_inline]] inline double twisting_inertia(double inertia_i, double inertia_j) {
+  return 1.0 / (1.0 / inertia_i + 1.0 / inertia_j);
+}
 
 namespace resistance_detail {
-inline double stored(double moment2, double stiffness) { return stiffness > 0.0 ? moment2 / (2.0 * stiffness) : 0.0; }
-inline double dashpot(double ratio, double inertia, double stiffness) {
+[[gnu::always_inline]] inline double stored(double moment2, double stiffness) {
+  return stiffness > 0.0 ? moment2 / (2.0 * stiffness) : 0.0;
+}
+[[gnu::always_inline]] inline double dashpot(double ratio, double inertia, double stiffness) {
   const double c = ratio * 2.0 * std::sqrt(inertia * stiffness);
-  return std::isfinite(c) ? c : 0.0;  // two driven bodies: nothing to damp
+  return c < std::numeric_limits<double>::infinity() ? c : 0.0;  // two driven bodies (or NaN): nothing to damp
 }
 }  // namespace resistance_detail
 
 // The energy the springs store, J.
-inline double stored_energy(const ResistanceHistory& h) {
+[[gnu::always_inline]] inline double stored_energy(const ResistanceHistory& h) {
   return resistance_detail::stored(dot(h.rolling, h.rolling), h.rolling_stiffness) +
          resistance_detail::stored(h.twisting * h.twisting, h.twisting_stiffness);
 }
 
-// One step of a touching contact: the moment on i, with h updated.
-inline ResistanceResult resist(const Resistance& model, const ResistanceInput& in, ResistanceHistory& h) {
+// Drops every field when c (the contact has opened), field by field: selects, which vectorise.
+[[gnu::always_inline]] inline void forget_if(ResistanceHistory& h, bool c) {
+  const auto drop = [c](double& x) __attribute__((always_inline)) { x = c ? 0.0 : x; };
+  drop(h.rolling.x), drop(h.rolling.y), drop(h.rolling.z);
+  drop(h.rolling_viscous.x), drop(h.rolling_viscous.y), drop(h.rolling_viscous.z);
+  drop(h.rolling_stiffness), drop(h.twisting), drop(h.twisting_viscous), drop(h.twisting_stiffness);
+}
+
+// What each of the two resistances is, as a number a step is compiled for: the contact pass has
+// one branch-free loop per combination (with_kinds), so that it vectorises.
+enum ResistanceKind : int { kind_off = 0, kind_epsd = 1, kind_constant_torque = 2 };
+inline int kind_of(const ResistanceParameters& p) {
+  return !p.on() ? kind_off : p.model == ResistanceModel::epsd ? kind_epsd : kind_constant_torque;
+}
+// f.template operator()<Rolling, Twisting>() for the model's kinds.
+template <class F>
+decltype(auto) with_kinds(const Resistance& model, F&& f) {
+  switch (kind_of(model.rolling) * 3 + kind_of(model.twisting)) {
+    case 1:
+      return f.template operator()<kind_off, kind_epsd>();
+    case 2:
+      return f.template operator()<kind_off, kind_constant_torque>();
+    case 3:
+      return f.template operator()<kind_epsd, kind_off>();
+    case 4:
+      return f.template operator()<kind_epsd, kind_epsd>();
+    case 5:
+      return f.template operator()<kind_epsd, kind_constant_torque>();
+    case 6:
+      return f.template operator()<kind_constant_torque, kind_off>();
+    case 7:
+      return f.template operator()<kind_constant_torque, kind_epsd>();
+    case 8:
+      return f.template operator()<kind_constant_torque, kind_constant_torque>();
+    default:
+      return f.template operator()<kind_off, kind_off>();
+  }
+}
+
+// One step of a touching contact for the given kinds: the moment on i, with h updated.
+// Branch-free (selects); `turn` turns a stored moment with the pair's twist about n (rotate_about,
+// or its series alone in the vectorised loop).
+template <int Rolling, int Twisting, class Turn>
+[[gnu::always_inline]] inline ResistanceResult resist_as(const Resistance& model, const ResistanceInput& in, ResistanceHistory& h,
+                                                         const Turn& turn) {
   using namespace resistance_detail;
   ResistanceResult r;
   const Vec3& n = in.normal;
   const double spin_n = dot(in.relative_spin, n);
-  const ResistanceParameters& roll = model.rolling;
-  if (roll.on()) {
+  if constexpr (Rolling != kind_off) {
+    const ResistanceParameters& roll = model.rolling;
     const Vec3 w = in.relative_spin - n * spin_n;
     const double limit = roll.friction * in.radius * in.normal_force;
-    const Vec3 viscous_before = carry_into_tangent_plane(h.rolling_viscous, n, in.twist);
-    if (roll.model == ResistanceModel::epsd) {
+    const Vec3 viscous_before = restore_in_tangent_plane(turn(h.rolling_viscous), n, dot(h.rolling_viscous, h.rolling_viscous));
+    if constexpr (Rolling == kind_epsd) {
       const double k = roll.stiffness > 0.0 ? roll.stiffness
                                             : 2.25 * in.normal_stiffness * roll.friction * roll.friction * in.radius * in.radius;
-      const Vec3 start = carry_into_tangent_plane(h.rolling, n, in.twist);
-      const double stored_before = stored(dot(h.rolling, h.rolling), h.rolling_stiffness);
+      const double length2 = dot(h.rolling, h.rolling);
+      const Vec3 start = restore_in_tangent_plane(turn(h.rolling), n, length2);
+      const double stored_before = stored(length2, h.rolling_stiffness);
       Vec3 spring = start - w * (k * in.dt);
       const double magnitude = norm(spring);
       r.rolling_mobilised = magnitude > limit;
-      if (r.rolling_mobilised) spring *= magnitude > 0.0 ? limit / magnitude : 0.0;
+      spring *= r.rolling_mobilised ? limit / magnitude : 1.0;  // magnitude > limit >= 0 there
       const double c = r.rolling_mobilised ? 0.0 : dashpot(roll.damping, in.rolling_inertia, k);
       const Vec3 viscous = w * -c;
       r.friction_work += stored_before - 0.5 * dot(start + spring, w) * in.dt - stored(dot(spring, spring), k);
@@ -195,24 +244,24 @@ inline ResistanceResult resist(const Resistance& model, const ResistanceInput& i
       h.rolling = spring, h.rolling_viscous = viscous, h.rolling_stiffness = k;
     } else {
       const double speed = norm(w);
-      const Vec3 m = speed > 0.0 ? w * (-limit / speed) : Vec3{};
       r.rolling_mobilised = speed > 0.0;
+      const Vec3 m = w * (r.rolling_mobilised ? -limit / speed : 0.0);
       r.friction_work -= 0.5 * dot(viscous_before + m, w) * in.dt;
       r.moment_on_i += m;
       h.rolling_viscous = m;
     }
   }
-  const ResistanceParameters& twist = model.twisting;
-  if (twist.on()) {
+  if constexpr (Twisting != kind_off) {
+    const ResistanceParameters& twist = model.twisting;
     const double limit = twist.friction * in.radius * in.normal_force;
     double moment = 0.0;
-    if (twist.model == ResistanceModel::epsd) {
+    if constexpr (Twisting == kind_epsd) {
       const double k =
           twist.stiffness > 0.0 ? twist.stiffness : 0.5 * in.tangential_stiffness * in.radius * std::max(in.overlap, 0.0);
       const double start = h.twisting;
       double spring = start - spin_n * k * in.dt;
       r.twisting_mobilised = std::abs(spring) > limit;
-      if (r.twisting_mobilised) spring = std::copysign(limit, spring);
+      spring = r.twisting_mobilised ? (spring > 0.0 ? limit : -limit) : spring;
       const double c = r.twisting_mobilised ? 0.0 : dashpot(twist.damping, in.twisting_inertia, k);
       const double viscous = -c * spin_n;
       r.friction_work +=
@@ -229,6 +278,12 @@ inline ResistanceResult resist(const Resistance& model, const ResistanceInput& i
     r.moment_on_i += n * moment;
   }
   return r;
+}
+
+// One step of a touching contact: the moment on i, with h updated.
+inline ResistanceResult resist(const Resistance& model, const ResistanceInput& in, ResistanceHistory& h) {
+  const auto turn = [&](const Vec3& v) { return rotate_about(v, in.normal, in.twist); };
+  return with_kinds(model, [&]<int Rolling, int Twisting>() { return resist_as<Rolling, Twisting>(model, in, h, turn); });
 }
 
 }  // namespace granite::contact

@@ -25,6 +25,7 @@
 #include "granite/core/vec3.hpp"
 #include "granite/engine/contact_table.hpp"
 #include "granite/engine/history_table.hpp"
+#include "granite/engine/resistance_lanes.hpp"
 #include "granite/engine/world.hpp"
 #include "granite/measure/contact_sums.hpp"
 
@@ -151,7 +152,7 @@ class ContactPass final : public ContactPassInterface {
         if (pair.touching) {  // the contact opens and releases what its spring stored
           w.energy.friction += law_.stored_tangential_energy(history.get(c));
           history.set(c, History{}), pair.touching = 0;
-          if (resistance) w.energy.friction += contact::stored_energy((*resistance)[c]), (*resistance)[c] = {};
+          if (resistance) w.energy.friction += contact::stored_energy(resistance->get(c)), resistance->set(c, {});
         }
         continue;
       }
@@ -175,7 +176,9 @@ class ContactPass final : public ContactPassInterface {
         const double mass = ps.mass(i), inertia = ps.inertia(i), radius = ps.radius(i);
         const contact::ResistanceInput in{k.normal, wi, k.twist, dt, r.normal_force, radius, k.overlap, r.normal_stiffness,
                                           r.tangential_stiffness, inertia + mass * radius * radius, inertia};
-        const contact::ResistanceResult m = contact::resist(resistance_, in, (*resistance)[c]);
+        contact::ResistanceHistory rh = resistance->get(c);
+        const contact::ResistanceResult m = contact::resist(resistance_, in, rh);
+        resistance->set(c, rh);
         ps.load[i].t += m.moment_on_i;
         w.energy.friction += m.friction_work;
         w.energy.contact_damping += m.damping_work;
@@ -185,7 +188,7 @@ class ContactPass final : public ContactPassInterface {
         ++sums->wall_contacts;
         const auto energy = law_.elastic_energy(k.overlap, props, h);
         sums->add_state(r.sliding, r.normal_force, energy.normal, energy.tangential);
-        if (resistance) sums->elastic_rolling += contact::stored_energy((*resistance)[c]);
+        if (resistance) sums->elastic_rolling += contact::stored_energy(resistance->get(c));
         ++sums->per_particle[i];
         if (sums->keep_records) sums->records.push_back({i, UINT32_MAX, ps.position(i) + k.normal * arm, -f, k.normal * arm, pair.wall, r.sliding});
       }
@@ -356,37 +359,32 @@ class ContactPass final : public ContactPassInterface {
       return lengths[T];
   }
 
-  // The resistance's moments on the batch's touching pairs, added to the law's torques; an opening
-  // pair releases what its springs stored. One lane at a time: a run with resistance is not a
-  // benchmark's, and the moments need the law's normal force and stiffnesses first.
+  // The resistance's moments on the batch's pairs, added to the law's torques; an opening pair
+  // releases what its springs stored. The vectorised loop (resistance_lanes.hpp), then the scalar
+  // step for the lanes it flagged.
   void resist_batch(Batch& s, ResistanceTable& history, std::size_t c0, std::size_t count, double dt) const {
-    for (std::size_t l = 0; l < count; ++l) {
-      contact::ResistanceHistory& h = history[c0 + l];
-      if (s.touching[l] == 0.0) {
-        s.friction_work[l] += contact::stored_energy(h);
-        h = {};
-        continue;
+    const ResistanceLanes lanes{s.normal.x, s.normal.y, s.normal.z,
+                                s.spin_i.x, s.spin_i.y, s.spin_i.z, s.spin_j.x, s.spin_j.y, s.spin_j.z,
+                                s.radius_i, s.radius_j, s.mass_i, s.mass_j,
+                                s.normal_force, s.overlap, s.normal_stiffness, s.tangential_stiffness, s.touching,
+                                s.torque_i.x, s.torque_i.y, s.torque_i.z, s.torque_j.x, s.torque_j.y, s.torque_j.z,
+                                s.friction_work, s.damping_work};
+    resist_lanes(resistance_, lanes, history.columns(c0), s.redo, count, dt);
+    for (std::size_t l = 0; l < count; ++l)
+      if (s.redo[l] != 0) {
+        contact::ResistanceHistory h = history.get(c0 + l);
+        if (s.touching[l] == 0.0) {
+          s.friction_work[l] += contact::stored_energy(h);
+          history.set(c0 + l, {});
+          continue;
+        }
+        const contact::ResistanceResult r = contact::resist(resistance_, resistance_input(lanes, l, dt), h);
+        history.set(c0 + l, h);
+        s.torque_i.set(l, s.torque_i.get(l) + r.moment_on_i);
+        s.torque_j.set(l, s.torque_j.get(l) - r.moment_on_i);
+        s.friction_work[l] += r.friction_work;
+        s.damping_work[l] += r.damping_work;
       }
-      const Vec3 n = s.normal.get(l), wi = s.spin_i.get(l), wj = s.spin_j.get(l);
-      const double ri = s.radius_i[l], rj = s.radius_j[l], mi = s.mass_i[l], mj = s.mass_j[l];
-      const double ii = 0.4 * mi * ri * ri, ij = 0.4 * mj * rj * rj;  // ParticleStore::inertia
-      const contact::ResistanceInput in{n,
-                                        wi - wj,
-                                        0.5 * dot(wi + wj, n) * dt,
-                                        dt,
-                                        s.normal_force[l],
-                                        ri * rj / (ri + rj),
-                                        s.overlap[l],
-                                        s.normal_stiffness[l],
-                                        s.tangential_stiffness[l],
-                                        contact::rolling_inertia(ii, mi, ri, ij, mj, rj),
-                                        contact::twisting_inertia(ii, ij)};
-      const contact::ResistanceResult r = contact::resist(resistance_, in, h);
-      s.torque_i.set(l, s.torque_i.get(l) + r.moment_on_i);
-      s.torque_j.set(l, s.torque_j.get(l) - r.moment_on_i);
-      s.friction_work[l] += r.friction_work;
-      s.damping_work[l] += r.damping_work;
-    }
   }
 
   [[gnu::always_inline]] static void store(Batch& s, std::size_t l, const LaneKinematics& q, const contact::ContactResult& r) {

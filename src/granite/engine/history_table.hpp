@@ -97,6 +97,13 @@ concept VectorisableLaw = HistoryDescription<Law> && columnar_history<Law>() &&(
                              { law.evaluate_turned(k, p, h, lengths) } -> std::same_as<contact::ContactResult>;
                            });
 
+// A history the engine keeps in columns: a vectorisable law's, or one whose description asks for
+// it (kept_in_columns: the rolling resistance's, which the contact pass evaluates in vector lanes).
+template <class D>
+concept KeptInColumns = VectorisableLaw<D> || (HistoryDescription<D> && columnar_history<D>() && requires {
+                                                 requires D::kept_in_columns;
+                                               });
+
 // The columns of a columnar history: field I starts at column offset<I> and takes width<I>.
 template <HistoryDescription D>
 requires(columnar_history<D>()) struct HistoryColumns {
@@ -119,20 +126,20 @@ requires(columnar_history<D>()) struct HistoryColumns {
   template <class P>  // Pointers or ConstPointers
   [[gnu::always_inline]] static History load(const P& c, std::size_t l) {
     History h;
-    each([&]<std::size_t I>() {
+    each([&]<std::size_t I>() __attribute__((always_inline)) {
       auto& f = h.*std::get<I>(schema).member;
       if constexpr (std::is_same_v<FieldTypeOf<D, I>, Vec3>)
         f = {c[offset<I>][l], c[offset<I> + 1][l], c[offset<I> + 2][l]};
       else if constexpr (std::is_same_v<FieldTypeOf<D, I>, double>)
         f = c[offset<I>][l];
       else
-        each_element<I>([&](std::size_t e) { f[e] = c[offset<I> + e][l]; });
+        each_element<I>([&](std::size_t e) __attribute__((always_inline)) { f[e] = c[offset<I> + e][l]; });
     });
     return h;
   }
   // Writes `keep ? kept : h` (branch-free: the vectorised pass keeps a lane's history this way).
   [[gnu::always_inline]] static void store(const Pointers& c, std::size_t l, bool keep, const History& kept, const History& h) {
-    each([&]<std::size_t I>() {
+    each([&]<std::size_t I>() __attribute__((always_inline)) {
       const auto& a = kept.*std::get<I>(schema).member;
       const auto& b = h.*std::get<I>(schema).member;
       if constexpr (std::is_same_v<FieldTypeOf<D, I>, Vec3>) {
@@ -142,7 +149,7 @@ requires(columnar_history<D>()) struct HistoryColumns {
       } else if constexpr (std::is_same_v<FieldTypeOf<D, I>, double>) {
         c[offset<I>][l] = keep ? a : b;
       } else {
-        each_element<I>([&](std::size_t e) { c[offset<I> + e][l] = keep ? a[e] : b[e]; });
+        each_element<I>([&](std::size_t e) __attribute__((always_inline)) { c[offset<I> + e][l] = keep ? a[e] : b[e]; });
       }
     });
   }
@@ -150,13 +157,13 @@ requires(columnar_history<D>()) struct HistoryColumns {
  private:
   template <class F>
   [[gnu::always_inline]] static void each(F&& f) {
-    [&]<std::size_t... I>(std::index_sequence<I...>) { (f.template operator()<I>(), ...); }
+    [&]<std::size_t... I>(std::index_sequence<I...>) __attribute__((always_inline)) { (f.template operator()<I>(), ...); }
     (std::make_index_sequence<fields>{});
   }
   // Unrolled: the vectorised loop must see one load or store per column.
   template <std::size_t I, class F>
   [[gnu::always_inline]] static void each_element(F&& f) {
-    [&]<std::size_t... E>(std::index_sequence<E...>) { (f(E), ...); }
+    [&]<std::size_t... E>(std::index_sequence<E...>) __attribute__((always_inline)) { (f(E), ...); }
     (std::make_index_sequence<width<I>>{});
   }
 };
@@ -186,7 +193,7 @@ class HistoryTable {
 // Columns pay off in the vectorised pass, which loads whole vectors from them; a law evaluated one
 // contact at a time reads its history as one struct (one or two cache lines).
 template <HistoryDescription D>
-requires VectorisableLaw<D>
+requires KeptInColumns<D>
 class HistoryTable<D> {
  public:
   using History = typename D::History;
