@@ -234,7 +234,7 @@ TEST(StartState, MistakesAreErrorsAtTheirKey) {
                 .find("cannot be used together: the packing sets the periodic cell"),
             std::string::npos);
   EXPECT_NE(error_of(material_and_law + from_file("packed", "material = \"rock\"\n") + shear_stage(0) + output)
-                .find("key 'packing.material' applies to the fcc and random packings only; this packing is 'file'"),
+                .find("key 'packing.material' applies to the fcc, random and gas packings only; this packing is 'file'"),
             std::string::npos);
   // The run would write its own state.bin over the one it starts from.
   write(d / "packed-again.toml", material_and_law + from_file("packed") + shear_stage(0) + output);

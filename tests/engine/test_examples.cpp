@@ -1,62 +1,28 @@
 // The impact examples in examples/, run through `granite run` exactly as a user would, checked
 // against Hertz's closed forms and Coulomb's sliding impulse (docs/theory.md, "Impacts").
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <map>
 #include <numbers>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
-#include "granite/app/commands.hpp"
 #include "support/contact_harness.hpp"
+#include "support/example_run.hpp"
 
 using namespace granite;
 
 namespace {
 
-struct Table {
-  std::map<std::string, std::size_t> column;
-  std::vector<std::vector<double>> rows;  // numeric columns only (others read as NaN)
-  double at(std::size_t row, const std::string& name) const { return rows[row][column.at(name)]; }
-};
-Table read_csv(const std::filesystem::path& file) {
-  Table t;
-  std::ifstream in(file);
-  std::string line, cell;
-  std::getline(in, line);
-  std::stringstream header(line);
-  for (std::size_t k = 0; std::getline(header, cell, ','); ++k) t.column[cell] = k;
-  while (std::getline(in, line)) {
-    std::stringstream row(line);
-    std::vector<double> values;
-    while (std::getline(row, cell, ',')) values.push_back(std::strtod(cell.c_str(), nullptr));
-    t.rows.push_back(values);
-  }
-  return t;
-}
-
-std::filesystem::path run_example(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("granite-example-" + name + "-" + std::to_string(getpid()));
-  const std::string file = std::string(GRANITE_SOURCE_DIR) + "/examples/" + name + ".toml", out = dir.string();
-  const char* argv[] = {"granite", "run", file.c_str(), "--out", out.c_str(), "--force"};
-  testing::internal::CaptureStdout();
-  const int rc = app::run_cli(6, argv);
-  testing::internal::GetCapturedStdout();
-  EXPECT_EQ(rc, 0) << name;
-  return dir;
-}
+using test::read_csv;
+using test::run_example;
 
 const contact::Material rock = test::paper_rock();  // the examples' material
 }  // namespace
 
 TEST(Examples, TwoSphereImpactMatchesHertz) {
   const auto dir = run_example("two-sphere-impact");
-  const Table t = read_csv(dir / "particles.csv");
+  const test::CsvTable t = read_csv(dir / "particles.csv");
   const contact::PairProperties pair = test::equal_spheres(rock, 1e-4);
   const double v0 = 0.1;
   const double delta_max = std::pow(15.0 * pair.mass * v0 * v0 / (16.0 * pair.young * std::sqrt(pair.radius)), 0.4);
@@ -84,12 +50,12 @@ TEST(Examples, TwoSphereImpactMatchesHertz) {
 }
 
 TEST(Examples, SphereWallReboundHasTheAskedRestitution) {
-  const Table t = read_csv(run_example("sphere-wall-restitution") / "particles.csv");
+  const test::CsvTable t = read_csv(run_example("sphere-wall-restitution") / "particles.csv");
   EXPECT_NEAR(t.at(t.rows.size() - 1, "vz") / 0.1, 0.5, 0.005);
 }
 
 TEST(Examples, ObliqueImpactSlidesAsCoulombSays) {
-  const Table t = read_csv(run_example("sphere-wall-oblique") / "particles.csv");
+  const test::CsvTable t = read_csv(run_example("sphere-wall-oblique") / "particles.csv");
   const std::size_t last = t.rows.size() - 1;
   const double mu = rock.friction, vn = 0.1;
   EXPECT_NEAR(t.at(last, "vz") / vn, 1.0, 1e-3);
@@ -100,7 +66,7 @@ TEST(Examples, ObliqueImpactSlidesAsCoulombSays) {
 // A ball rolling on a floor with epsd rolling resistance stops where (5/7) mu_r g says.
 TEST(Examples, RollingBallStopsWhereTheRollingResistanceSays) {
   const auto dir = run_example("sphere-rolling-resistance");
-  const Table t = read_csv(dir / "particles.csv");
+  const test::CsvTable t = read_csv(dir / "particles.csv");
   const double v0 = 0.2, deceleration = 5.0 / 7.0 * 0.2 * 9.81;
   double stop_x = -1.0, stop_time = -1.0;
   for (std::size_t r = 1; r < t.rows.size() && stop_x < 0.0; ++r)

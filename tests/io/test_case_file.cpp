@@ -93,7 +93,8 @@ rigid = false
 
 [cell]
 size = ["2mm", "2mm", "4mm"]
-velocity_gradient = [[0, 0, 0], [0, 0, 0], [0, 0, "-0.1/s"]]
+periodic_axes = "xy"
+velocity_gradient = [["-0.1/s", 0, 0], [0, 0, 0], [0, 0, 0]]
 
 [integration]
 time_step = "1e-8s"
@@ -110,13 +111,13 @@ name = "impact"
 duration = "10us"
 steps = 1000
 unbalanced_force = 1e-4
-strain = { component = "zz", value = 0.01 }
+strain = { component = "xx", value = 0.01 }
 gravity = [0, 0, 0]
 wall_velocity = { floor = [0, 0, "0.1m/s"] }
 
 [[stage]]
 steps = 50
-velocity_gradient = [[0, 0, 0], [0, 0, 0], [0, 0, 1]]
+velocity_gradient = [[1, 0, 0], [0, 0, 0], [0, 0, 0]]
 
 [output]
 interval = 10
@@ -170,9 +171,10 @@ TEST(CaseFile, CompleteCaseReadsIntoSetup) {
   EXPECT_FALSE(s.walls[0].rigid);
 
   EXPECT_TRUE(s.cell.periodic);
+  EXPECT_EQ(s.cell.axes, (std::array<bool, 3>{true, true, false}));
   EXPECT_EQ(s.cell.edges, Mat3::diagonal(2e-3, 2e-3, 4e-3));
   Mat3 l;
-  l(2, 2) = -0.1;
+  l(0, 0) = -0.1;
   EXPECT_EQ(s.cell.velocity_gradient, l);
 
   EXPECT_EQ(s.integration.time_step, 1e-8);
@@ -191,7 +193,7 @@ TEST(CaseFile, CompleteCaseReadsIntoSetup) {
   EXPECT_EQ(impact.end.steps, 1000);
   EXPECT_EQ(impact.end.unbalanced_force, 1e-4);
   ASSERT_TRUE(impact.end.strain.has_value());
-  EXPECT_EQ(impact.end.strain->component, 2);
+  EXPECT_EQ(impact.end.strain->component, 0);
   EXPECT_EQ(impact.end.strain->value, 0.01);
   EXPECT_EQ(impact.gravity, Vec3{});
   EXPECT_FALSE(impact.velocity_gradient.has_value());
@@ -204,7 +206,7 @@ TEST(CaseFile, CompleteCaseReadsIntoSetup) {
   EXPECT_FALSE(second.end.duration.has_value());
   EXPECT_FALSE(second.gravity.has_value());
   Mat3 l2;
-  l2(2, 2) = 1.0;
+  l2(0, 0) = 1.0;
   EXPECT_EQ(second.velocity_gradient, l2);
 
   EXPECT_EQ(s.output.interval, 10);

@@ -106,7 +106,7 @@ TEST(CaseOverrides, ABadValueNamesTheOverride) {
       error_with({"law.damping_ratio=0.1"}),
       "--set law.damping_ratio=0.1: key 'law.damping_ratio' applies to the linear law only; this case uses 'hertz-mindlin'");
   EXPECT_THAT(error_with({"packing.count=30"}),
-              StartsWith("--set packing.count=30: key 'packing.count' applies to the random packing only"));
+              StartsWith("--set packing.count=30: key 'packing.count' applies to the random and gas packings only"));
   // A table added by an override: its missing keys are the override's.
   EXPECT_THAT(error_with({"stage[0].control.mean_stress=1e5"}),
               StartsWith("--set stage[0].control.mean_stress=1e5: key 'stage[0].control.kind': missing"));

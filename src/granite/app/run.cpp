@@ -1,5 +1,5 @@
 // `granite run CASE.toml [--set KEY=VALUE ...] [--out DIR] [--force] [--resume DIR] [--checkpoint-every N]`:
-// reads and checks the whole case file, then runs its stages and writes history.csv, particles.csv,
+// reads and checks the whole case file, then runs its stages and writes history.csv, particles.csv, walls.csv,
 // VTK snapshots and summary.json to DIR, with checkpoints to continue a run that was stopped, and at
 // the end state.bin, the final state another case may start from ([packing] kind = "file").
 // Each --set replaces or adds a key of the case before it is checked (io/case_overrides.hpp); the
@@ -28,6 +28,7 @@
 #include "granite/io/cycles_csv.hpp"
 #include "granite/io/files.hpp"
 #include "granite/io/history_csv.hpp"
+#include "granite/io/walls_csv.hpp"
 #include "granite/io/output_directory.hpp"
 #include "granite/io/snapshots.hpp"
 #include "granite/io/summary.hpp"
@@ -42,7 +43,7 @@ extern "C" void request_interrupt(int) { engine::interrupt_requested = 1; }
 
 // What the output files held at a checkpoint, so a resumed run continues them exactly.
 struct OutputState {
-  io::FileExtent history, particles;
+  io::FileExtent history, particles, walls;
   std::vector<std::pair<double, std::string>> snapshots;
 };
 
@@ -133,6 +134,12 @@ class OutputWriter : public engine::RunObserver {
     if (!w.tracked.empty())
       particles_ = resume ? std::make_unique<io::ParticlesCsv>(dir / "particles.csv", resume->particles)
                           : std::make_unique<io::ParticlesCsv>(dir / "particles.csv");
+    if (!w.walls.empty()) {
+      std::vector<std::string> names;
+      for (const auto& wall : w.walls) names.push_back(wall.name);
+      walls_ = resume ? std::make_unique<io::WallsCsv>(dir / "walls.csv", resume->walls, std::move(names))
+                      : std::make_unique<io::WallsCsv>(dir / "walls.csv", std::move(names));
+    }
     if (vtk) {
       vtk_ = std::make_unique<io::VtkSeries>(dir / "vtk");
       if (resume) vtk_->restore(resume->snapshots);
@@ -143,6 +150,7 @@ class OutputWriter : public engine::RunObserver {
                 bool snapshot) override {
     history_.write(stage.name, m);
     if (particles_) particles_->write(world_);
+    if (walls_) walls_->write(stage.name, m);
     if (snapshot && vtk_) vtk_->write(world_, sums);
   }
   void progress(const engine::StageSetup& stage, double fraction, std::int64_t step) override {
@@ -166,6 +174,7 @@ class OutputWriter : public engine::RunObserver {
     put_progress(w, state.cyclic);
     put_extent(w, history_.extent());
     put_extent(w, particles_ ? particles_->extent() : io::FileExtent{});
+    put_extent(w, walls_ ? walls_->extent() : io::FileExtent{});
     const auto snapshots = vtk_ ? vtk_->entries() : std::vector<std::pair<double, std::string>>{};
     w.put<std::uint64_t>(snapshots.size());
     for (const auto& [time, name] : snapshots) w.put(time), w.put(name);
@@ -176,6 +185,7 @@ class OutputWriter : public engine::RunObserver {
   const engine::World& world_;
   io::HistoryCsv history_;
   std::unique_ptr<io::ParticlesCsv> particles_;
+  std::unique_ptr<io::WallsCsv> walls_;
   std::unique_ptr<io::VtkSeries> vtk_;
   ProgressLine* progress_;  // null without progress
   std::uint64_t fingerprint_;
@@ -203,6 +213,7 @@ std::pair<engine::RunState, OutputState> load_checkpoint(const std::string& payl
   OutputState o;
   o.history = get_extent(in);
   o.particles = get_extent(in);
+  o.walls = get_extent(in);
   const auto snapshots = in.get<std::uint64_t>();
   if (snapshots > 100000000) throw CheckpointError("checkpoint is corrupt");
   for (std::uint64_t k = 0; k < snapshots; ++k) {
@@ -222,12 +233,13 @@ struct RunOptions {
   std::vector<std::string> sets;  // --set KEY=VALUE, in order
 };
 
-// A resumed run appends to history.csv and particles.csv and lists the VTK snapshots: each must
+// A resumed run appends to history.csv, particles.csv and walls.csv and lists the VTK snapshots: each must
 // be the file the checkpoint was written beside, and every file of a listed snapshot must be
 // there, or the resume is refused before anything changes.
-void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs, bool particles, bool cell) {
+void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs, bool particles, bool walls, bool cell) {
   io::verify_extent(dir / "history.csv", outputs.history);
   if (particles) io::verify_extent(dir / "particles.csv", outputs.particles);
+  if (walls) io::verify_extent(dir / "walls.csv", outputs.walls);
   for (const auto& [time, name] : outputs.snapshots)
     for (const std::string& file : io::snapshot_files(name, cell))
       if (!std::filesystem::is_regular_file(dir / "vtk" / file))
@@ -275,7 +287,7 @@ void run_case(const RunOptions& o) {
   if (resuming) {
     try {
       std::tie(state, outputs) = load_checkpoint(io::read_checkpoint(dir / "checkpoint.bin", fingerprint), sim);
-      verify_outputs(dir, outputs, !sim.world().tracked.empty(), sim.world().cell.has_value());
+      verify_outputs(dir, outputs, !sim.world().tracked.empty(), !sim.world().walls.empty(), sim.world().cell.has_value());
     } catch (const CheckpointError& e) {
       throw InputError(fmt::format("--resume: {}", e.what()));
     }

@@ -4,6 +4,9 @@
 // so the relative velocity of a pair across the boundary gains the affine part -L (branch).
 // The cell's geometry at one instant (CellGeometry) is the one place for the periodic-image
 // arithmetic: the shift of an image, fractional coordinates, wrapping, the minimum image.
+// A cell may be periodic along some of its axes only (a layer between walls): it is then an
+// orthogonal box whose non-periodic edges lie along their axes, no image is taken along them, and
+// L does not stretch them (the walls bound those directions; the case reader checks all three).
 #include <array>
 #include <cmath>
 
@@ -17,35 +20,40 @@ namespace granite::boundary {
   return edges * Vec3{double(n1), double(n2), double(n3)};
 }
 
+using Axes = std::array<bool, 3>;
+inline constexpr Axes all_axes{true, true, true};
+
 // The cell's geometry for the edges it has now (the inverse computed once).
 class CellGeometry {
  public:
-  explicit CellGeometry(const Mat3& edges) : h_(edges), inverse_(inverse(edges)) {
+  explicit CellGeometry(const Mat3& edges, Axes periodic = all_axes) : h_(edges), inverse_(inverse(edges)), periodic_(periodic) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
         if (i != j && h_(i, j) != 0.0) orthogonal_ = false;
   }
   Vec3 fractional(const Vec3& x) const { return inverse_ * x; }
-  // The fractional coordinates split into the whole number of cells and the part in [0, 1).
+  const Axes& periodic() const { return periodic_; }
+  // The fractional coordinates split into the whole number of cells and the part in [0, 1); along
+  // a non-periodic axis the whole number is 0 and the rest is the fractional coordinate itself.
   void split(const Vec3& x, std::array<int, 3>& whole, std::array<double, 3>& inside) const {
     const Vec3 s = fractional(x);
     const double f[3] = {s.x, s.y, s.z};
     for (int k = 0; k < 3; ++k) {
-      const double w = std::floor(f[k]);
+      const double w = periodic_[k] ? std::floor(f[k]) : 0.0;
       whole[k] = static_cast<int>(w);
       inside[k] = f[k] - w;
     }
   }
-  // The image of x inside the cell.
+  // The image of x inside the cell (along the periodic axes).
   Vec3 wrap(const Vec3& x) const {
     const Vec3 s = fractional(x);
-    return h_ * Vec3{s.x - std::floor(s.x), s.y - std::floor(s.y), s.z - std::floor(s.z)};
+    return h_ * Vec3{s.x - cells(s.x, 0, false), s.y - cells(s.y, 1, false), s.z - cells(s.z, 2, false)};
   }
   // The shortest among the periodic images of a separation d (a skewed cell also tries the
   // neighbouring images of the rounded one).
   Vec3 minimum_image(const Vec3& d) const {
     Vec3 s = fractional(d);
-    s = {s.x - std::round(s.x), s.y - std::round(s.y), s.z - std::round(s.z)};
+    s = {s.x - cells(s.x, 0, true), s.y - cells(s.y, 1, true), s.z - cells(s.z, 2, true)};
     Vec3 best = h_ * s;
     if (orthogonal_) return best;
     for (int a = -1; a <= 1; ++a)
@@ -58,7 +66,14 @@ class CellGeometry {
   }
 
  private:
+  // The whole cells in fractional coordinate s along axis k: the nearest or the lower; none along
+  // a non-periodic axis.
+  double cells(double s, int k, bool nearest) const {
+    if (!periodic_[k]) return 0.0;
+    return nearest ? std::round(s) : std::floor(s);
+  }
   Mat3 h_, inverse_;
+  Axes periodic_;
   bool orthogonal_ = true;
 };
 
@@ -71,6 +86,9 @@ struct PeriodicCell {
   // ended (the fluctuating velocities of the leapfrog are that step's too); L, which a servo resets
   // after every step, is the next step's.
   Mat3 last_velocity_gradient;
+  Axes periodic = all_axes;  // the axes along which the cell repeats
+
+  bool fully_periodic() const { return periodic[0] && periodic[1] && periodic[2]; }
 
   double volume() const { return std::abs(determinant(edges)); }
   // Width of the cell across its face k (the distance between the two faces), m.
@@ -86,7 +104,7 @@ struct PeriodicCell {
     edges += velocity_gradient * edges * dt;
     last_velocity_gradient = velocity_gradient;
   }
-  CellGeometry geometry() const { return CellGeometry(edges); }
+  CellGeometry geometry() const { return CellGeometry(edges, periodic); }
   // The velocity of the homogeneous flow at x, L x, m/s.
   Vec3 affine_velocity(const Vec3& x) const { return velocity_gradient * x; }
 };

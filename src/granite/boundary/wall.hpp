@@ -16,7 +16,7 @@ struct Wall {
   Vec3 velocity;  // m/s
   std::uint32_t material = 0;
   bool rigid = true;
-  Vec3 force;     // N, the force the particles exert on the wall at the last step
+  Vec3 force;     // N, the force the particles exert on the plane at the last step
 
   double distance(const Vec3& x) const { return dot(x - point, normal); }
 };

@@ -61,7 +61,10 @@ Mat3 CellServo::velocity_gradient(const Mat3& stress, const Mat3& modulus, doubl
     double rate = t[c].value;  // compression positive
     if (t[c].kind == ComponentTarget::stress) {
       const double m = modulus(k, l);
-      rate = m > 0.0 ? (t[c].value - stress(k, l)) / (m * tau) : 0.0;
+      // Without contacts (a gas) there is no modulus: a stress still to be reached by compression
+      // is approached at the cap, as the wall servo does (engine/wall_control.hpp).
+      const double gap = t[c].value - stress(k, l);
+      rate = m > 0.0 ? gap / (m * tau) : gap > 0.0 ? path_.max_strain_rate : 0.0;
       if (path_.max_strain_rate > 0.0) rate = std::clamp(rate, -path_.max_strain_rate, path_.max_strain_rate);
     }
     L(k, l) = -rate;

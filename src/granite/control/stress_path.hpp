@@ -15,7 +15,9 @@
 // The servo closes a stress gap Delta sigma in about `relaxation_steps` steps: it sets the
 // strain rate Delta sigma / (M tau), with M the cell's current modulus for that component
 // estimated from the contacts' tangent stiffnesses (ContactSums::stiffness) and
-// tau = relaxation_steps dt, capped at max_strain_rate. Strain rates are compression positive.
+// tau = relaxation_steps dt, capped at max_strain_rate; without contacts (a gas, M = 0) a stress
+// still to be reached by compression is approached at max_strain_rate. Strain rates are
+// compression positive.
 #include <array>
 #include <optional>
 

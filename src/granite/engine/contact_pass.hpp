@@ -184,6 +184,10 @@ class ContactPass final : public ContactPassInterface {
         w.energy.contact_damping += m.damping_work;
       }
       w.energy.boundary_work += dot(f, wall.velocity) * dt;
+      if (sums) {  // a box's stress and modulus count its walls' contacts, branch from the centre to the plane
+        sums->force_branch += outer(-f, k.normal * arm);
+        measure::add_contact_stiffness(sums->stiffness, k.normal, arm, r.normal_stiffness, r.tangential_stiffness);
+      }
       if (sums && sums->full) {
         ++sums->wall_contacts;
         const auto energy = law_.elastic_energy(k.overlap, props, h);

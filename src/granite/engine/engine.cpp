@@ -168,6 +168,10 @@ void Engine::pair_forces(measure::ContactSums* sums) {
 // Each block adds its imports (the forces its particles got from other blocks' pairs) as it moves
 // its particles: one parallel pass, one barrier.
 void Engine::integrate() {
+  // A rough wall's glued spheres move with it, at the velocity a stage or a servo gave it.
+  for (std::size_t k = 0; k < w_.glued.size(); ++k)
+    for (std::uint32_t id = w_.glued[k].first; id < w_.glued[k].first + w_.glued[k].count; ++id)
+      w_.particles.set_velocity(w_.particles.index_of(id), w_.walls[k].velocity);
   const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
 #pragma omp parallel for schedule(static) if (nb > 1)
   for (std::ptrdiff_t b = 0; b < nb; ++b) integrate_block(static_cast<std::size_t>(b));

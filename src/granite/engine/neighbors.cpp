@@ -75,8 +75,16 @@ Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell
     const boundary::CellGeometry geometry = cell->geometry();
     for (std::size_t p = 0; p < n; ++p) geometry.split(ps.position(p), b.whole[p], b.coordinate[p]);
     for (int k = 0; k < 3; ++k) {
-      g.periodic[k] = true;
       const double width = cell->width(k);
+      if (!cell->periodic[k]) {  // binned over the particles' span of fractional coordinates
+        double low = 1e300, high = -1e300;
+        for (std::size_t p = 0; p < n; ++p) low = std::min(low, b.coordinate[p][k]), high = std::max(high, b.coordinate[p][k]);
+        const double span = std::max(high - low, cutoff / width);
+        g.bins[k] = std::clamp(static_cast<int>(span * width / cutoff), 1, 1 << 10);
+        for (std::size_t p = 0; p < n; ++p) b.coordinate[p][k] = (b.coordinate[p][k] - low) / (span * (1.0 + 1e-12));
+        continue;
+      }
+      g.periodic[k] = true;
       g.bins[k] = std::clamp(static_cast<int>(width / cutoff), 1, 1 << 20);
       g.reach[k] = g.bins[k] >= 2 ? 1 : static_cast<int>(std::ceil(cutoff / width));
       if (g.reach[k] > 100) throw std::runtime_error("neighbour search: periodic cell thinner than 1/100 of a particle");

@@ -1,7 +1,7 @@
 #pragma once
 // Neighbour search: a cell (bin) list over the periodic cell's fractional coordinates, or over
-// the particles' bounding box without a cell, giving the Verlet list of pairs whose surfaces are
-// closer than the skin. O(N) time and memory for a bounded size ratio.
+// the particles' bounding box without a cell (and along a cell's non-periodic axes), giving the
+// Verlet list of pairs whose surfaces are closer than the skin. O(N) time and memory for a bounded size ratio.
 #include <array>
 #include <cstdint>
 #include <vector>

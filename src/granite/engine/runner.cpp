@@ -12,6 +12,7 @@
 
 #include "granite/engine/cyclic_control.hpp"
 #include "granite/engine/stress_control.hpp"
+#include "granite/engine/wall_control.hpp"
 
 namespace granite::engine {
 
@@ -97,7 +98,21 @@ void track_drift(StageReport& r, const control::CellServo& servo, const measure:
 }
 
 double current_strain(const World& w, int component) {
-  return w.cell ? strain_component(Mat3::identity() - symmetric_part(w.cell->deformation()), component) : 0.0;
+  return strain_component(Mat3::identity() - symmetric_part(deformation(w)), component);
+}
+
+// The rate a stage drives the strain component at: a walled axis's from its walls' velocities
+// (NaN while a servo moves one), the cell's otherwise.
+double stage_strain_rate(const World& w, const StageSetup& stage, int component) {
+  if (component < 3 && w.bounds[component].walled()) {
+    const AxisBounds& b = w.bounds[component];
+    if (stage.wall_servo)
+      for (const WallStress& s : stage.wall_servo->walls)
+        if (s.wall == *b.low || s.wall == *b.high) return std::numeric_limits<double>::quiet_NaN();
+    return 0.0 - axis_component(w.walls[*b.high].velocity - w.walls[*b.low].velocity, component) / w.initial_extent[component];
+  }
+  if (!w.cell) throw std::invalid_argument(fmt::format("stage '{}': a strain end condition needs a periodic cell or two walls", stage.name));
+  return driven_strain_rate(stage, w.cell->velocity_gradient, w.cell->deformation());
 }
 
 }  // namespace
@@ -166,8 +181,7 @@ StepLimit step_limit(const World& w, const StageSetup& stage) {
 // with nothing driving that component. Servo-driven components are not known in advance.
 void check_strain_target(const World& w, const StageSetup& stage, double start) {
   if (!stage.end.strain) return;
-  if (!w.cell) throw std::invalid_argument(fmt::format("stage '{}': a strain end condition needs a periodic cell", stage.name));
-  const double rate = driven_strain_rate(stage, w.cell->velocity_gradient, w.cell->deformation());
+  const double rate = stage_strain_rate(w, stage, stage.end.strain->component);
   static constexpr const char* names[6] = {"xx", "yy", "zz", "xy", "yz", "xz"};
   const StageEnd::Strain& strain = *stage.end.strain;
   const double target = strain.target(start);
@@ -251,12 +265,23 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
         r.inertial_number = inertial_number(w, *stage.control);  // a cyclic stage's: at its end, from its p
       }
     }
+    std::optional<WallServoControl> walls;
+    if (stage.wall_servo)
+      walls.emplace(w, *stage.wall_servo, WallServoControl::Ending{stage.end.stress_reached, stage.end.unbalanced_force},
+                    state.unbalanced);
     const control::CellServo* const servo = control ? &control->servo() : cyclic ? &cyclic->servo() : nullptr;
-    StepControl* const attached_control = control ? static_cast<StepControl*>(&*control) : cyclic ? &*cyclic : nullptr;
+    const bool servoed = servo || walls;
+    StepControl* const attached_control = control ? static_cast<StepControl*>(&*control)
+                                          : cyclic ? static_cast<StepControl*>(&*cyclic)
+                                          : walls  ? static_cast<StepControl*>(&*walls)
+                                                   : nullptr;
+    // The servo's stress error and its tolerance, for the progress and the closing check.
+    const auto stress_error = [&](const measure::Measurement& m) { return walls ? walls->stress_error(w) : servo->stress_error(m.stress); };
+    const double stress_tolerance = walls ? stage.wall_servo->stress_tolerance : stage.control ? stage.control->stress_tolerance : 0.0;
     const std::int64_t interval = stage.cyclic ? cyclic_output_interval(*stage.cyclic, out.interval, w.time_step) : out.interval;
     // The stage's progress (stage_progress), from its first measurement in this process; never
     // reported less than before.
-    const bool unbalanced_ends = stage.end.unbalanced_force && (!servo || stage.end.stress_reached);
+    const bool unbalanced_ends = stage.end.unbalanced_force && (!servoed || stage.end.stress_reached);
     double first_error = std::numeric_limits<double>::quiet_NaN(), first_unbalanced = first_error, shown = 0.0;
     auto report_progress = [&](const measure::Measurement& m, std::int64_t done) {
       StageProgress p;
@@ -265,16 +290,16 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       if (stage.end.strain)
         p.strain = Approach{state.strain_start, current_strain(w, stage.end.strain->component),
                             stage.end.strain->target(state.strain_start)};
-      if (servo && stage.end.stress_reached) {
-        const double error = servo->stress_error(m.stress);
+      if (servoed && stage.end.stress_reached) {
+        const double error = stress_error(m);
         if (std::isnan(first_error)) first_error = error;
-        p.stress_error = Approach{first_error, error, stage.control->stress_tolerance};
+        p.stress_error = Approach{first_error, error, stress_tolerance};
       }
       if (unbalanced_ends && m.contacts > 0) {
         if (std::isnan(first_unbalanced)) first_unbalanced = m.unbalanced_force;
         p.unbalanced = Approach{first_unbalanced, m.unbalanced_force, *stage.end.unbalanced_force};
       }
-      p.unbalanced_with_stress = servo != nullptr;
+      p.unbalanced_with_stress = servoed;
       shown = std::max(shown, stage_progress(p));
       observer.progress(stage, shown, w.step);
     };
@@ -303,7 +328,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
         const measure::Measurement m = measure_and_report(stage, false);
         state.unbalanced = m.unbalanced_force;
         if (servo) track_drift(r, *servo, m);
-        if (!servo && stage.end.unbalanced_force && m.contacts > 0 && m.unbalanced_force < *stage.end.unbalanced_force) {
+        if (!servoed && stage.end.unbalanced_force && m.contacts > 0 && m.unbalanced_force < *stage.end.unbalanced_force) {
           r.ended_by = "unbalanced_force";
           break;
         }
@@ -322,7 +347,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       } else {
         sim.advance(1);
       }
-      if (control && control->reached()) {
+      if ((control && control->reached()) || (walls && walls->reached())) {
         r.ended_by = "stress_reached";
         break;
       }
@@ -342,10 +367,9 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     if (stage.end.stress_reached && r.ended_by != "stress_reached" && r.ended_by != "strain")
       throw NumericalFault(fmt::format(
           "stage '{}': the controller did not reach its stress target within {} steps (off by {:.3g}% of the target, "
-          "tolerance {:.3g}%): raise the stage's steps or duration, the control's max_strain_rate, or lower its "
+          "tolerance {:.3g}%): raise the stage's steps or duration, the max_strain_rate of its control or wall_servo, or lower its "
           "relaxation_steps",
-          stage.name, w.step - state.first_step, 100.0 * servo->stress_error(report.final.stress),
-          100.0 * stage.control->stress_tolerance));
+          stage.name, w.step - state.first_step, 100.0 * stress_error(report.final), 100.0 * stress_tolerance));
     r.steps = w.step - state.first_step;
     r.time = w.time - state.first_time;
     if (stage.cyclic) {

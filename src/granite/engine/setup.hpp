@@ -1,6 +1,7 @@
 #pragma once
 // The complete, validated description of a run: what a case file (io/case_file.hpp) or a
 // programme (the study, the benchmarks) hands to the engine. SI units throughout.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -30,6 +31,8 @@ struct ParticleSetup {
 
 // The most walls a case may have: every wall is checked against every particle at each output.
 inline constexpr std::size_t max_walls = 1000;
+// The most glued spheres one rough wall may carry.
+inline constexpr std::size_t max_glued_spheres = 10'000'000;
 
 struct WallSetup {
   std::string name;
@@ -38,10 +41,14 @@ struct WallSetup {
   Vec3 velocity;  // m/s, constant unless a stage changes it
   std::uint32_t material = 0;
   bool rigid = true;  // a rigid wall adds no compliance of its own
+  // A rough wall: the plane carries a square lattice of fixed spheres of this radius (m), of the
+  // wall's material, touching it on the domain side, across the periodic cell (world.hpp); 0: smooth.
+  double glued_radius = 0.0;
 };
 
 struct CellSetup {
-  bool periodic = false;
+  bool periodic = false;                  // a cell, periodic along `axes`
+  std::array<bool, 3> axes{true, true, true};
   Mat3 edges = Mat3::identity();  // H: columns are the cell's edge vectors, m
   Mat3 velocity_gradient;         // L, 1/s: dH/dt = L H
   // The L that brought the cell to `edges` (a saved state's); absent: L, as if it had been moving so.
@@ -74,6 +81,19 @@ struct StageEnd {
   std::int64_t step_cap = default_stage_step_cap;
 };
 
+// A wall servoed to a normal stress: its velocity along its normal is set after every step, the
+// rest of its velocity stays the stage's (engine/wall_control.hpp).
+struct WallStress {
+  std::size_t wall = 0;
+  double stress = 0.0;  // Pa, compression positive
+};
+struct WallServoSetup {
+  std::vector<WallStress> walls;
+  double relaxation_steps = 100.0;  // a stress gap is closed in about this many steps
+  double max_strain_rate = 0.0;     // 1/s, cap on the strain rate a wall imposes; 0: one of 1e-5 per step
+  double stress_tolerance = 1e-3;   // |sigma - target| / target that counts as on target
+};
+
 struct StageSetup {
   std::string name = "run";
   StageEnd end;
@@ -81,6 +101,7 @@ struct StageSetup {
   std::vector<std::pair<std::size_t, Vec3>> wall_velocities;  // wall index, velocity
   std::optional<Vec3> gravity;            // m/s2
   std::optional<control::StressPath> control;  // servo the periodic cell along a stress path
+  std::optional<WallServoSetup> wall_servo;     // servo walls to normal stresses (not with `control`)
   // Strain-controlled cycles of one component (control/cyclic.hpp); `control` then holds the
   // servo of the other components. The stage ends after its cycles (or its steps or duration).
   std::optional<control::CyclicLoading> cyclic;

@@ -56,6 +56,7 @@ std::vector<ParticleSetup> particles_by_id(const StartState& s) {
 CellSetup cell_of(const StartState& s) {
   CellSetup c;
   c.periodic = true;
+  c.axes = s.world.cell->periodic;
   c.edges = s.world.cell->edges;
   c.velocity_gradient = s.world.cell->velocity_gradient;
   c.last_velocity_gradient = s.world.cell->last_velocity_gradient;

@@ -9,6 +9,7 @@
 #include "granite/boundary/wall.hpp"
 #include "granite/contact/pair.hpp"
 #include "granite/core/binary.hpp"
+#include "granite/engine/domain.hpp"
 #include "granite/engine/particles.hpp"
 #include "granite/engine/setup.hpp"
 
@@ -31,6 +32,14 @@ struct World {
   std::vector<Vec3> initial_positions;  // m, to measure departures from the cell's affine motion
   std::optional<boundary::PeriodicCell> cell;
   std::vector<boundary::Wall> walls;
+  // The fixed spheres glued to each rough wall: particle ids [first, first + count), the last ones
+  // of the store (build_world); they move with their wall.
+  struct GluedLayer {
+    std::uint32_t first = 0, count = 0;
+  };
+  std::vector<GluedLayer> glued;  // one per wall
+  DomainBounds bounds;            // what bounds each axis (domain.hpp)
+  std::array<double, 3> initial_extent{};  // m, each bounded axis's extent at the run's start
 
   double time_step = 0.0;         // s
   double critical_time_step = 0.0;  // s, the estimate the step was chosen from
@@ -58,6 +67,22 @@ struct World {
     return wall_pairs[a * walls.size() + wall];
   }
 };
+
+// The domain's extent along axis k: the cell's width across it or the gap between its two walls,
+// m; NaN where nothing bounds it.
+double extent(const World& world, int k);
+// The domain's volume, the product of the three extents, m3; 0 unless every axis is bounded.
+double domain_volume(const World& world);
+// The deformation gradient from the run's start: the cell's along its periodic axes, the ratio of
+// a walled axis's gap to its first one along it.
+Mat3 deformation(const World& world);
+// The force the particles exert on a wall at the last step (on its plane and its glued spheres), N.
+Vec3 wall_load(const World& world, std::size_t wall);
+// The area a wall's stress is taken over, m2: the product of the domain's extents along the two
+// axes in its plane (an axis-aligned wall); NaN where they are not known.
+double wall_area(const World& world, std::size_t wall);
+// A wall's normal stress, compression positive, Pa (NaN without an area).
+double wall_stress(const World& world, std::size_t wall);
 
 // The state that changes during a run, for checkpoints (the rest comes from the case).
 void save_state(const World& world, BinaryWriter& out);

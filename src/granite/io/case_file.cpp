@@ -589,7 +589,7 @@ void check_keys(const Context& cx, const toml::table& root) {
 class Images {
  public:
   explicit Images(const engine::CellSetup& cell) {
-    if (cell.periodic) geometry_.emplace(cell.edges);
+    if (cell.periodic) geometry_.emplace(cell.edges, cell.axes);
   }
   Vec3 shortest(const Vec3& d) const { return geometry_ ? geometry_->minimum_image(d) : d; }
 
@@ -605,7 +605,8 @@ constexpr double touch_tolerance = 1e-9;
 // a diameter of another lies in its bin or one of the 26 around it.
 class ParticleBins {
  public:
-  ParticleBins(const engine::CellSetup& cell, const std::vector<engine::ParticleSetup>& ps) : periodic_(cell.periodic), ps_(ps) {
+  ParticleBins(const engine::CellSetup& cell, const std::vector<engine::ParticleSetup>& ps)
+      : periodic_(cell.periodic), wraps_(cell.periodic ? cell.axes : std::array<bool, 3>{}), ps_(ps) {
     double diameter = 0.0;
     for (const auto& p : ps) diameter = std::max(diameter, 2.0 * p.radius);
     if (periodic_) {
@@ -637,7 +638,7 @@ class ParticleBins {
           std::array<std::int64_t, 3> n{b[0] + dx, b[1] + dy, b[2] + dz};
           bool inside = true;
           for (int a = 0; a < 3; ++a) {
-            if (periodic_) n[a] = ((n[a] % count_[a]) + count_[a]) % count_[a];
+            if (wraps_[a]) n[a] = ((n[a] % count_[a]) + count_[a]) % count_[a];
             inside = inside && n[a] >= 0 && n[a] < count_[a];
           }
           if (!inside) continue;
@@ -659,7 +660,8 @@ class ParticleBins {
     const Vec3& x = ps_[p].position;
     const Vec3 s = periodic_ ? inverse_ * x : x;
     for (int a = 0; a < 3; ++a) {
-      const double f = periodic_ ? at(s, a) - std::floor(at(s, a))
+      // Along a box's non-periodic axis, a fraction outside [0, 1) falls in an end bin (clamped).
+      const double f = periodic_ ? at(s, a) - (wraps_[a] ? std::floor(at(s, a)) : 0.0)
                                  : (high_[a] > low_[a] ? (at(x, a) - low_[a]) / (high_[a] - low_[a]) : 0.0);
       b[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(f * static_cast<double>(count_[a])), 0, count_[a] - 1);
     }
@@ -669,6 +671,7 @@ class ParticleBins {
   static double at(const Vec3& v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
 
   bool periodic_;
+  std::array<bool, 3> wraps_;  // the periodic axes
   const std::vector<engine::ParticleSetup>& ps_;
   Mat3 inverse_;
   std::array<double, 3> low_{}, high_{};
@@ -704,6 +707,7 @@ class Reader {
       s_.packing_wall_seconds =
           reading_seconds_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     }
+    check_gas_clear_of_walls();
     check_derived();
     return std::move(s_);
   }
@@ -876,10 +880,14 @@ class Reader {
       if (!t.has(k.key) || SectionSchema::reads(k, *kind)) continue;
       if (misplaced == nullptr || t.line(k.key) < t.line(misplaced->key)) misplaced = &k;
     }
-    if (misplaced != nullptr)
-      cx_.fail(t.line(misplaced->key), fmt::format("key '{}' applies to the {} {}{} only; this {} is '{}'",
-                                                   t.key_path(misplaced->key), fmt::join(misplaced->kinds, " and "), schema.what,
-                                                   misplaced->kinds.size() > 1 ? "s" : "", schema.what, *kind));
+    if (misplaced != nullptr) {
+      // "the fcc packing", "the random and gas packings", "the fcc, random and gas packings".
+      const std::span<const std::string_view> kinds = misplaced->kinds;
+      const std::string named = kinds.size() < 3 ? fmt::format("{}", fmt::join(kinds, " and "))
+                                                 : fmt::format("{} and {}", fmt::join(kinds.first(kinds.size() - 1), ", "), kinds.back());
+      cx_.fail(t.line(misplaced->key), fmt::format("key '{}' applies to the {} {}{} only; this {} is '{}'", t.key_path(misplaced->key),
+                                                   named, schema.what, kinds.size() > 1 ? "s" : "", schema.what, *kind));
+    }
     return *kind;
   }
 
@@ -902,6 +910,8 @@ class Reader {
       read_fcc(*packing);
     } else if (kind == "random") {
       read_random(*packing);
+    } else if (kind == "gas") {
+      read_gas(*packing);
     } else {
       read_saved_state(*packing);
     }
@@ -1006,10 +1016,30 @@ class Reader {
 
   void read_random(Table& t) {
     packing::RandomPackingSpec r;
+    read_drawn(t, r.count, r.sizes, r.seed);
+    if (t.has("solid_fraction") && t.has("pressure"))
+      t.fail(t.line("solid_fraction") >= t.line("pressure") ? "solid_fraction" : "pressure",
+             "give solid_fraction or pressure, not both");
+    if (const auto phi = t.number("solid_fraction")) {
+      r.solid_fraction = *phi;
+    } else if (const auto p = t.number("pressure")) {
+      r.pressure = *p;
+    } else {
+      t.fail_missing("pressure", "give the target pressure or solid_fraction");
+    }
+    r.packing_friction = t.number_or("packing_friction", r.packing_friction);
+    r.unbalanced_force = t.number_or("unbalanced_force", r.unbalanced_force);
+    random_material_ = material_of(t);
+    r.material = s_.materials[random_material_];
+    random_ = r;
+  }
+
+  // The number, sizes and seed of a random packing or a gas.
+  void read_drawn(Table& t, std::size_t& spheres, packing::SizeDistribution& d, std::uint64_t& seed) {
     const std::optional<std::int64_t> count = t.integer("count");
     if (!count) t.fail_missing("count", "the number of spheres, >= 2");
     if (*count > max_generated) t.fail("count", fmt::format("expected at most {} spheres, got {}", max_generated, *count));
-    r.count = static_cast<std::size_t>(*count);
+    spheres = static_cast<std::size_t>(*count);
     check_memory(t, "count", *count, "the packing");
 
     const bool uniform = t.has("min_radius") || t.has("max_radius");
@@ -1024,7 +1054,6 @@ class Reader {
       const std::string_view u = first_of("min_radius", "max_radius"), l = first_of("radii", "fractions");
       t.fail(t.line(l) >= t.line(u) ? l : u, "give min_radius and max_radius, or radii and fractions, not both");
     }
-    packing::SizeDistribution& d = r.sizes;
     if (listed) {
       const auto radii = t.list("radii");
       if (!radii) t.fail_missing("radii", "the listed radii go with their fractions");
@@ -1047,40 +1076,34 @@ class Reader {
         t.fail("max_radius", fmt::format("expected a length >= min_radius ({} m), got {}", format_double(d.min_radius),
                                          describe(*t.get("max_radius"))));
     }
-    r.seed = static_cast<std::uint64_t>(t.integer("seed").value_or(static_cast<std::int64_t>(r.seed)));
+    seed = static_cast<std::uint64_t>(t.integer("seed").value_or(static_cast<std::int64_t>(seed)));
+  }
 
-    if (t.has("solid_fraction") && t.has("pressure"))
-      t.fail(t.line("solid_fraction") >= t.line("pressure") ? "solid_fraction" : "pressure",
-             "give solid_fraction or pressure, not both");
-    if (const auto phi = t.number("solid_fraction")) {
-      r.solid_fraction = *phi;
-    } else if (const auto p = t.number("pressure")) {
-      r.pressure = *p;
-    } else {
-      t.fail_missing("pressure", "give the target pressure or solid_fraction");
-    }
-    r.packing_friction = t.number_or("packing_friction", r.packing_friction);
-    r.unbalanced_force = t.number_or("unbalanced_force", r.unbalanced_force);
+  void read_gas(Table& t) {
+    packing::GasSpec g;
+    read_drawn(t, g.count, g.sizes, g.seed);
     random_material_ = material_of(t);
-    r.material = s_.materials[random_material_];
-    random_ = r;
+    gas_ = g;
   }
 
   void read_cell() {
     std::optional<Table> cell = root_.table("cell");
-    if (packing_line_ != 0 && !packing_fills_cell_) {
+    if (packing_line_ != 0 && !gas_ && !packing_fills_cell_) {
       if (cell) fail_together(packing_line_, "[packing]", cell->line(), "[cell]", "the saved state has no periodic cell");
       return;
     }
     if (!cell) {
+      if (gas_)
+        cx_.fail(packing_line_, "key 'packing': a gas fills the box that [cell] gives: add [cell] with size = [x, y, z] (and "
+                                "periodic_axes, or periodic = false, for the walls to bound the rest)");
       if (packing_line_ != 0) s_.cell.periodic = true;  // the packing's cell, set by generate() or the saved state
       return;
     }
     engine::CellSetup& c = s_.cell;
     c.periodic = cell->boolean("periodic").value_or(true);
-    if (packing_line_ != 0) {
+    if (packing_line_ != 0 && !gas_) {
       // The packing sets the cell; [cell] may only add a velocity gradient.
-      for (std::string_view key : {"size", "edges"})
+      for (std::string_view key : {"size", "edges", "periodic_axes"})
         if (cell->has(key))
           fail_together(packing_line_, "[packing]", cell->line(key), fmt::format("cell.{}", key),
                         "the packing sets the periodic cell; with [packing], [cell] may only give velocity_gradient");
@@ -1090,10 +1113,28 @@ class Reader {
       cell->finish();
       return;
     }
+    if (const auto axes = cell->string("periodic_axes")) {
+      if (!c.periodic) cell->fail("periodic_axes", "with periodic = false the cell repeats along no axis: remove one of the two");
+      c.axes = {false, false, false};
+      for (const char a : *axes) {
+        const std::size_t k = std::string_view("xyz").find(a);
+        if (k == std::string_view::npos || c.axes[k])
+          cell->fail("periodic_axes", fmt::format("expected some of the letters x, y, z, each once (\"xy\": periodic along x "
+                                                  "and y, walls across z), got \"{}\"",
+                                                  clipped(*axes)));
+        c.axes[k] = true;
+      }
+      if (axes->empty()) cell->fail("periodic_axes", "expected some of the letters x, y, z; for none, set periodic = false");
+    }
+    const bool box = !fully_periodic();
     if (cell->has("size") && cell->has("edges"))
       cell->fail(cell->line("size") >= cell->line("edges") ? "size" : "edges", "give size or edges, not both");
     if (const auto size = cell->vector("size")) {
       c.edges = Mat3::diagonal(size->x, size->y, size->z);
+    } else if (cell->has("edges") && ((c.periodic && box) || gas_)) {
+      cell->fail("edges", gas_ && !c.periodic ? "a gas fills an orthogonal box: give size = [x, y, z]"
+                                              : "a cell periodic along some axes only is an orthogonal box, its other "
+                                                "directions bounded by walls: give size = [x, y, z]");
     } else if (const auto rows = cell->matrix("edges")) {
       c.edges = transpose(*rows);  // edges[k] is the k-th column of H
       const double volume = determinant(c.edges);
@@ -1107,25 +1148,55 @@ class Reader {
     }
     if (const auto gradient = cell->matrix("velocity_gradient")) {
       if (!c.periodic) cell->fail("velocity_gradient", "needs a periodic cell (cell.periodic is false)");
+      check_gradient(*cell, "velocity_gradient", *gradient);
       c.velocity_gradient = *gradient;
+    }
+    if (gas_) {
+      gas_->box = {c.edges(0, 0), c.edges(1, 1), c.edges(2, 2)};
+      gas_->periodic = c.periodic ? c.axes : std::array<bool, 3>{};
     }
     cell->finish();
   }
 
+  bool fully_periodic() const { return s_.cell.periodic && s_.cell.axes[0] && s_.cell.axes[1] && s_.cell.axes[2]; }
+  std::string periodic_axes() const {
+    std::string out;
+    for (int k = 0; k < 3; ++k)
+      if (s_.cell.periodic && s_.cell.axes[k]) out += "xyz"[k];
+    return out;
+  }
+
+  // A cell periodic along some axes only: L may not stretch or shear a direction the walls bound.
+  void check_gradient(Table& t, std::string_view key, const Mat3& L) const {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (L(i, j) != 0.0 && (!s_.cell.axes[i] || !s_.cell.axes[j]))
+          t.fail(key, fmt::format("L[{}][{}] = {} moves the cell along {}, which is not periodic (cell.periodic_axes = "
+                                  "\"{}\"): walls bound that direction; move them with the stage's wall_velocity",
+                                  i, j, format_double(L(i, j)), "xyz"[s_.cell.axes[i] ? j : i], periodic_axes()));
+  }
+
   void read_walls() {
     std::vector<Table> tables = root_.tables("wall", max_walls, "every wall is checked against every particle");
-    if (!tables.empty() && packing_line_ != 0 && packing_fills_cell_)
-      fail_together(packing_line_, "[packing]", tables.front().line(), "[[wall]]",
-                    "the packing fills the whole periodic cell, so a wall would cut through it");
+    if (!tables.empty() && fully_periodic()) {
+      if (packing_line_ != 0 && !gas_)
+        fail_together(packing_line_, "[packing]", tables.front().line(), "[[wall]]",
+                      "the packing fills the whole periodic cell, so a wall would cut through it");
+      cx_.fail(tables.front().line(),
+               fmt::format("key '{}': the cell is periodic along x, y and z, so a wall would be walled and periodic in the "
+                           "same direction: make the walled axes non-periodic (cell.periodic_axes = \"xy\" for walls across z)",
+                           tables.front().path()));
+    }
     for (Table& w : tables) {
       engine::WallSetup wall;
-      wall.name = w.name("name");
+      wall.name = w.name("name", NameUse::csv_field);  // a field of walls.csv
       for (std::size_t i = 0; i < s_.walls.size(); ++i)
         if (s_.walls[i].name == wall.name)
           w.fail("name", fmt::format("duplicate wall name \"{}\" (wall[{}] has it)", wall.name, i));
       const auto point = w.vector("point");
       if (!point) w.fail_missing("point");
       wall.point = *point;
+      wall_lines_.push_back(w.line("point"));
       const auto normal = w.vector("normal");
       if (!normal) w.fail_missing("normal");
       // Scaled by its largest component first: a normal of 1e200s has no representable length.
@@ -1133,12 +1204,44 @@ class Reader {
       if (!(largest > 0.0)) w.fail("normal", "expected a non-zero vector, got [0, 0, 0]");
       const Vec3 scaled = *normal / largest;
       wall.normal = scaled / norm(scaled);
+      const int axis = engine::normal_axis(wall.normal);
+      if (s_.cell.periodic) {
+        std::string walled;
+        for (int k = 0; k < 3; ++k)
+          if (!s_.cell.axes[k]) walled += fmt::format("{}{}", walled.empty() ? "" : " or ", "xyz"[k]);
+        if (axis < 0)
+          w.fail("normal", fmt::format("the cell is periodic along {}: a wall must be normal to a non-periodic axis ({}), so "
+                                       "that no periodic image reaches through it; got [{}, {}, {}]",
+                                       periodic_axes(), walled, format_double(normal->x), format_double(normal->y),
+                                       format_double(normal->z)));
+        if (s_.cell.axes[axis])
+          w.fail("normal", fmt::format("the cell is periodic along {}, so a wall normal to it would be walled and periodic in "
+                                       "the same direction: walls go across {} (cell.periodic_axes)",
+                                       "xyz"[axis], walled));
+      }
       wall.velocity = w.vector("velocity").value_or(Vec3{});
       wall.material = material_of(w);
       wall.rigid = w.boolean("rigid").value_or(true);
+      if (const auto glued = w.number("glued_radius")) {
+        if (start_)
+          w.fail("glued_radius", "a case that starts from a saved state takes its particles from it, and a rough wall's glued "
+                                 "spheres are particles the wall makes: prepare and test with rough walls in one case, or "
+                                 "use smooth walls here");
+        if (!s_.cell.periodic || axis < 0 || !s_.cell.axes[(axis + 1) % 3] || !s_.cell.axes[(axis + 2) % 3])
+          w.fail("glued_radius", "a rough wall fills its plane with glued spheres across the periodic cell: it needs the "
+                                 "cell periodic along both axes in the wall's plane (cell.periodic_axes)");
+        wall.glued_radius = *glued;
+      }
       w.finish();
       s_.walls.push_back(std::move(wall));
     }
+  }
+
+  // What bounds each axis, from the cell and the walls (engine/domain.hpp).
+  engine::DomainBounds bounds() const {
+    std::vector<Vec3> normals;
+    for (const engine::WallSetup& w : s_.walls) normals.push_back(w.normal);
+    return engine::domain_bounds(s_.cell.periodic ? s_.cell.axes : std::array<bool, 3>{}, normals);
   }
 
   void read_particles() {
@@ -1230,7 +1333,10 @@ class Reader {
           strain->fail(key, fmt::format("expected a normal strain below 1 (compression positive: 1 shrinks the cell's "
                                         "edge to nothing, so it is never reached), got {}",
                                         format_double(st.value)));
-        if (!s_.cell.periodic) t.fail("strain", "needs a periodic cell: the strain is the cell's deformation");
+        if (!strain_measured(st.component))
+          t.fail("strain", fmt::format("{} needs a cell periodic along {} or, for a normal strain, two walls across the axis: "
+                                       "the strain is the cell's deformation or the change of the walls' gap",
+                                       strain_components[st.component], st.component < 3 ? "that axis" : "both its axes"));
         strain_value_line = strain->line(key);
         strain->finish();
         end.strain = st;
@@ -1245,6 +1351,7 @@ class Reader {
 
       if (const auto gradient = t.matrix("velocity_gradient")) {
         if (!s_.cell.periodic) t.fail("velocity_gradient", "needs a periodic cell: add [cell] with periodic = true");
+        check_gradient(t, "velocity_gradient", *gradient);
         stage.velocity_gradient = *gradient;
       }
       if (std::optional<Table> control = t.table("control")) {
@@ -1255,6 +1362,10 @@ class Reader {
           cx_.fail(control->line(), fmt::format("key '{}': a stress-path control needs a periodic cell: add [cell] "
                                                 "with periodic = true, or a [packing]",
                                                 control->path()));
+        if (!fully_periodic())
+          cx_.fail(control->line(), fmt::format("key '{}': a stress-path control servoes the cell, which is periodic along {} "
+                                                "only: servo the walls with the stage's wall_servo instead",
+                                                control->path(), periodic_axes()));
         stage.control = read_control(*control, stage.cyclic);
       }
       if (stage.cyclic) {
@@ -1262,13 +1373,19 @@ class Reader {
         if (end.strain) t.fail("strain", "a cyclic control ends after its cycles: remove the strain end condition");
         if (end.unbalanced_force) t.fail("unbalanced_force", "a cyclic control ends after its cycles: remove unbalanced_force");
       }
+      if (std::optional<Table> servo = t.table("wall_servo")) {
+        if (stage.control)
+          t.fail(t.line("wall_servo") >= t.line("control") ? "wall_servo" : "control",
+                 "give control or wall_servo, not both: one servo drives a stage");
+        stage.wall_servo = read_wall_servo(*servo);
+      }
       if (end.stress_reached) {
-        if (!stage.control)
-          t.fail("stress_reached", "needs a stress-path control: add a control table to the stage");
-        if (!servos_normal_stress(*stage.control))
+        if (!stage.control && !stage.wall_servo)
+          t.fail("stress_reached", "needs a stress-path control or a wall_servo: add one to the stage");
+        if (stage.control && !servos_normal_stress(*stage.control))
           t.fail("stress_reached", "the mixed control servos no normal stress: give xx, yy or zz a stress");
       }
-      if (stage.control && end.unbalanced_force && !end.stress_reached)
+      if ((stage.control || stage.wall_servo) && end.unbalanced_force && !end.stress_reached)
         t.fail("unbalanced_force", "under a control, unbalanced_force only adds an equilibrium condition to "
                                    "stress_reached: set stress_reached = true, or remove it");
       if (!end.duration && !end.steps && !end.unbalanced_force && !end.strain && !end.stress_reached && !stage.cyclic)
@@ -1277,7 +1394,7 @@ class Reader {
                                        t.path()));
       // The first stage starts from the undeformed cell, so a target behind its loading is known now
       // (later stages are checked as they start, engine/runner.cpp).
-      if (index == 0 && end.strain) {
+      if (index == 0 && end.strain && !(end.strain->component < 3 && bounds()[end.strain->component].walled())) {
         const Mat3 gradient = stage.velocity_gradient.value_or(s_.cell.velocity_gradient);
         const double rate = engine::driven_strain_rate(stage, gradient, Mat3::identity());
         if (!engine::strain_target_reachable(rate, 0.0, end.strain->value))
@@ -1289,9 +1406,67 @@ class Reader {
       }
       stage.gravity = t.vector("gravity");
       if (std::optional<Table> walls = t.table("wall_velocity")) read_wall_velocities(*walls, stage);
+      if (stage.wall_servo) check_servoed_velocities(t, stage);
       t.finish();
       s_.stages.push_back(std::move(stage));
     }
+  }
+
+  // Whether a strain component is measured: the cell's along periodic axes, the walls' gap across a
+  // walled one.
+  bool strain_measured(int component) const {
+    static constexpr int row[6] = {0, 1, 2, 0, 1, 0}, column[6] = {0, 1, 2, 1, 2, 2};
+    const int i = row[component], j = column[component];
+    if (s_.cell.periodic && s_.cell.axes[i] && s_.cell.axes[j]) return true;
+    return i == j && bounds()[i].walled();
+  }
+
+  engine::WallServoSetup read_wall_servo(Table& servo) {
+    engine::WallServoSetup w;
+    std::optional<Table> stress = servo.table("stress");
+    if (!stress) servo.fail_missing("stress", "wall name = normal stress, such as { top = \"100 kPa\" }");
+    std::vector<std::string> names;
+    for (const auto& wall : s_.walls) names.push_back(wall.name);
+    const engine::DomainBounds b = bounds();
+    for (auto&& [k, v] : stress->raw()) {
+      const std::string name(k.str());
+      stress->get(name);
+      const auto it = std::find(names.begin(), names.end(), name);
+      const std::string path = stress->key_path(name);
+      if (it == names.end())
+        cx_.fail_key(line_of(v), path,
+                     fmt::format("unknown wall \"{}\"{}", clipped(name),
+                                 names.empty() ? std::string("; there are no walls") : hint(name, names, "walls")));
+      const std::size_t index = static_cast<std::size_t>(it - names.begin());
+      const int axis = engine::normal_axis(s_.walls[index].normal);
+      if (axis < 0 || !b[axis].walled() || !b[(axis + 1) % 3].bounded() || !b[(axis + 2) % 3].bounded())
+        cx_.fail_key(line_of(v), path,
+                     fmt::format("wall '{}' cannot be servoed: a servoed wall is normal to x, y or z, faces another wall across "
+                                 "that axis (the sample's length), and its plane's two axes are periodic or walled too (its "
+                                 "area)",
+                                 name));
+      const double target = value_of(cx_, v, path, unit_of(Quantity::pressure), positive);
+      w.walls.push_back({index, target});
+    }
+    if (w.walls.empty())
+      cx_.fail(stress->line(), fmt::format("key '{}': expected at least one wall = stress", stress->path()));
+    stress->finish();
+    w.relaxation_steps = servo.number_or("relaxation_steps", w.relaxation_steps);
+    w.max_strain_rate = servo.number_or("max_strain_rate", w.max_strain_rate);
+    w.stress_tolerance = servo.number_or("stress_tolerance", w.stress_tolerance);
+    servo.finish();
+    return w;
+  }
+
+  // The servo sets a servoed wall's velocity along its normal: the stage's wall_velocity may only
+  // give the rest (a shearing wall's).
+  void check_servoed_velocities(Table& t, const engine::StageSetup& stage) const {
+    for (const auto& [wall, velocity] : stage.wall_velocities)
+      for (const engine::WallStress& servoed : stage.wall_servo->walls)
+        if (servoed.wall == wall && dot(velocity, s_.walls[wall].normal) != 0.0)
+          t.fail("wall_velocity", fmt::format("wall '{}' is servoed in this stage, so its velocity along its normal is the "
+                                              "servo's: give wall_velocity.{} only the components in its plane",
+                                              s_.walls[wall].name, s_.walls[wall].name));
   }
 
   // A stress target to reach: the named paths' stresses, or a mixed control's normal stress (its
@@ -1449,11 +1624,13 @@ class Reader {
     for (std::size_t i = 0; i < ps.size(); ++i)
       for (const engine::WallSetup& w : s_.walls) {
         const double distance = dot(ps[i].position - w.point, w.normal);
-        if (distance < ps[i].radius * (1.0 - touch_tolerance))
+        if (distance < (ps[i].radius + 2.0 * w.glued_radius) * (1.0 - touch_tolerance))
           cx_.fail(position_lines_[i],
                    fmt::format("particle[{}] overlaps or lies behind wall '{}': its centre is {:.6g} m from the plane, "
-                               "less than its radius {:.6g} m ({})",
-                               i, w.name, distance, ps[i].radius, allow));
+                               "less than its radius {:.6g} m{} ({})",
+                               i, w.name, distance, ps[i].radius,
+                               w.glued_radius > 0.0 ? fmt::format(" plus the glued layer's {:.6g} m", 2.0 * w.glued_radius) : "",
+                               allow));
       }
     const Images images(s_.cell);
     const auto overlap = [&](std::size_t i, std::size_t j) {
@@ -1476,6 +1653,27 @@ class Reader {
                                                  first, j, norm(d), ps[first].radius + ps[j].radius, allow));
       }
       bins.add(j);
+    }
+  }
+
+  // A wall inside the gas at the start: a sphere's centre closer to the plane than its radius (and
+  // the glued layer's thickness), on either side.
+  void check_gas_clear_of_walls() const {
+    if (!gas_) return;
+    for (std::size_t k = 0; k < s_.walls.size(); ++k) {
+      const engine::WallSetup& w = s_.walls[k];
+      for (std::size_t i = 0; i < s_.particles.size(); ++i) {
+        const engine::ParticleSetup& p = s_.particles[i];
+        const double distance = dot(p.position - w.point, w.normal), reach = p.radius + 2.0 * w.glued_radius;
+        if (distance < reach)
+          cx_.fail(wall_lines_[k],
+                   fmt::format("key 'wall[{}].point': wall '{}' cuts into the gas: sphere {}'s centre is {:.6g} m from its "
+                               "plane, less than {:.6g} m (its radius{}); the gas keeps a radius from every face of the box "
+                               "that is not periodic: put the wall on the face{}",
+                               k, w.name, i, distance, reach, w.glued_radius > 0.0 ? " and the glued layer" : "",
+                               w.glued_radius > 0.0 ? fmt::format(", moved out by the glued layer's {:.6g} m", 2.0 * w.glued_radius)
+                                                    : ""));
+      }
     }
   }
 
@@ -1526,6 +1724,14 @@ class Reader {
       for (engine::ParticleSetup& p : pk.particles) p.material = random_material_;
       s_.particles = std::move(pk.particles);
       s_.cell = pk.cell;
+    } else if (gas_) {
+      try {
+        s_.particles = packing::gas_packing(*gas_);
+      } catch (const std::exception& e) {
+        cx_.fail(packing_line_, fmt::format("key 'packing': the gas could not be placed: {}", e.what()));
+      }
+      for (engine::ParticleSetup& p : s_.particles) p.material = random_material_;
+      return;
     } else {
       return;
     }
@@ -1545,7 +1751,9 @@ class Reader {
   Line time_step_line_ = 0, skin_line_ = 0;
   std::optional<packing::FccLattice> fcc_;
   std::optional<packing::RandomPackingSpec> random_;
-  std::uint32_t random_material_ = 0;
+  std::optional<packing::GasSpec> gas_;
+  std::uint32_t random_material_ = 0;  // a random packing's or a gas's
+  std::vector<Line> wall_lines_;       // each wall's `point`
 };
 
 }  // namespace

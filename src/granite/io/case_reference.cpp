@@ -110,6 +110,7 @@ std::vector<ReferenceTable> case_reference_tables(const std::vector<const engine
   add_section(out, schema::strain);
   add_section(out, schema::control);
   add_section(out, schema::control_component);
+  add_section(out, schema::wall_servo);
   add_section(out, schema::output);
   return out;
 }

@@ -33,10 +33,11 @@ constexpr Range friction_angle_bounds{0.0, std::numbers::pi / 2 * (1.0 - 1e-12),
 constexpr Range positive_integer{1.0, inf, false, false, "> 0"};
 constexpr Range at_least_two{2.0, inf, false, false, ">= 2"};
 
-constexpr std::array<std::string_view, 3> packing_kinds{"fcc", "random", "file"};
+constexpr std::array<std::string_view, 4> packing_kinds{"fcc", "random", "gas", "file"};
 constexpr std::array<std::string_view, 1> fcc_only{"fcc"};
 constexpr std::array<std::string_view, 1> random_only{"random"};
-constexpr std::array<std::string_view, 2> generated_only{"fcc", "random"};
+constexpr std::array<std::string_view, 2> drawn_sizes{"random", "gas"};
+constexpr std::array<std::string_view, 3> generated_only{"fcc", "random", "gas"};
 constexpr std::array<std::string_view, 1> file_only{"file"};
 constexpr std::array<std::string_view, 4> control_kinds{"isotropic", "lode-shear", "mixed", "cyclic"};
 constexpr std::array<std::string_view, 1> lode_shear_only{"lode-shear"};
@@ -135,13 +136,13 @@ constexpr std::array packing_keys{
     only(fcc_only, number("radius", Quantity::length, radius_bounds, "required")),
     only(fcc_only, checked("[0, radius)", number("overlap", Quantity::length, non_negative, "0",
                                                  "between nearest neighbours; 0 = just touching"))),
-    only(random_only, integer("count", at_least_two, "required", "number of spheres")),
-    only(random_only, number("min_radius", Quantity::length, radius_bounds, "—", "uniform radii in [min_radius, max_radius]")),
-    only(random_only, checked(">= min_radius, <= 1e12 m", number("max_radius", Quantity::length, radius_bounds, "—"))),
-    only(random_only, list("radii", Quantity::length, radius_bounds, "—", "instead: listed radii...")),
-    only(random_only, checked(">= 0 each, sum 1 (1e-9)", list("fractions", Quantity::dimensionless, non_negative, "—",
+    only(drawn_sizes, integer("count", at_least_two, "required", "number of spheres")),
+    only(drawn_sizes, number("min_radius", Quantity::length, radius_bounds, "—", "uniform radii in [min_radius, max_radius]")),
+    only(drawn_sizes, checked(">= min_radius, <= 1e12 m", number("max_radius", Quantity::length, radius_bounds, "—"))),
+    only(drawn_sizes, list("radii", Quantity::length, radius_bounds, "—", "instead: listed radii...")),
+    only(drawn_sizes, checked(">= 0 each, sum 1 (1e-9)", list("fractions", Quantity::dimensionless, non_negative, "—",
                                                               "...with their number fractions, one per radius"))),
-    only(random_only, integer("seed", non_negative, "1", "the same seed gives the same packing")),
+    only(drawn_sizes, integer("seed", non_negative, "1", "the same seed gives the same packing")),
     only(random_only, number("solid_fraction", Quantity::dimensionless, solid_fraction_bounds, "—",
                              "target; exactly one of solid_fraction and pressure")),
     only(random_only, number("pressure", Quantity::pressure, positive, "—", "target mean stress")),
@@ -158,17 +159,21 @@ constexpr std::array packing_keys{
 };
 
 constexpr std::array wall_keys{
-    checked("non-empty", string("name", "required", "unique among walls; stages refer to it")),
+    checked("non-empty, no `,` `\"` or control characters", string("name", "required", "unique among walls; stages refer to it; a field of walls.csv")),
     vector("point", Quantity::length, any_value, "required", "a point of the plane"),
     checked("non-zero", vector("normal", Quantity::dimensionless, any_value, "required",
                                "into the domain; normalised on reading (any magnitude: scaled by its largest component first)")),
     vector("velocity", Quantity::velocity, any_value, "[0, 0, 0]"),
     checked("a material's name", string("material", "the first material")),
     boolean("rigid", "true", "a rigid wall adds no compliance"),
+    checked("in [1e-12, 1e12] m; the cell periodic along the wall's plane",
+            number("glued_radius", Quantity::length, radius_bounds, "— (smooth)",
+                   "a rough wall: fixed spheres of this radius glued to the plane in a square lattice")),
 };
 
 constexpr std::array cell_keys{
-    boolean("periodic", "true"),
+    boolean("periodic", "true", "false: no periodicity, `size` only bounds a `gas` packing"),
+    checked("some of `x` `y` `z`, each once", string("periodic_axes", "`xyz`", "periodic along these axes only (a box: give `size`)")),
     vector("size", Quantity::length, positive, "—", "an orthogonal box"),
     checked("right-handed, non-degenerate",
             matrix("edges", Quantity::length, "—", "the three edge vectors, i.e. the columns of H")),
@@ -262,6 +267,22 @@ const SectionSchema control{"stage.control", "control", control_kinds, control_k
 }  // namespace schema
 
 namespace {
+constexpr std::array wall_servo_keys{
+    // Its keys are the walls' names, which the reader checks.
+    table("stress", nullptr, "required", "wall name = normal stress (compression positive): `{ top = \"100 kPa\" }`"),
+    number("relaxation_steps", Quantity::dimensionless, at_least_one, "100", "a stress gap is closed in about this many steps"),
+    number("max_strain_rate", Quantity::rate, positive, "1e-5 per step",
+           "cap on the strain rate a wall imposes on the sample (compression positive)"),
+    number("stress_tolerance", Quantity::dimensionless, unit_interval_open, "1e-3",
+           "|sigma - target| / target that counts as on target, for `stress_reached`"),
+};
+}  // namespace
+
+namespace schema {
+const SectionSchema wall_servo{"stage.wall_servo", "", {}, wall_servo_keys};
+}  // namespace schema
+
+namespace {
 
 constexpr std::array stage_keys{
     checked("non-empty, no `,` `\"` or control characters",
@@ -276,7 +297,8 @@ constexpr std::array stage_keys{
     vector("gravity", Quantity::acceleration, any_value, "integration's", "m/s2"),
     // Its keys are the walls' names, which the reader checks.
     table("wall_velocity", nullptr, "—", "wall name = velocity vector: `{ floor = [0, 0, 0.1] }`"),
-    table("control", &schema::control, "—", "a stress-path control, below; needs a periodic cell"),
+    table("control", &schema::control, "—", "a stress-path control, below; needs a cell periodic along x, y and z"),
+    table("wall_servo", &schema::wall_servo, "—", "walls servoed to normal stresses, below; not with `control`"),
 };
 
 constexpr std::array output_keys{

@@ -64,7 +64,7 @@ inline constexpr std::array<std::string_view, 6> strain_components{"xx", "yy", "
 
 namespace schema {
 extern const SectionSchema root, material, particle, packing, wall, cell, integration, stage, strain, control, control_component,
-    output;
+    wall_servo, output;
 }  // namespace schema
 
 // How a number of a quantity is read: through parse_quantity, or as an angle whose bare numbers are

@@ -22,7 +22,7 @@ struct Owned {
   std::string_view folder;  // "" = the directory itself
   std::string_view pattern;
 };
-constexpr Owned run_files[] = {{"", "history.csv"},        {"", "particles.csv"},      {"", "summary.json"},
+constexpr Owned run_files[] = {{"", "history.csv"},        {"", "particles.csv"},      {"", "walls.csv"},          {"", "summary.json"},
                                {"", "summary.json.tmp"},   {"", "checkpoint.bin"},     {"", "checkpoint.bin.tmp"},
                                {"", "fault.bin"},          {"", "fault.bin.tmp"},      {"", "state.bin"}, {"", "state.bin.tmp"},      {"", "cycles.csv"}, {"", "cycles.csv.tmp"}, {"vtk", "snapshots.pvd"},
                                {"vtk", "snapshots.pvd.tmp"}, {"vtk", "snapshot_*.vtm"}, {"vtk", "snapshot_*.vtm.tmp"},

@@ -223,8 +223,8 @@ void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) 
     spin[p] = rewind.spin(p);
   }
   const std::optional<Mat3> edges = w.cell ? std::optional(rewind.edges()) : std::nullopt;
-  if (edges) {  // positions wrapped into the cell as it was at that instant
-    const boundary::CellGeometry cell(*edges);
+  if (edges) {  // positions wrapped into the cell as it was at that instant (along its periodic axes)
+    const boundary::CellGeometry cell(*edges, w.cell->periodic);
     for (Vec3& at : x) at = cell.wrap(at);
   }
   const std::string name = fmt::format("snapshot_{:09d}.vtm", w.step - 1);

@@ -83,14 +83,28 @@ nlohmann::json law_json(const engine::LawSetup& setup) {
 }
 
 namespace {
-// The last measurement, with the cell's volume and the solid fraction (the spheres' volume over the
-// cell's; null without a cell), which a sweep over a packing's parameters compares.
+// The last measurement, with the domain's volume and the solid fraction (the spheres' volume, the
+// rough walls' glued ones left out, over the cell's or the walled box's; null where the domain is
+// open), which a sweep over a packing's parameters compares; and each wall's last reading.
 nlohmann::json final_json(const engine::World& w, const measure::Measurement& m) {
   nlohmann::json j = measurement_json(m);
   double spheres = 0.0;
-  for (std::size_t i = 0; i < w.particles.size(); ++i) spheres += 4.0 / 3.0 * std::numbers::pi * std::pow(w.particles.radius(i), 3);
+  std::size_t glued = 0;
+  for (const engine::World::GluedLayer& layer : w.glued) glued += layer.count;
+  for (std::size_t i = 0; i < w.particles.size(); ++i)
+    if (w.particles.id(i) < w.particles.size() - glued) spheres += 4.0 / 3.0 * std::numbers::pi * std::pow(w.particles.radius(i), 3);
   j["volume"] = m.volume;
   j["solid_fraction"] = m.volume > 0.0 ? nlohmann::json(spheres / m.volume) : nlohmann::json(nullptr);
+  nlohmann::json walls = nlohmann::json::array();
+  for (std::size_t k = 0; k < m.walls.size(); ++k) {
+    const measure::Measurement::WallReading& r = m.walls[k];
+    walls.push_back({{"name", w.walls[k].name},
+                     {"point", {r.point.x, r.point.y, r.point.z}},
+                     {"force", {r.force.x, r.force.y, r.force.z}},
+                     {"stress", std::isfinite(r.stress) ? nlohmann::json(r.stress) : nlohmann::json(nullptr)},
+                     {"glued_spheres", w.glued[k].count}});
+  }
+  if (!walls.empty()) j["walls"] = walls;
   return j;
 }
 }  // namespace
@@ -147,7 +161,10 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
       edges.push_back({e.x, e.y, e.z});
       gradient.push_back({L(k, 0), L(k, 1), L(k, 2)});
     }
-    summary["cell"] = {{"edges", edges}, {"velocity_gradient", gradient}};
+    std::string axes;
+    for (int k = 0; k < 3; ++k)
+      if (w.cell->periodic[k]) axes += "xyz"[k];
+    summary["cell"] = {{"edges", edges}, {"velocity_gradient", gradient}, {"periodic_axes", axes}};
   }
   if (setup.start) summary["started_from"] = setup.start->source.string();
   return summary;

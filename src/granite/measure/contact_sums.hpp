@@ -19,7 +19,9 @@ struct ContactRecord {  // for VTK snapshots and their contact tables
 
 struct ContactSums {
   bool full = true;       // false: only what a stress servo needs (force_branch, stiffness)
-  Mat3 force_branch;      // sum over sphere-sphere contacts of f_j (x) l, N m (compression positive)
+  // Sum over sphere-sphere contacts of f_j (x) l, N m (compression positive), and over sphere-wall
+  // ones of the force on the wall (x) the branch from the centre to the contact point.
+  Mat3 force_branch;
   // The response of sum f (x) l to a homogeneous strain, per component kl, from the contacts'
   // tangent stiffnesses: sum l^2 [k_n (n_k n_l)^2 + k_t ((n_k^2 + n_l^2)/2 - (n_k n_l)^2)], N m.
   Mat3 stiffness;

@@ -3,15 +3,19 @@
 // fabric, energies. Conventions (docs/theory.md, "Measurements"):
 //  - stress and strain are compression positive (geomechanics);
 //  - sigma = (1/V) sum_c f_c (x) l_c over sphere-sphere contacts, f_c the force on j, l_c the
-//    branch from i to j (Love 1927; Kishino's virtual work, the paper's eq (7)); the kinetic part
+//    branch from i to j (Love 1927; Kishino's virtual work, the paper's eq (7)), and over
+//    sphere-wall contacts with the branch from the centre to the plane; the kinetic part
 //    (1/V) sum_p m v' (x) v' is reported separately and not included;
 //  - engineering strain eps = -(sym(F) - I) from the cell's deformation gradient F = H H0^-1;
-//    logarithmic (Hencky) strain -(1/2) ln(F^T F), both from the start of the run;
+//    logarithmic (Hencky) strain -(1/2) ln(F^T F), both from the start of the run; in a box
+//    bounded by walls (along some or all axes), V is the box's and F along a walled axis is the
+//    ratio of its gap to the first one (engine::deformation);
 //  - p = tr(sigma)/3, q = sqrt(3 J2), Lode mu_sigma = (2 s2 - s1 - s3)/(s1 - s3) with s1 >= s2 >= s3;
 //  - coordination 2 C / N over sphere-sphere contacts; without rattlers (particles with fewer
 //    than two contacts, walls included), Thornton's mechanical coordination (2 C - N1)/(N - N0 - N1).
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "granite/core/mat3.hpp"
 #include "granite/engine/world.hpp"
@@ -52,6 +56,14 @@ struct Measurement {
   double fluctuation = 0.0;        // m, max |x - F x0| over particles: departure from the affine motion
   double max_spin = 0.0;           // rad/s, max |w| over particles
   Energies energy;
+  // Each wall at the step: where its plane is, the force the particles exert on it (its plane and
+  // glued spheres) and its normal stress (compression positive; NaN where its area is not known).
+  struct WallReading {
+    Vec3 point;      // m
+    Vec3 force;      // N
+    double stress;   // Pa
+  };
+  std::vector<WallReading> walls;
 };
 
 // Called just after the measuring step: step and time are those of its force evaluation;

@@ -25,9 +25,8 @@ struct Uniform {
   double operator()() { return static_cast<double>(engine() >> 11) * 0x1.0p-53; }
 };
 
-std::vector<double> draw_radii(const RandomPackingSpec& s, Uniform& u) {
-  const SizeDistribution& d = s.sizes;
-  std::vector<double> r(s.count);
+std::vector<double> draw_radii(std::size_t count, const SizeDistribution& d, Uniform& u) {
+  std::vector<double> r(count);
   if (d.radii.empty()) {
     if (!(d.min_radius > 0.0) || d.max_radius < d.min_radius) throw std::invalid_argument("random packing: need 0 < min_radius <= max_radius");
     for (double& x : r) x = d.min_radius + (d.max_radius - d.min_radius) * u();
@@ -43,8 +42,8 @@ std::vector<double> draw_radii(const RandomPackingSpec& s, Uniform& u) {
   // Exact counts per class (largest remainder), then shuffled, so small samples keep the mix.
   std::size_t placed = 0;
   for (std::size_t k = 0; k < d.radii.size(); ++k) {
-    const std::size_t n = k + 1 == d.radii.size() ? s.count - placed : static_cast<std::size_t>(std::llround(d.fractions[k] * s.count));
-    for (std::size_t i = 0; i < n && placed < s.count; ++i) r[placed++] = d.radii[k];
+    const std::size_t n = k + 1 == d.radii.size() ? count - placed : static_cast<std::size_t>(std::llround(d.fractions[k] * count));
+    for (std::size_t i = 0; i < n && placed < count; ++i) r[placed++] = d.radii[k];
   }
   for (std::size_t i = r.size(); i > 1; --i) std::swap(r[i - 1], r[static_cast<std::size_t>(u() * i)]);
   return r;
@@ -56,37 +55,35 @@ double solid_volume(const std::vector<engine::ParticleSetup>& ps, double growth)
   return v;
 }
 
-}  // namespace
-
-RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgress& progress) {
-  if (spec.count < 2) throw std::invalid_argument("random packing: at least two spheres");
-  if (!(spec.solid_fraction > 0.0) && !(spec.pressure > 0.0)) throw std::invalid_argument("random packing: give a solid fraction or a pressure");
-  if (spec.solid_fraction >= 0.74) throw std::invalid_argument("random packing: solid fraction must be below 0.74");
-  Uniform u{std::mt19937_64(spec.seed)};
-  const std::vector<double> radii = draw_radii(spec, u);
-
-  // Random sequential insertion at a dilute solid fraction, largest spheres first.
-  constexpr double dilute = 0.25;
-  std::vector<engine::ParticleSetup> ps(spec.count);
-  std::vector<std::size_t> order(spec.count);
+// Random sequential insertion, largest spheres first: each sphere at uniform random positions
+// in the box [0, L) until it overlaps none placed (across the periodic sides; along a
+// non-periodic axis its centre stays a radius from both faces).
+std::vector<engine::ParticleSetup> place_without_overlap(const std::vector<double>& radii, const std::array<double, 3>& length,
+                                                         const std::array<bool, 3>& periodic, Uniform& u) {
+  std::vector<engine::ParticleSetup> ps(radii.size());
+  std::vector<std::size_t> order(radii.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return radii[a] > radii[b]; });
-  double volume = 0.0, largest = 0.0;
-  for (double r : radii) volume += 4.0 / 3.0 * std::numbers::pi * r * r * r, largest = std::max(largest, r);
-  const double edge = std::cbrt(volume / dilute);
-  const int bins = std::max(1, static_cast<int>(edge / (2.0 * largest)));
-  const double bin = edge / bins;
+  double largest = 0.0;
+  for (double r : radii) largest = std::max(largest, r);
+  std::array<int, 3> bins{};
+  std::array<double, 3> bin{};
+  for (int k = 0; k < 3; ++k) bins[k] = std::max(1, static_cast<int>(length[k] / (2.0 * largest))), bin[k] = length[k] / bins[k];
   std::unordered_map<long long, std::vector<std::size_t>> grid;
-  auto key = [bins](int i, int j, int k) {
-    auto w = [bins](int a) { return ((a % bins) + bins) % bins; };
-    return (static_cast<long long>(w(i)) * bins + w(j)) * bins + w(k);
+  auto key = [&bins](int i, int j, int k) {
+    auto w = [](int a, int n) { return ((a % n) + n) % n; };
+    return (static_cast<long long>(w(i, bins[0])) * bins[1] + w(j, bins[1])) * bins[2] + w(k, bins[2]);
   };
+  // Along a periodic axis, anywhere in [0, L); along a walled one, a radius from either face.
+  auto coordinate = [&](int k, double r) { return periodic[k] ? u() * length[k] : r + u() * (length[k] - 2.0 * r); };
+  auto image = [&](double d, int k) { return periodic[k] ? d - length[k] * std::round(d / length[k]) : d; };
   for (std::size_t n = 0; n < order.size(); ++n) {
     const std::size_t p = order[n];
     bool placed = false;
     for (int attempt = 0; attempt < 100000 && !placed; ++attempt) {
-      const Vec3 x{u() * edge, u() * edge, u() * edge};
-      const int bi = static_cast<int>(x.x / bin), bj = static_cast<int>(x.y / bin), bk = static_cast<int>(x.z / bin);
+      const double cx = coordinate(0, radii[p]), cy = coordinate(1, radii[p]);
+      const Vec3 x{cx, cy, coordinate(2, radii[p])};
+      const int bi = static_cast<int>(x.x / bin[0]), bj = static_cast<int>(x.y / bin[1]), bk = static_cast<int>(x.z / bin[2]);
       bool clear = true;
       for (int di = -1; di <= 1 && clear; ++di)
         for (int dj = -1; dj <= 1 && clear; ++dj)
@@ -95,7 +92,7 @@ RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgres
             if (it == grid.end()) continue;
             for (std::size_t q : it->second) {
               Vec3 d = ps[q].position - x;
-              d.x -= edge * std::round(d.x / edge), d.y -= edge * std::round(d.y / edge), d.z -= edge * std::round(d.z / edge);
+              d = {image(d.x, 0), image(d.y, 1), image(d.z, 2)};
               if (dot(d, d) < (radii[p] + radii[q]) * (radii[p] + radii[q])) {
                 clear = false;
                 break;
@@ -108,8 +105,27 @@ RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgres
       grid[key(bi, bj, bk)].push_back(p);
       placed = true;
     }
-    if (!placed) throw std::runtime_error("random packing: could not place the spheres at the dilute start");
+    if (!placed)
+      throw std::runtime_error(fmt::format("could not place sphere {} of {} without overlap after 100000 tries", n + 1, order.size()));
   }
+  return ps;
+}
+
+}  // namespace
+
+RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgress& progress) {
+  if (spec.count < 2) throw std::invalid_argument("random packing: at least two spheres");
+  if (!(spec.solid_fraction > 0.0) && !(spec.pressure > 0.0)) throw std::invalid_argument("random packing: give a solid fraction or a pressure");
+  if (spec.solid_fraction >= 0.74) throw std::invalid_argument("random packing: solid fraction must be below 0.74");
+  Uniform u{std::mt19937_64(spec.seed)};
+  const std::vector<double> radii = draw_radii(spec.count, spec.sizes, u);
+
+  // Random sequential insertion at a dilute solid fraction, largest spheres first.
+  constexpr double dilute = 0.25;
+  double volume = 0.0, largest = 0.0;
+  for (double r : radii) volume += 4.0 / 3.0 * std::numbers::pi * r * r * r, largest = std::max(largest, r);
+  const double edge = std::cbrt(volume / dilute);
+  const std::vector<engine::ParticleSetup> ps = place_without_overlap(radii, {edge, edge, edge}, boundary::all_axes, u);
 
   // Grow all radii together, damped, until the target; then relax.
   engine::Setup setup;
@@ -214,6 +230,28 @@ RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgres
   out.coordination = m.coordination;
   out.steps = w.step;
   return out;
+}
+
+std::vector<engine::ParticleSetup> gas_packing(const GasSpec& spec) {
+  if (spec.count < 1) throw std::invalid_argument("gas packing: at least one sphere");
+  Uniform u{std::mt19937_64(spec.seed)};
+  const std::vector<double> radii = draw_radii(spec.count, spec.sizes, u);
+  double largest = 0.0, volume = 0.0;
+  for (double r : radii) largest = std::max(largest, r), volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  for (int k = 0; k < 3; ++k)
+    if (!(spec.box[k] > 2.0 * largest))
+      throw std::invalid_argument(fmt::format("the box is {:.6g} m long along {}, not more than the largest diameter {:.6g} m",
+                                              spec.box[k], "xyz"[k], 2.0 * largest));
+  const double fraction = volume / (spec.box[0] * spec.box[1] * spec.box[2]);
+  if (fraction > max_gas_fraction)
+    throw std::invalid_argument(fmt::format("the spheres fill {:.3g} of the box, more than the {} random placement reaches: "
+                                            "enlarge the cell or place fewer spheres",
+                                            fraction, max_gas_fraction));
+  try {
+    return place_without_overlap(radii, spec.box, spec.periodic, u);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(fmt::format("{} (solid fraction {:.3g}): enlarge the cell", e.what(), fraction));
+  }
 }
 
 }  // namespace granite::packing

@@ -5,6 +5,7 @@
 // strong damping, until the target solid fraction or mean stress is reached; the packing then
 // relaxes until the unbalanced force ratio is small, and the whole packing is scaled back so the
 // radii are the drawn ones. The same seed gives the same packing.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -52,5 +53,21 @@ struct RandomPacking {
 using PackingProgress = std::function<void(double fraction, std::int64_t step)>;
 
 RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgress& progress = {});
+
+// A gas: the spheres placed at random without overlap in a box [0, box) (the first step of the
+// random packing, in a box of the case's size), periodic along `periodic`; along the other axes
+// every centre lies a radius or more from both faces, so walls at the faces touch no sphere. The
+// stages then compress it (walls servoed to a stress, or the cell's stress path), as a sample is
+// poured and consolidated. The same seed gives the same gas.
+struct GasSpec {
+  std::size_t count = 0;
+  SizeDistribution sizes;
+  std::uint64_t seed = 1;
+  std::array<double, 3> box{};  // m
+  std::array<bool, 3> periodic{true, true, true};
+};
+// Random sequential placement jams near a solid fraction of 0.38; well below it, it is quick.
+inline constexpr double max_gas_fraction = 0.3;
+std::vector<engine::ParticleSetup> gas_packing(const GasSpec& spec);
 
 }  // namespace granite::packing
