@@ -321,3 +321,81 @@ TEST(NumericalFaults, ParticleThroughAWallStops) {
   EXPECT_NE(message.find("wall 'floor'"), std::string::npos) << message;
   EXPECT_NE(message.find("time step"), std::string::npos) << message;
 }
+
+namespace {
+// A layer of 60 spheres between two rough walls, periodic along x and y: consolidated by the top
+// wall's servo, then sheared by it at constant normal stress.
+constexpr const char* rough_shear_layer = R"(name = "shear-layer"
+[[material]]
+name = "rock"
+young = "4.9e10Pa"
+poisson = 0.2
+density = "2650kg/m3"
+friction_angle = "25deg"
+[law]
+name = "mindlin-deresiewicz"
+restitution = 0.7
+[cell]
+size = ["0.8mm", "0.8mm", "1.6mm"]
+periodic_axes = "xy"
+[packing]
+kind = "gas"
+count = 60
+min_radius = "0.08mm"
+max_radius = "0.1mm"
+seed = 2
+[[wall]]
+name = "bottom"
+point = [0, 0, "-0.2mm"]
+normal = [0, 0, 1]
+glued_radius = "0.1mm"
+[[wall]]
+name = "top"
+point = [0, 0, "1.8mm"]
+normal = [0, 0, -1]
+glued_radius = "0.1mm"
+[integration]
+local_damping = 0.1
+mass_scaling = 1e6
+[[stage]]
+name = "consolidate"
+stress_reached = true
+unbalanced_force = 1e-3
+steps = 300000
+[stage.wall_servo]
+stress = { top = "100kPa" }
+[[stage]]
+name = "shear"
+steps = 150000
+wall_velocity = { top = ["3.5e-4m/s", 0, 0] }
+[stage.wall_servo]
+stress = { top = "100kPa" }
+relaxation_steps = 30
+[output]
+interval = 500
+vtk = false
+progress = false
+)";
+}  // namespace
+
+TEST(Checkpoint, AShearBetweenServoedRoughWallsResumesBitIdentically) {
+  // The servo has no state of its own: the walls' positions and velocities, the glued spheres and
+  // walls.csv's extent carry the run.
+  const fs::path ref = scratch("rough-reference"), d = scratch("rough-kill");
+  std::ofstream(ref / "case.toml") << rough_shear_layer;
+  std::ofstream(d / "case.toml") << rough_shear_layer;
+  ASSERT_EQ(run_granite({"run", (ref / "case.toml").string(), "--out", (ref / "out").string(), "--checkpoint-every", "0"}).code, 0);
+  const auto summary = nlohmann::json::parse(slurp(ref / "out" / "summary.json"));
+  ASSERT_GT(summary["stages"][1]["steps"].get<int>(), 100000);
+  const std::int64_t first_stage = summary["stages"][0]["steps"];
+  ASSERT_LT(first_stage, 120000) << "the checkpoint at step 120000 must come during the shear";
+  const std::string c = (d / "case.toml").string(), out = (d / "out").string();
+  const Exit killed = run_granite({"run", c, "--out", out, "--checkpoint-every", "120000"},
+                                  {.kill_signal = SIGKILL, .kill_after = 0.0, .wait_for = d / "out" / "checkpoint.bin"});
+  ASSERT_EQ(killed.signal, SIGKILL) << "the run finished before it was killed: make the shear longer";
+  ASSERT_EQ(run_granite({"run", c, "--resume", out}).code, 0);
+  EXPECT_EQ(slurp(d / "out" / "walls.csv"), slurp(ref / "out" / "walls.csv"));
+  EXPECT_EQ(slurp(d / "out" / "history.csv"), slurp(ref / "out" / "history.csv"));
+  EXPECT_EQ(final_state(d / "out"), final_state(ref / "out"));
+  EXPECT_EQ(counts(d / "out"), counts(ref / "out"));
+}

@@ -359,6 +359,12 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     attached.detach();
     report.final = measure_and_report(stage, last_stage);
     if (servo) track_drift(r, *servo, report.final);
+    // A servoed wall stops along its normal with its stage (the rest of its velocity stays).
+    if (stage.wall_servo)
+      for (const WallStress& s : stage.wall_servo->walls) {
+        boundary::Wall& wall = w.walls[s.wall];
+        wall.velocity = wall.velocity - wall.normal * dot(wall.velocity, wall.normal);
+      }
     if (r.ended_by == "step_cap" && !stage.end.stress_reached && !stage.cyclic)
       throw NumericalFault(fmt::format(
           "stage '{}': its end condition ({}) was not met within {} steps, the cap of a stage that gives neither steps nor "

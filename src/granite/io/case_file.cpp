@@ -1373,12 +1373,9 @@ class Reader {
         if (end.strain) t.fail("strain", "a cyclic control ends after its cycles: remove the strain end condition");
         if (end.unbalanced_force) t.fail("unbalanced_force", "a cyclic control ends after its cycles: remove unbalanced_force");
       }
-      if (std::optional<Table> servo = t.table("wall_servo")) {
-        if (stage.control)
-          t.fail(t.line("wall_servo") >= t.line("control") ? "wall_servo" : "control",
-                 "give control or wall_servo, not both: one servo drives a stage");
-        stage.wall_servo = read_wall_servo(*servo);
-      }
+      // A control needs a cell periodic along x, y and z, which takes no walls: a stage has one or
+      // the other.
+      if (std::optional<Table> servo = t.table("wall_servo")) stage.wall_servo = read_wall_servo(*servo);
       if (end.stress_reached) {
         if (!stage.control && !stage.wall_servo)
           t.fail("stress_reached", "needs a stress-path control or a wall_servo: add one to the stage");

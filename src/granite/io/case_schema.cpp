@@ -298,7 +298,7 @@ constexpr std::array stage_keys{
     // Its keys are the walls' names, which the reader checks.
     table("wall_velocity", nullptr, "—", "wall name = velocity vector: `{ floor = [0, 0, 0.1] }`"),
     table("control", &schema::control, "—", "a stress-path control, below; needs a cell periodic along x, y and z"),
-    table("wall_servo", &schema::wall_servo, "—", "walls servoed to normal stresses, below; not with `control`"),
+    table("wall_servo", &schema::wall_servo, "—", "walls servoed to normal stresses, below"),
 };
 
 constexpr std::array output_keys{
