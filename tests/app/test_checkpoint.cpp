@@ -30,11 +30,8 @@ namespace {
 
 fs::path scratch(const std::string& name) { return granite_test::scratch("checkpoint", name); }
 
-// A sheared periodic box of 216 spheres of two sizes with sliding contacts: long enough (about
-// 3 s in Release) to be killed in the middle.
-std::string sheared_box(std::int64_t steps) {
-  std::string t = R"(name = "sheared-box"
-[[material]]
+// The rock and the law of the runs below.
+constexpr const char* rock_and_law = R"([[material]]
 name = "rock"
 young = "4.9e10Pa"
 poisson = 0.2
@@ -43,7 +40,12 @@ friction_angle = "25deg"
 [law]
 name = "mindlin-deresiewicz"
 restitution = 0.7
-[cell]
+)";
+
+// A sheared periodic box of 216 spheres of two sizes with sliding contacts: long enough (about
+// 3 s in Release) to be killed in the middle.
+std::string sheared_box(std::int64_t steps) {
+  std::string t = "name = \"sheared-box\"\n" + std::string(rock_and_law) + R"([cell]
 size = ["1.2mm", "1.2mm", "1.2mm"]
 velocity_gradient = [[0, 40, 0], [0, 0, 0], [0, 0, -30]]
 [integration]
@@ -325,17 +327,7 @@ TEST(NumericalFaults, ParticleThroughAWallStops) {
 namespace {
 // A layer of 60 spheres between two rough walls, periodic along x and y: consolidated by the top
 // wall's servo, then sheared by it at constant normal stress.
-constexpr const char* rough_shear_layer = R"(name = "shear-layer"
-[[material]]
-name = "rock"
-young = "4.9e10Pa"
-poisson = 0.2
-density = "2650kg/m3"
-friction_angle = "25deg"
-[law]
-name = "mindlin-deresiewicz"
-restitution = 0.7
-[cell]
+const std::string rough_shear_layer = "name = \"shear-layer\"\n" + std::string(rock_and_law) + R"([cell]
 size = ["0.8mm", "0.8mm", "1.6mm"]
 periodic_axes = "xy"
 [packing]

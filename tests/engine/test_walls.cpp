@@ -23,7 +23,9 @@ struct Quiet : engine::RunObserver {
   void progress(const engine::StageSetup&, double, std::int64_t) override {}
 };
 
-engine::Setup read(const std::string& text) { return io::read_case_text(granite_test::paper_rock_hertz_mindlin + text, "t.toml"); }
+engine::Setup read(const std::string& text) {
+  return io::read_case_text(granite_test::paper_rock_hertz_mindlin + text, "t.toml");
+}
 
 }  // namespace
 

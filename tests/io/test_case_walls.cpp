@@ -120,8 +120,9 @@ TEST(CaseWalls, BadCellsAndRoughWallsAreRefused) {
               HasSubstr("t.toml:12: key 'cell.periodic_axes': expected some of the letters x, y, z, each once"));
   EXPECT_THAT(error_of(with(layer, "size = [\"1mm\", \"1mm\", \"2mm\"]", "edges = [[1, 0, 0], [0, 1, 0], [0, 0, 2]]") + shear),
               HasSubstr("t.toml:11: key 'cell.edges': a cell periodic along some axes only is an orthogonal box"));
-  EXPECT_THAT(error_of(with(layer, "periodic_axes = \"xy\"", "periodic_axes = \"xy\"\nvelocity_gradient = [[0, 0, 1], [0, 0, 0], "
-                                                             "[0, 0, 0]]") +
+  EXPECT_THAT(error_of(with(layer, "periodic_axes = \"xy\"",
+                            "periodic_axes = \"xy\"\nvelocity_gradient = [[0, 0, 1], [0, 0, 0], "
+                            "[0, 0, 0]]") +
                        shear),
               HasSubstr("t.toml:13: key 'cell.velocity_gradient': L[0][2] = 1.0 moves the cell along z, which is not periodic"));
   // A rough wall needs its plane periodic: here the cell repeats along x only.
@@ -136,10 +137,10 @@ TEST(CaseWalls, BadCellsAndRoughWallsAreRefused) {
 TEST(CaseWalls, BadServosAreRefused) {
   EXPECT_THAT(error_of(layer + with(shear, "stress = { top = \"100kPa\" }", "stress = { roof = \"100kPa\" }")),
               HasSubstr("t.toml:31: key 'stage[0].wall_servo.stress.roof': unknown wall \"roof\""));
-  EXPECT_THAT(error_of(layer + with(shear, "wall_velocity = { top = [\"1mm/s\", 0, 0] }",
-                                    "wall_velocity = { top = [0, 0, \"1mm/s\"] }")),
-              HasSubstr("key 'stage[0].wall_velocity': wall 'top' is servoed in this stage, so its velocity along its "
-                        "normal is the servo's"));
+  EXPECT_THAT(
+      error_of(layer + with(shear, "wall_velocity = { top = [\"1mm/s\", 0, 0] }", "wall_velocity = { top = [0, 0, \"1mm/s\"] }")),
+      HasSubstr("key 'stage[0].wall_velocity': wall 'top' is servoed in this stage, so its velocity along its "
+                "normal is the servo's"));
   EXPECT_THAT(error_of(layer + shear + "[stage.control]\nkind = \"isotropic\"\nmean_stress = \"1kPa\"\n"),
               HasSubstr("a stress-path control servoes the cell, which is periodic along xy only"));
   EXPECT_THAT(error_of(layer + with(shear, "stress = { top = \"100kPa\" }", "stress = { top = \"-100kPa\" }")),

@@ -41,7 +41,8 @@ inline CsvTable read_csv(const std::filesystem::path& file) {
 
 // Runs examples/NAME.toml into a fresh temporary directory, which it returns.
 inline std::filesystem::path run_example(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("granite-example-" + name + "-" + std::to_string(getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("granite-example-" + name + "-" + std::to_string(getpid()));
   const std::string file = std::string(GRANITE_SOURCE_DIR) + "/examples/" + name + ".toml", out = dir.string();
   const char* argv[] = {"granite", "run", file.c_str(), "--out", out.c_str(), "--force"};
   testing::internal::CaptureStdout();

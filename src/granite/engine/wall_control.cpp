@@ -22,10 +22,11 @@ WallServoControl::WallServoControl(const World& w, const WallServoSetup& setup, 
     const boundary::Wall& wall = w.walls[s.wall];
     const int k = normal_axis(wall.normal);
     if (k < 0 || !w.bounds[k].walled() || !std::isfinite(wall_area(w, s.wall)))
-      throw std::invalid_argument(fmt::format("wall '{}': a servoed wall needs its axis bounded by two walls and its plane bounded",
-                                              wall.name));
+      throw std::invalid_argument(
+          fmt::format("wall '{}': a servoed wall needs its axis bounded by two walls and its plane bounded", wall.name));
     const std::size_t opposite = *w.bounds[k].low == s.wall ? *w.bounds[k].high : *w.bounds[k].low;
-    const bool both = std::any_of(setup_.walls.begin(), setup_.walls.end(), [&](const WallStress& o) { return o.wall == opposite; });
+    const bool both =
+        std::any_of(setup_.walls.begin(), setup_.walls.end(), [&](const WallStress& o) { return o.wall == opposite; });
     axis_.push_back(k);
     share_.push_back(both ? 0.5 : 1.0);
   }

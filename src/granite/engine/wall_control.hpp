@@ -36,9 +36,9 @@ class WallServoControl final : public StepControl {
 
  private:
   WallServoSetup setup_;
-  std::vector<int> axis_;          // per servoed wall: the axis it moves along
-  std::vector<double> share_;      // 1, or 1/2 when its opposite wall is servoed too
-  double max_rate_per_step_;       // the cap as a strain per step (max_strain_rate dt)
+  std::vector<int> axis_;      // per servoed wall: the axis it moves along
+  std::vector<double> share_;  // 1, or 1/2 when its opposite wall is servoed too
+  double max_rate_per_step_;   // the cap as a strain per step (max_strain_rate dt)
   Ending ending_;
   const double& unbalanced_;
   bool reached_ = false;
