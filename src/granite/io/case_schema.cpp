@@ -274,7 +274,7 @@ constexpr std::array wall_servo_keys{
     number("max_strain_rate", Quantity::rate, positive, "1e-5 per step",
            "cap on the strain rate a wall imposes on the sample (compression positive)"),
     number("stress_tolerance", Quantity::dimensionless, unit_interval_open, "1e-3",
-           "|sigma - target| / target that counts as on target, for `stress_reached`"),
+           "\\|sigma - target\\| / target that counts as on target, for `stress_reached`"),
 };
 }  // namespace
 
