@@ -19,6 +19,8 @@ struct Wall {
   Vec3 force;     // N, the force the particles exert on the plane at the last step
 
   double distance(const Vec3& x) const { return dot(x - point, normal); }
+  // The part of a velocity in the wall's plane (a servo sets the rest).
+  Vec3 in_plane(const Vec3& v) const { return v - normal * dot(v, normal); }
 };
 
 }  // namespace granite::boundary

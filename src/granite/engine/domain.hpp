@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "granite/core/vec3.hpp"
@@ -29,6 +30,14 @@ inline int normal_axis(const Vec3& n) {
 }
 
 inline double axis_component(const Vec3& v, int k) { return k == 0 ? v.x : k == 1 ? v.y : v.z; }
+
+// The axes as a case names them: "xy" for x and y.
+inline std::string axis_letters(const std::array<bool, 3>& axes) {
+  std::string out;
+  for (int k = 0; k < 3; ++k)
+    if (axes[k]) out += "xyz"[k];
+  return out;
+}
 
 // `periodic`: the cell's periodic axes (all false without a cell); `normals`: the walls' unit normals.
 inline DomainBounds domain_bounds(const std::array<bool, 3>& periodic, const std::vector<Vec3>& normals) {

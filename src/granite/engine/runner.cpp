@@ -363,7 +363,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     if (stage.wall_servo)
       for (const WallStress& s : stage.wall_servo->walls) {
         boundary::Wall& wall = w.walls[s.wall];
-        wall.velocity = wall.velocity - wall.normal * dot(wall.velocity, wall.normal);
+        wall.velocity = wall.in_plane(wall.velocity);
       }
     if (r.ended_by == "step_cap" && !stage.end.stress_reached && !stage.cyclic)
       throw NumericalFault(fmt::format(

@@ -36,9 +36,13 @@ class WallServoControl final : public StepControl {
 
  private:
   WallServoSetup setup_;
-  std::vector<int> axis_;      // per servoed wall: the axis it moves along
-  std::vector<double> share_;  // 1, or 1/2 when its opposite wall is servoed too
-  double max_rate_per_step_;   // the cap as a strain per step (max_strain_rate dt)
+  // The largest |sigma - target| / target of the walls' stresses, one per servoed wall.
+  double error_of(const std::vector<double>& stresses) const;
+
+  std::vector<int> axis_;          // per servoed wall: the axis it moves along
+  std::vector<double> share_;      // 1, or 1/2 when its opposite wall is servoed too
+  double cap_;                     // 1/s, the largest strain rate a wall imposes
+  std::vector<double> stresses_;   // Pa, the servoed walls' stresses at the step, for after_step
   Ending ending_;
   const double& unbalanced_;
   bool reached_ = false;

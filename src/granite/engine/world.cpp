@@ -195,6 +195,11 @@ double domain_volume(const World& w) {
   return v;
 }
 
+double initial_domain_volume(const World& w) {
+  if (w.cell && w.cell->fully_periodic()) return std::abs(determinant(w.cell->reference));
+  return w.initial_extent[0] * w.initial_extent[1] * w.initial_extent[2];
+}
+
 Mat3 deformation(const World& w) {
   Mat3 F = w.cell ? w.cell->deformation() : Mat3::identity();
   for (int k = 0; k < 3; ++k)
@@ -215,8 +220,10 @@ double wall_area(const World& w, std::size_t wall) {
   return extent(w, (k + 1) % 3) * extent(w, (k + 2) % 3);
 }
 
-double wall_stress(const World& w, std::size_t wall) {
-  return -dot(wall_load(w, wall), w.walls[wall].normal) / wall_area(w, wall);
+double wall_stress(const World& w, std::size_t wall) { return wall_stress(w, wall, wall_load(w, wall)); }
+
+double wall_stress(const World& w, std::size_t wall, const Vec3& load) {
+  return -dot(load, w.walls[wall].normal) / wall_area(w, wall);
 }
 
 void save_state(const World& w, BinaryWriter& out) {

@@ -71,8 +71,10 @@ struct World {
 // The domain's extent along axis k: the cell's width across it or the gap between its two walls,
 // m; NaN where nothing bounds it.
 double extent(const World& world, int k);
-// The domain's volume, the product of the three extents, m3; 0 unless every axis is bounded.
+// The domain's volume: the cell's, or the product of the three extents, m3; 0 unless every
+// axis is bounded. And the same at the run's start.
 double domain_volume(const World& world);
+double initial_domain_volume(const World& world);
 // The deformation gradient from the run's start: the cell's along its periodic axes, the ratio of
 // a walled axis's gap to its first one along it.
 Mat3 deformation(const World& world);
@@ -81,8 +83,10 @@ Vec3 wall_load(const World& world, std::size_t wall);
 // The area a wall's stress is taken over, m2: the product of the domain's extents along the two
 // axes in its plane (an axis-aligned wall); NaN where they are not known.
 double wall_area(const World& world, std::size_t wall);
-// A wall's normal stress, compression positive, Pa (NaN without an area).
+// A wall's normal stress, compression positive, Pa (NaN without an area); from its load when the
+// caller has it.
 double wall_stress(const World& world, std::size_t wall);
+double wall_stress(const World& world, std::size_t wall, const Vec3& load);
 
 // The state that changes during a run, for checkpoints (the rest comes from the case).
 void save_state(const World& world, BinaryWriter& out);

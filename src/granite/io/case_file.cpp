@@ -3,10 +3,13 @@
 // what stays here is what a declaration cannot say: the messages, the per-section readers with
 // the checks that need more than one key (alternatives such as friction or friction_angle, the
 // time step against the particles, strain targets against the loading, the initial-overlap check,
-// a saved state against the case).
-// Past 500 lines: the section readers share one Table, one Context and one set of messages, which
-// live here too. The split that would pay is those shared pieces into an internal header and the
-// readers by section beside it; not done yet.
+// a saved state against the case, the walls against the cell and the particles, a wall servo
+// against the walls).
+// Past 500 lines (about 1,800): the section readers share one Table, one Context and one set of
+// messages, which live here too, and each section's cross-key checks use them. The split that
+// would pay is those shared pieces into an internal header and the readers by section beside it
+// (cell and walls, packings, stages and controls); it moves code without changing any, so it is
+// left to a change of its own rather than mixed into a feature's.
 #include "granite/io/case_file.hpp"
 
 #include <fmt/format.h>
@@ -1159,12 +1162,7 @@ class Reader {
   }
 
   bool fully_periodic() const { return s_.cell.periodic && s_.cell.axes[0] && s_.cell.axes[1] && s_.cell.axes[2]; }
-  std::string periodic_axes() const {
-    std::string out;
-    for (int k = 0; k < 3; ++k)
-      if (s_.cell.periodic && s_.cell.axes[k]) out += "xyz"[k];
-    return out;
-  }
+  std::string periodic_axes() const { return s_.cell.periodic ? engine::axis_letters(s_.cell.axes) : std::string(); }
 
   // A cell periodic along some axes only: L may not stretch or shear a direction the walls bound.
   void check_gradient(Table& t, std::string_view key, const Mat3& L) const {
@@ -1621,7 +1619,7 @@ class Reader {
     for (std::size_t i = 0; i < ps.size(); ++i)
       for (const engine::WallSetup& w : s_.walls) {
         const double distance = dot(ps[i].position - w.point, w.normal);
-        if (distance < (ps[i].radius + 2.0 * w.glued_radius) * (1.0 - touch_tolerance))
+        if (distance < wall_reach(w, ps[i].radius) * (1.0 - touch_tolerance))
           cx_.fail(position_lines_[i],
                    fmt::format("particle[{}] overlaps or lies behind wall '{}': its centre is {:.6g} m from the plane, "
                                "less than its radius {:.6g} m{} ({})",
@@ -1653,6 +1651,10 @@ class Reader {
     }
   }
 
+  // How close to a wall's plane a sphere's centre may come: its radius, and a rough wall's glued
+  // layer, a glued diameter thick.
+  static double wall_reach(const engine::WallSetup& w, double radius) { return radius + 2.0 * w.glued_radius; }
+
   // A wall inside the gas at the start: a sphere's centre closer to the plane than its radius (and
   // the glued layer's thickness), on either side.
   void check_gas_clear_of_walls() const {
@@ -1661,7 +1663,7 @@ class Reader {
       const engine::WallSetup& w = s_.walls[k];
       for (std::size_t i = 0; i < s_.particles.size(); ++i) {
         const engine::ParticleSetup& p = s_.particles[i];
-        const double distance = dot(p.position - w.point, w.normal), reach = p.radius + 2.0 * w.glued_radius;
+        const double distance = dot(p.position - w.point, w.normal), reach = wall_reach(w, p.radius);
         if (distance < reach)
           cx_.fail(wall_lines_[k],
                    fmt::format("key 'wall[{}].point': wall '{}' cuts into the gas: sphere {}'s centre is {:.6g} m from its "

@@ -161,10 +161,8 @@ nlohmann::json run_summary(const engine::Setup& setup, const engine::Simulation&
       edges.push_back({e.x, e.y, e.z});
       gradient.push_back({L(k, 0), L(k, 1), L(k, 2)});
     }
-    std::string axes;
-    for (int k = 0; k < 3; ++k)
-      if (w.cell->periodic[k]) axes += "xyz"[k];
-    summary["cell"] = {{"edges", edges}, {"velocity_gradient", gradient}, {"periodic_axes", axes}};
+    summary["cell"] = {
+        {"edges", edges}, {"velocity_gradient", gradient}, {"periodic_axes", engine::axis_letters(w.cell->periodic)}};
   }
   if (setup.start) summary["started_from"] = setup.start->source.string();
   return summary;

@@ -33,25 +33,20 @@ Measurement measure(const engine::World& w, const ContactSums& sums) {
   m.contacts = sums.contacts;
   m.wall_contacts = sums.wall_contacts;
 
-  if (w.cell && w.cell->fully_periodic()) {
-    m.volume = w.cell->volume();
-    const Mat3 F = w.cell->deformation();
-    m.strain = Mat3::identity() - symmetric_part(F);
-    m.log_strain = hencky(F);
-    m.volumetric_strain = 1.0 - m.volume / std::abs(determinant(w.cell->reference));
-    m.stress = sums.force_branch * (1.0 / m.volume);
-  } else if (const double volume = engine::domain_volume(w); volume > 0.0) {
-    // A box bounded by walls (and the cell along its periodic axes): the contacts' stress over
-    // the box, the strains from its extents; the walls' own stresses below.
+  // The periodic cell, or a box bounded by walls (and the cell along its periodic axes): the
+  // contacts' stress over it, the strains from its shape; the walls' own stresses below.
+  if (const double volume = engine::domain_volume(w); volume > 0.0) {
     m.volume = volume;
     const Mat3 F = engine::deformation(w);
     m.strain = Mat3::identity() - symmetric_part(F);
     m.log_strain = hencky(F);
-    m.volumetric_strain = 1.0 - determinant(F);
+    m.volumetric_strain = 1.0 - m.volume / engine::initial_domain_volume(w);
     m.stress = sums.force_branch * (1.0 / m.volume);
   }
-  for (std::size_t k = 0; k < w.walls.size(); ++k)
-    m.walls.push_back({w.walls[k].point, engine::wall_load(w, k), engine::wall_stress(w, k)});
+  for (std::size_t k = 0; k < w.walls.size(); ++k) {
+    const Vec3 load = engine::wall_load(w, k);
+    m.walls.push_back({w.walls[k].point, load, engine::wall_stress(w, k, load)});
+  }
   double resultant = 0.0;
   const Mat3 F = w.cell ? w.cell->deformation() : Mat3::identity();
   for (std::size_t p = 0; p < ps.size(); ++p) {
