@@ -14,8 +14,12 @@ option(GRANITE_NATIVE "Compile for this machine's CPU (-march=native); the binar
 option(GRANITE_TESTS "Build the test suite" ON)
 option(GRANITE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GRANITE_FUZZ "Build the libFuzzer targets (clang; implies the sanitizers)" OFF)
+# The Python module (python/, docs/python.md): pybind11 from Debian's pybind11-dev, for /usr/bin/python3.
+# Not under the sanitizers: an interpreter would need their runtimes preloaded.
+option(GRANITE_PYTHON "Build the granite Python module" ON)
 if(GRANITE_FUZZ)
   set(GRANITE_SANITIZE ON)
+  set(GRANITE_PYTHON OFF)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
@@ -42,8 +46,21 @@ if(GRANITE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(GRANITE_SANITIZE)
+  set(GRANITE_PYTHON OFF)
+endif()
+if(GRANITE_PYTHON)
+  # The module links the same library objects as the command line, so both give the same bits;
+  # a shared module needs them position-independent (which changes no floating-point operation).
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fno-semantic-interposition)  # inline as a static build does
+endif()
+
 include(GNUInstallDirs)
 add_subdirectory(src)
+if(GRANITE_PYTHON)
+  add_subdirectory(python)
+endif()
 if(GRANITE_FUZZ)
   add_subdirectory(fuzz)
 endif()

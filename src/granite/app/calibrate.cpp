@@ -1,11 +1,13 @@
 // `granite calibrate`: the linear contact stiffness for a packing under mean stress (paper eqs 1-8).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,7 +36,15 @@ struct CalibrateOptions {
   CLI::Option* friction_option = nullptr;
 };
 
-double parse_flag(std::string_view flag, const std::string& text, Quantity q) {
+// What messages call a value: the flag, or for the Python module its keyword.
+std::string flag_name(std::string_view flag, bool keywords) {
+  if (!keywords) return std::string(flag);
+  std::string name(flag.substr(2));
+  std::replace(name.begin(), name.end(), '-', '_');
+  return name;
+}
+
+double parse_flag(const std::string& flag, const std::string& text, Quantity q) {
   try {
     return io::parse_quantity(text, q);
   } catch (const io::UnitError& e) {
@@ -43,11 +53,11 @@ double parse_flag(std::string_view flag, const std::string& text, Quantity q) {
 }
 
 // A value that parsed but lies outside its range; the message repeats what the user typed.
-[[noreturn]] void out_of_range(std::string_view flag, std::string_view range, const std::string& text, Quantity q) {
+[[noreturn]] void out_of_range(const std::string& flag, std::string_view range, const std::string& text, Quantity q) {
   throw InputError(fmt::format("{} must be {}, got '{}' (units: {})", flag, range, text, io::accepted_units(q)));
 }
 
-double positive_flag(std::string_view flag, const std::string& text, Quantity q) {
+double positive_flag(const std::string& flag, const std::string& text, Quantity q) {
   const double value = parse_flag(flag, text, q);
   if (!(value > 0.0)) out_of_range(flag, "> 0", text, q);
   return value;
@@ -58,45 +68,52 @@ double positive_flag(std::string_view flag, const std::string& text, Quantity q)
 // material or grain needs.
 constexpr double smallest_input = 1e-30, largest_input = 1e30;
 
-double dimensional_flag(std::string_view flag, const std::string& text, Quantity q, std::string_view si_unit) {
+double dimensional_flag(const std::string& flag, const std::string& text, Quantity q, std::string_view si_unit) {
   const double value = positive_flag(flag, text, q);
   if (value < smallest_input || value > largest_input)
     out_of_range(flag, fmt::format("in [{:g}, {:g}] {}", smallest_input, largest_input, si_unit), text, q);
   return value;
 }
 
-void require(const CLI::Option* option, std::string_view meaning, Quantity q) {
-  if (option->count() == 0)
-    throw InputError(fmt::format("missing {} {}: {} (units: {})", option->get_name(), option->get_type_name(), meaning,
-                                 io::accepted_units(q)));
+const std::string& require(const std::optional<std::string>& value, std::string_view flag, std::string_view type, std::string_view meaning,
+                          Quantity q, bool keywords) {
+  if (!value)
+    throw InputError(fmt::format("missing {}{}{}: {} (units: {})", flag_name(flag, keywords), keywords ? "" : " ", keywords ? "" : type,
+                                 meaning, io::accepted_units(q)));
+  return *value;
 }
 
-contact::Packing parse_packing(const CalibrateOptions& o) {
-  if (o.coordination_option->count() > 0) {
-    // CLI11 has already checked that --solid-fraction came with it and --contacts-per-cell did not.
-    const double z = positive_flag("--coordination", o.coordination, Quantity::dimensionless);
-    const double phi = parse_flag("--solid-fraction", o.solid_fraction, Quantity::dimensionless);
-    if (!(phi > 0.0 && phi < 1.0)) out_of_range("--solid-fraction", "in (0, 1)", o.solid_fraction, Quantity::dimensionless);
+contact::Packing parse_packing(const CalibrationRequest& o) {
+  const bool k = o.keywords;
+  if (o.coordination || o.solid_fraction) {
+    // The command line has already checked that --solid-fraction came with it and --contacts-per-cell did not.
+    if (!o.coordination || !o.solid_fraction || o.contacts_per_cell)
+      throw InputError(fmt::format("{} and {} go together, without {}", flag_name("--coordination", k), flag_name("--solid-fraction", k),
+                                   flag_name("--contacts-per-cell", k)));
+    const double z = positive_flag(flag_name("--coordination", k), *o.coordination, Quantity::dimensionless);
+    const double phi = parse_flag(flag_name("--solid-fraction", k), *o.solid_fraction, Quantity::dimensionless);
+    if (!(phi > 0.0 && phi < 1.0)) out_of_range(flag_name("--solid-fraction", k), "in (0, 1)", *o.solid_fraction, Quantity::dimensionless);
     return contact::GeneralPacking{z, phi};
   }
+  const std::string cells = o.contacts_per_cell.value_or("24");
   int count = 0;
-  const char* end = o.contacts_per_cell.data() + o.contacts_per_cell.size();
-  const auto [ptr, ec] = std::from_chars(o.contacts_per_cell.data(), end, count);
+  const char* end = cells.data() + cells.size();
+  const auto [ptr, ec] = std::from_chars(cells.data(), end, count);
   if (ec != std::errc{} || ptr != end || (count != 12 && count != 24))
-    throw InputError(fmt::format("--contacts-per-cell must be 12 (eq (7) as printed) or 24 (the true FCC count), got '{}'",
-                                 o.contacts_per_cell));
+    throw InputError(fmt::format("{} must be 12 (eq (7) as printed) or 24 (the true FCC count), got '{}'",
+                                 flag_name("--contacts-per-cell", k), cells));
   return contact::FccPacking{count};
 }
 
 // A bare number is in degrees here, as friction angles are quoted; "0.436rad" and "25deg" also work.
-double parse_friction_angle(const std::string& text) {
-  const double angle = io::has_unit(text)
-                           ? parse_flag("--friction-angle", text, Quantity::angle)
-                           : parse_flag("--friction-angle", text, Quantity::dimensionless) * std::numbers::pi / 180.0;
+double parse_friction_angle(const std::string& text, bool keywords) {
+  const std::string flag = flag_name("--friction-angle", keywords);
+  const double angle = io::has_unit(text) ? parse_flag(flag, text, Quantity::angle)
+                                          : parse_flag(flag, text, Quantity::dimensionless) * std::numbers::pi / 180.0;
   if (!(angle >= 0.0 && angle < std::numbers::pi / 2.0))
-    throw InputError(fmt::format("--friction-angle must be in [0, 90) deg, got '{}' (a bare number is in degrees; "
+    throw InputError(fmt::format("{} must be in [0, 90) deg, got '{}' (a bare number is in degrees; "
                                  "units: deg, rad)",
-                                 text));
+                                 flag, text));
   return angle;
 }
 
@@ -125,69 +142,110 @@ void print_table(const std::vector<Row>& inputs, const std::vector<Row>& results
   for (const Row& r : results) print_row(r);
 }
 
-void run_calibrate(const CalibrateOptions& o) {
-  require(o.young_option, "Young's modulus of the particles, > 0", Quantity::pressure);
-  require(o.poisson_option, "Poisson's ratio, in (-1, 0.5)", Quantity::dimensionless);
-  require(o.radius_option, "sphere radius, > 0", Quantity::length);
-  require(o.pressure_option, "mean stress, > 0", Quantity::pressure);
-
+// The request read and calibrated: its inputs in SI, the packing, the friction angle (when given)
+// and the results.
+struct Calibrated {
   contact::CalibrationInput in;
-  in.young = dimensional_flag("--young", o.young, Quantity::pressure, "Pa");
-  in.poisson = parse_flag("--poisson", o.poisson, Quantity::dimensionless);
-  if (!(in.poisson > -1.0 && in.poisson < 0.5)) out_of_range("--poisson", "in (-1, 0.5)", o.poisson, Quantity::dimensionless);
-  in.radius = dimensional_flag("--radius", o.radius, Quantity::length, "m");
-  in.pressure = dimensional_flag("--pressure", o.pressure, Quantity::pressure, "Pa");
-  in.packing = parse_packing(o);
-  const bool friction = o.friction_option->count() > 0;
-  const double friction_angle = friction ? parse_friction_angle(o.friction_angle) : 0.0;
-  const double mu = std::tan(friction_angle);
-
+  std::optional<double> friction_angle;
   contact::Calibration cal;
+};
+
+Calibrated calibrate_request(const CalibrationRequest& o) {
+  const bool k = o.keywords;
+  const std::string& young = require(o.young, "--young", "E", "Young's modulus of the particles, > 0", Quantity::pressure, k);
+  const std::string& poisson = require(o.poisson, "--poisson", "NU", "Poisson's ratio, in (-1, 0.5)", Quantity::dimensionless, k);
+  const std::string& radius = require(o.radius, "--radius", "R", "sphere radius, > 0", Quantity::length, k);
+  const std::string& pressure = require(o.pressure, "--pressure", "P", "mean stress, > 0", Quantity::pressure, k);
+
+  Calibrated c;
+  contact::CalibrationInput& in = c.in;
+  in.young = dimensional_flag(flag_name("--young", k), young, Quantity::pressure, "Pa");
+  in.poisson = parse_flag(flag_name("--poisson", k), poisson, Quantity::dimensionless);
+  if (!(in.poisson > -1.0 && in.poisson < 0.5)) out_of_range(flag_name("--poisson", k), "in (-1, 0.5)", poisson, Quantity::dimensionless);
+  in.radius = dimensional_flag(flag_name("--radius", k), radius, Quantity::length, "m");
+  in.pressure = dimensional_flag(flag_name("--pressure", k), pressure, Quantity::pressure, "Pa");
+  in.packing = parse_packing(o);
+  if (o.friction_angle) c.friction_angle = parse_friction_angle(*o.friction_angle, k);
+
   try {
-    cal = contact::calibrate(in);
+    c.cal = contact::calibrate(in);
   } catch (const std::invalid_argument& e) {
-    throw InputError(fmt::format("calibrate: {} (--pressure / --young = {:.3g})", e.what(), in.pressure / in.young));
+    throw InputError(fmt::format("calibrate: {} ({} / {} = {:.3g})", e.what(), flag_name("--pressure", k), flag_name("--young", k),
+                                 in.pressure / in.young));
   }
+  const contact::Calibration& cal = c.cal;
   for (const double x : {cal.normal_force, cal.overlap, cal.hertz_overlap, cal.branch_length, cal.contact_radius,
                          cal.normal_stiffness, cal.tangential_stiffness, cal.kt_over_kn})
     if (!std::isfinite(x) || !(x > 0.0))
-      throw InputError(fmt::format("calibrate: no finite result for --young {} --radius {} --pressure {} (--pressure / --young "
-                                   "= {:.3g}): bring them nearer to real grains",
-                                   o.young, o.radius, o.pressure, in.pressure / in.young));
+      throw InputError(fmt::format("calibrate: no finite result for {} {} {} {} {} {} ({} / {} = {:.3g}): bring them nearer to real grains",
+                                   flag_name("--young", k), young, flag_name("--radius", k), radius, flag_name("--pressure", k),
+                                   pressure, flag_name("--pressure", k), flag_name("--young", k), in.pressure / in.young));
+  return c;
+}
 
-  const auto* fcc = std::get_if<contact::FccPacking>(&in.packing);
+nlohmann::ordered_json calibration_json(const Calibrated& c) {
+  const contact::CalibrationInput& in = c.in;
+  const contact::Calibration& cal = c.cal;
+  nlohmann::ordered_json j;
+  j["units"] = "SI";
+  j["young"] = in.young;
+  j["poisson"] = in.poisson;
+  j["radius"] = in.radius;
+  j["pressure"] = in.pressure;
+  if (const auto* fcc = std::get_if<contact::FccPacking>(&in.packing)) {
+    j["packing"] = "fcc";
+    j["contacts_per_cell"] = fcc->contacts_per_cell;
+  } else {
+    const auto& general = std::get<contact::GeneralPacking>(in.packing);
+    j["packing"] = "general";
+    j["coordination"] = general.coordination;
+    j["solid_fraction"] = general.solid_fraction;
+  }
+  const double mu = std::tan(c.friction_angle.value_or(0.0));
+  if (c.friction_angle) {
+    j["friction_angle"] = *c.friction_angle;
+    j["friction_coefficient"] = mu;
+  }
+  j["normal_force"] = cal.normal_force;
+  j["overlap"] = cal.overlap;
+  j["hertz_overlap"] = cal.hertz_overlap;
+  j["branch_length"] = cal.branch_length;
+  j["contact_radius"] = cal.contact_radius;
+  j["normal_stiffness"] = cal.normal_stiffness;
+  j["tangential_stiffness"] = cal.tangential_stiffness;
+  j["kt_over_kn"] = cal.kt_over_kn;
+  if (c.friction_angle) j["coulomb_limit"] = mu * cal.normal_force;
+  return j;
+}
+
+std::optional<std::string> given(const CLI::Option* option, const std::string& value) {
+  return option->count() > 0 ? std::optional(value) : std::nullopt;
+}
+
+void run_calibrate(const CalibrateOptions& o) {
+  CalibrationRequest request;
+  request.young = given(o.young_option, o.young);
+  request.poisson = given(o.poisson_option, o.poisson);
+  request.radius = given(o.radius_option, o.radius);
+  request.pressure = given(o.pressure_option, o.pressure);
+  if (given(o.coordination_option, o.coordination)) {
+    request.coordination = o.coordination;
+    request.solid_fraction = o.solid_fraction;
+  } else {
+    request.contacts_per_cell = o.contacts_per_cell;
+  }
+  if (o.friction_option->count() > 0) request.friction_angle = o.friction_angle;
+  const Calibrated c = calibrate_request(request);
   if (o.json) {
-    nlohmann::ordered_json j;
-    j["units"] = "SI";
-    j["young"] = in.young;
-    j["poisson"] = in.poisson;
-    j["radius"] = in.radius;
-    j["pressure"] = in.pressure;
-    if (fcc) {
-      j["packing"] = "fcc";
-      j["contacts_per_cell"] = fcc->contacts_per_cell;
-    } else {
-      const auto& general = std::get<contact::GeneralPacking>(in.packing);
-      j["packing"] = "general";
-      j["coordination"] = general.coordination;
-      j["solid_fraction"] = general.solid_fraction;
-    }
-    if (friction) {
-      j["friction_angle"] = friction_angle;
-      j["friction_coefficient"] = mu;
-    }
-    j["normal_force"] = cal.normal_force;
-    j["overlap"] = cal.overlap;
-    j["hertz_overlap"] = cal.hertz_overlap;
-    j["branch_length"] = cal.branch_length;
-    j["contact_radius"] = cal.contact_radius;
-    j["normal_stiffness"] = cal.normal_stiffness;
-    j["tangential_stiffness"] = cal.tangential_stiffness;
-    j["kt_over_kn"] = cal.kt_over_kn;
-    if (friction) j["coulomb_limit"] = mu * cal.normal_force;
-    fmt::print("{}\n", j.dump(2));
+    fmt::print("{}\n", calibration_json(c).dump(2));
     return;
   }
+  const contact::CalibrationInput& in = c.in;
+  const contact::Calibration& cal = c.cal;
+  const bool friction = c.friction_angle.has_value();
+  const double friction_angle = c.friction_angle.value_or(0.0);
+  const double mu = std::tan(friction_angle);
+  const auto* fcc = std::get_if<contact::FccPacking>(&in.packing);
 
   std::vector<Row> inputs{{"Young's modulus E", in.young, "Pa", Quantity::pressure},
                           {"Poisson's ratio nu", in.poisson, "-", Quantity::dimensionless},
@@ -220,6 +278,8 @@ void run_calibrate(const CalibrateOptions& o) {
 }
 
 }  // namespace
+
+nlohmann::ordered_json calibrate(const CalibrationRequest& request) { return calibration_json(calibrate_request(request)); }
 
 void add_calibrate_command(CLI::App& app) {
   auto o = std::make_shared<CalibrateOptions>();

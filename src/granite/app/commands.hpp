@@ -1,9 +1,13 @@
 #pragma once
 // Each `granite` sub-command registers itself on the CLI11 application; main() only dispatches.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
+#include <cstdint>
 
 namespace granite::app {
 
@@ -27,6 +31,38 @@ struct CommandFailed : std::runtime_error {
 
 // A word of a shell command, quoted when the shell would change it (a command shown to the user).
 std::string shell_word(const std::string& word);
+
+// `granite calibrate`'s values, as given (each a number with or without a unit, as on the command
+// line); absent: not given. `keywords`: messages name them as keywords (young) rather than flags
+// (--young), for the Python module.
+struct CalibrationRequest {
+  std::optional<std::string> young, poisson, radius, pressure;
+  std::optional<std::string> contacts_per_cell;           // FCC: 12 or 24 (default 24)
+  std::optional<std::string> coordination, solid_fraction;  // a general packing instead
+  std::optional<std::string> friction_angle;
+  bool keywords = false;
+};
+// What `granite calibrate --json` prints, all values SI. Throws InputError.
+nlohmann::ordered_json calibrate(const CalibrationRequest& request);
+
+// `granite study WHICH`'s options. `command`: the command line's defaults (an output directory
+// results/..., progress on stderr, the plots, a closing line); without it, the Python module's:
+// files only where `out` is given, no progress, no plots. Returns the study's summary.json.
+// Throws InputError.
+struct StudyRequest {
+  std::string which;  // paper, cyclic or impacts
+  std::string out;
+  std::string packing = "fcc";
+  std::size_t particles = 0;  // default 2000 (paper), 1000 (cyclic)
+  std::uint64_t seed = 1;
+  double final_strain = 0.005;
+  bool free_runs = true;
+  bool force = false;
+  std::vector<double> amplitudes;  // cyclic: absent = the study's own
+  double rolling_friction = 0.0;   // paper, cyclic: mu_r of an epsd rolling resistance; 0 = none
+  bool command = true;
+};
+nlohmann::json run_study(const StudyRequest& request);
 
 void add_calibrate_command(CLI::App& app);
 void add_run_command(CLI::App& app);

@@ -27,10 +27,8 @@
 #include "granite/io/checkpoint.hpp"
 #include "granite/io/cycles_csv.hpp"
 #include "granite/io/files.hpp"
-#include "granite/io/history_csv.hpp"
-#include "granite/io/walls_csv.hpp"
 #include "granite/io/output_directory.hpp"
-#include "granite/io/snapshots.hpp"
+#include "granite/io/run_files.hpp"
 #include "granite/io/summary.hpp"
 
 namespace granite::app {
@@ -41,189 +39,6 @@ void warn(const std::string& message) { fmt::print(stderr, "granite: warning: {}
 
 extern "C" void request_interrupt(int) { engine::interrupt_requested = 1; }
 
-// What the output files held at a checkpoint, so a resumed run continues them exactly.
-struct OutputState {
-  io::FileExtent history, particles, walls;
-  std::vector<std::pair<double, std::string>> snapshots;
-};
-
-void put_extent(BinaryWriter& w, const io::FileExtent& e) { w.put(e.bytes), w.put(e.hash); }
-io::FileExtent get_extent(BinaryReader& in) {
-  io::FileExtent e;
-  e.bytes = in.get<std::uint64_t>();
-  e.hash = in.get<std::uint64_t>();
-  return e;
-}
-
-void put_cycles(BinaryWriter& w, const std::vector<control::CycleResult>& cycles) {
-  w.put<std::uint64_t>(cycles.size());
-  for (const control::CycleResult& c : cycles) {
-    w.put(c.cycle), w.put(c.strain_max), w.put(c.strain_min), w.put(c.stress_max), w.put(c.stress_min), w.put(c.modulus);
-    w.put(c.loop_energy), w.put(c.loop_area), w.put(c.elastic_energy), w.put(c.damping_ratio), w.put(c.strain_gap), w.put(c.stress_gap);
-    w.put(c.mean_stress), w.put(c.steps);
-  }
-}
-std::vector<control::CycleResult> get_cycles(BinaryReader& in) {
-  const auto n = in.get<std::uint64_t>();
-  if (n > 100000000) throw CheckpointError("checkpoint is corrupt");
-  std::vector<control::CycleResult> cycles(n);
-  for (control::CycleResult& c : cycles) {
-    c.cycle = in.get<std::int64_t>();
-    for (double* v : {&c.strain_max, &c.strain_min, &c.stress_max, &c.stress_min, &c.modulus, &c.loop_energy, &c.loop_area, &c.elastic_energy,
-                      &c.damping_ratio, &c.strain_gap, &c.stress_gap, &c.mean_stress})
-      *v = in.get<double>();
-    c.steps = in.get<std::int64_t>();
-  }
-  return cycles;
-}
-
-void put_progress(BinaryWriter& w, const control::CyclicProgress& g) {
-  w.put(g.leg), w.put(g.at_turn), w.put(g.started), w.put(g.finished), w.put(g.origin), w.put(g.strain);
-  for (const double e : g.strain_tensor) w.put(e);
-  for (const double h : g.held) w.put(h);
-  w.put(g.mean_stress);
-  const control::LoopSums& l = g.loop;
-  w.put(l.points), w.put(l.first_strain), w.put(l.first_stress), w.put(l.last_strain), w.put(l.last_stress);
-  w.put(l.strain_max), w.put(l.strain_min), w.put(l.stress_max), w.put(l.stress_min), w.put(l.area), w.put(l.work);
-  for (const auto* t : {&l.first_strain_tensor, &l.first_stress_tensor, &l.last_strain_tensor, &l.last_stress_tensor})
-    for (const double v : *t) w.put(v);
-  put_cycles(w, g.cycles);
-}
-control::CyclicProgress get_progress(BinaryReader& in) {
-  control::CyclicProgress g;
-  g.leg = in.get<std::int64_t>();
-  g.at_turn = in.get<bool>(), g.started = in.get<bool>(), g.finished = in.get<bool>();
-  g.origin = in.get<double>(), g.strain = in.get<double>();
-  for (double& e : g.strain_tensor) e = in.get<double>();
-  for (double& h : g.held) h = in.get<double>();
-  g.mean_stress = in.get<double>();
-  control::LoopSums& l = g.loop;
-  l.points = in.get<std::int64_t>();
-  for (double* v : {&l.first_strain, &l.first_stress, &l.last_strain, &l.last_stress, &l.strain_max, &l.strain_min, &l.stress_max,
-                    &l.stress_min, &l.area, &l.work})
-    *v = in.get<double>();
-  for (auto* t : {&l.first_strain_tensor, &l.first_stress_tensor, &l.last_strain_tensor, &l.last_stress_tensor})
-    for (double& v : *t) v = in.get<double>();
-  g.cycles = get_cycles(in);
-  return g;
-}
-
-void put_report(BinaryWriter& w, const engine::StageReport& r) {
-  w.put(r.name), w.put(r.steps), w.put(r.time), w.put(r.ended_by);
-  w.put(r.mean_stress_drift), w.put(r.lode_drift), w.put(r.path_stress_error), w.put(r.inertial_number);
-  put_cycles(w, r.cycles);
-}
-engine::StageReport get_report(BinaryReader& in) {
-  engine::StageReport r;
-  r.name = in.get_string();
-  r.steps = in.get<std::int64_t>();
-  r.time = in.get<double>();
-  r.ended_by = in.get_string();
-  r.mean_stress_drift = in.get<double>(), r.lode_drift = in.get<double>(), r.path_stress_error = in.get<double>();
-  r.inertial_number = in.get<double>();
-  r.cycles = get_cycles(in);
-  return r;
-}
-
-class OutputWriter : public engine::RunObserver {
- public:
-  OutputWriter(const std::filesystem::path& dir, const engine::World& w, bool vtk, ProgressLine* progress,
-               std::uint64_t fingerprint, const OutputState* resume)
-      : dir_(dir), world_(w), history_(resume ? io::HistoryCsv(dir / "history.csv", resume->history) : io::HistoryCsv(dir / "history.csv")),
-        progress_(progress), fingerprint_(fingerprint) {
-    if (!w.tracked.empty())
-      particles_ = resume ? std::make_unique<io::ParticlesCsv>(dir / "particles.csv", resume->particles)
-                          : std::make_unique<io::ParticlesCsv>(dir / "particles.csv");
-    if (!w.walls.empty()) {
-      std::vector<std::string> names;
-      for (const auto& wall : w.walls) names.push_back(wall.name);
-      walls_ = resume ? std::make_unique<io::WallsCsv>(dir / "walls.csv", resume->walls, std::move(names))
-                      : std::make_unique<io::WallsCsv>(dir / "walls.csv", std::move(names));
-    }
-    if (vtk) {
-      vtk_ = std::make_unique<io::VtkSeries>(dir / "vtk");
-      if (resume) vtk_->restore(resume->snapshots);
-    }
-  }
-
-  void measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums,
-                bool snapshot) override {
-    history_.write(stage.name, m);
-    if (particles_) particles_->write(world_);
-    if (walls_) walls_->write(stage.name, m);
-    if (snapshot && vtk_) vtk_->write(world_, sums);
-  }
-  void progress(const engine::StageSetup& stage, double fraction, std::int64_t step) override {
-    if (progress_) progress_->report(stage.name, fraction, step, world_.particles.size());
-  }
-  void checkpoint(const engine::Simulation& sim, const engine::RunState& state) override {
-    write(dir_ / "checkpoint.bin", sim, state);
-  }
-  // A record of the state when a fault was found, beside (not over) the last good checkpoint.
-  void fault(const engine::Simulation& sim, const engine::RunState& state) override { write(dir_ / "fault.bin", sim, state); }
-
- private:
-  void write(const std::filesystem::path& file, const engine::Simulation& sim, const engine::RunState& state) {
-    BinaryWriter w;
-    engine::write_start_state(sim, w);
-    w.put(state.stage), w.put(state.stage_started), w.put(state.first_step), w.put(state.first_time), w.put(state.strain_start);
-    w.put(state.last_snapshot), w.put(state.unbalanced);
-    put_report(w, state.current);
-    w.put<std::uint64_t>(state.finished.size());
-    for (const auto& r : state.finished) put_report(w, r);
-    put_progress(w, state.cyclic);
-    put_extent(w, history_.extent());
-    put_extent(w, particles_ ? particles_->extent() : io::FileExtent{});
-    put_extent(w, walls_ ? walls_->extent() : io::FileExtent{});
-    const auto snapshots = vtk_ ? vtk_->entries() : std::vector<std::pair<double, std::string>>{};
-    w.put<std::uint64_t>(snapshots.size());
-    for (const auto& [time, name] : snapshots) w.put(time), w.put(name);
-    io::write_checkpoint(file, fingerprint_, w.bytes());
-  }
-
-  std::filesystem::path dir_;
-  const engine::World& world_;
-  io::HistoryCsv history_;
-  std::unique_ptr<io::ParticlesCsv> particles_;
-  std::unique_ptr<io::WallsCsv> walls_;
-  std::unique_ptr<io::VtkSeries> vtk_;
-  ProgressLine* progress_;  // null without progress
-  std::uint64_t fingerprint_;
-};
-
-// Reads a checkpoint's run and output state; the simulation's part (the section a case may also
-// start from, engine/start_state.hpp) is loaded into `sim`.
-std::pair<engine::RunState, OutputState> load_checkpoint(const std::string& payload, engine::Simulation& sim) {
-  BinaryReader in(payload);
-  engine::read_start_header(in);
-  sim.load(in);
-  engine::RunState s;
-  s.stage = in.get<std::uint64_t>();
-  s.stage_started = in.get<bool>();
-  s.first_step = in.get<std::int64_t>();
-  s.first_time = in.get<double>();
-  s.strain_start = in.get<double>();
-  s.last_snapshot = in.get<std::int64_t>();
-  s.unbalanced = in.get<double>();
-  s.current = get_report(in);
-  const auto finished = in.get<std::uint64_t>();
-  if (finished > 10000) throw CheckpointError("checkpoint is corrupt");
-  for (std::uint64_t k = 0; k < finished; ++k) s.finished.push_back(get_report(in));
-  s.cyclic = get_progress(in);
-  OutputState o;
-  o.history = get_extent(in);
-  o.particles = get_extent(in);
-  o.walls = get_extent(in);
-  const auto snapshots = in.get<std::uint64_t>();
-  if (snapshots > 100000000) throw CheckpointError("checkpoint is corrupt");
-  for (std::uint64_t k = 0; k < snapshots; ++k) {
-    const double time = in.get<double>();
-    o.snapshots.emplace_back(time, in.get_string());
-  }
-  if (!in.done()) throw CheckpointError("checkpoint has trailing data: corrupt");
-  return {s, o};
-}
-
 struct RunOptions {
   std::string case_file;
   std::string out;
@@ -232,20 +47,6 @@ struct RunOptions {
   std::int64_t checkpoint_every = -1;
   std::vector<std::string> sets;  // --set KEY=VALUE, in order
 };
-
-// A resumed run appends to history.csv, particles.csv and walls.csv and lists the VTK snapshots: each must
-// be the file the checkpoint was written beside, and every file of a listed snapshot must be
-// there, or the resume is refused before anything changes.
-void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs, bool particles, bool walls, bool cell) {
-  io::verify_extent(dir / "history.csv", outputs.history);
-  if (particles) io::verify_extent(dir / "particles.csv", outputs.particles);
-  if (walls) io::verify_extent(dir / "walls.csv", outputs.walls);
-  for (const auto& [time, name] : outputs.snapshots)
-    for (const std::string& file : io::snapshot_files(name, cell))
-      if (!std::filesystem::is_regular_file(dir / "vtk" / file))
-        throw CheckpointError(fmt::format("{}: missing; vtk/snapshots.pvd lists its snapshot (restore it, or start the run afresh)",
-                                          (dir / "vtk" / file).string()));
-}
 
 // Whether `dir` is the folder that holds `file` (false when either does not exist yet).
 bool same_directory(const std::filesystem::path& dir, const std::filesystem::path& file) {
@@ -283,11 +84,11 @@ void run_case(const RunOptions& o) {
                                                     : std::filesystem::path(o.out);
   engine::Simulation sim(std::move(setup), warn);  // takes only the particle list: the world holds it from here on
   engine::RunState state;
-  OutputState outputs;
+  io::OutputState outputs;
   if (resuming) {
     try {
-      std::tie(state, outputs) = load_checkpoint(io::read_checkpoint(dir / "checkpoint.bin", fingerprint), sim);
-      verify_outputs(dir, outputs, !sim.world().tracked.empty(), !sim.world().walls.empty(), sim.world().cell.has_value());
+      std::tie(state, outputs) = io::load_run_checkpoint(io::read_checkpoint(dir / "checkpoint.bin", fingerprint), sim);
+      io::verify_outputs(dir, outputs, !sim.world().tracked.empty(), !sim.world().walls.empty(), sim.world().cell.has_value());
     } catch (const CheckpointError& e) {
       throw InputError(fmt::format("--resume: {}", e.what()));
     }
@@ -301,8 +102,12 @@ void run_case(const RunOptions& o) {
                        kept.size() == 1 ? "y" : "ies",
                        fmt::join(kept.begin(), kept.begin() + std::min<std::size_t>(kept.size(), 5), ", ")));
   }
-  OutputWriter writer(dir, sim.world(), setup.output.vtk, setup.output.progress ? &progress : nullptr, fingerprint,
-                      resuming ? &outputs : nullptr);
+  io::RunFiles::Progress show_progress;
+  if (setup.output.progress)
+    show_progress = [&progress, &sim](const engine::StageSetup& stage, double fraction, std::int64_t step) {
+      progress.report(stage.name, fraction, step, sim.world().particles.size());
+    };
+  io::RunFiles writer(dir, sim.world(), setup.output.vtk, fingerprint, resuming ? &outputs : nullptr, show_progress);
   engine::RunReport report;
   const std::int64_t first_step = sim.world().step;
   try {

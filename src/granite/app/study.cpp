@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -24,18 +25,7 @@ namespace granite::app {
 
 namespace {
 
-struct StudyOptions {
-  std::string which;
-  std::string out;  // default results/paper-study or results/impacts
-  std::string packing = "fcc";
-  std::size_t particles = 0;  // default 2000 (paper), 1000 (cyclic)
-  std::uint64_t seed = 1;
-  double final_strain = 0.005;
-  bool free_runs = true;
-  bool force = false;
-  std::vector<double> amplitudes;  // cyclic: absent = the study's own
-  double rolling_friction = 0.0;   // paper, cyclic: mu_r of an epsd rolling resistance; 0 = none
-};
+using StudyOptions = StudyRequest;
 
 // Checked before the output directory is made.
 double rolling_friction_of(const StudyOptions& o) {
@@ -70,9 +60,15 @@ void check_particles(const StudyOptions& o) {
                                  o.particles, fits, peak_bytes_per_sphere));
 }
 
-void run_cyclic_study(const StudyOptions& given) {
+// The study's progress lines, on stderr for the command; none for the Python module.
+std::function<void(const std::string&)> progress_of(const StudyOptions& o) {
+  if (!o.command) return [](const std::string&) {};
+  return [](const std::string& what) { fmt::print(stderr, "study: {}\n", what); };
+}
+
+nlohmann::json run_cyclic_study(const StudyOptions& given) {
   StudyOptions o = given;
-  if (o.out.empty()) o.out = "results/cyclic-study";
+  if (o.out.empty() && o.command) o.out = "results/cyclic-study";
   if (o.particles == 0) o.particles = 1000;
   check_particles(o);
   study::CyclicStudyOptions options;
@@ -84,10 +80,10 @@ void run_cyclic_study(const StudyOptions& given) {
   if (!std::is_sorted(options.amplitudes.begin(), options.amplitudes.end()) ||
       !(options.amplitudes.front() > 0.0 && options.amplitudes.back() < 0.05))
     throw InputError("--amplitudes: expected increasing strain amplitudes in (0, 0.05)");
-  prepare_study_directory(o.out, o.force);
-  const study::CyclicStudyResult result =
-      study::run_cyclic_study(options, [](const std::string& what) { fmt::print(stderr, "study: {}\n", what); });
-  study::write_cyclic_study_outputs(result, o.out);
+  if (!o.out.empty()) prepare_study_directory(o.out, o.force);
+  const study::CyclicStudyResult result = study::run_cyclic_study(options, progress_of(o));
+  if (!o.out.empty()) study::write_cyclic_study_outputs(result, o.out);
+  if (!o.command) return study::cyclic_study_summary(result);
   plot("plot_cyclic.py", {o.out}, "degradation.png and loops.png");
   const study::CyclicRun& md = result.runs.front();
   fmt::print("cyclic study ({}): {} laws x {} amplitudes in {:.1f} s; mindlin-deresiewicz h = {:.3g} at {:.0e}, E/E_0 = 0.5 at "
@@ -95,20 +91,17 @@ void run_cyclic_study(const StudyOptions& given) {
              o.packing, result.runs.size(), options.amplitudes.size(), result.wall_seconds,
              md.amplitudes.front().reported().damping_ratio, md.amplitudes.front().amplitude,
              md.strain_at_half ? fmt::format("{:.3g}", *md.strain_at_half) : std::string("no amplitude tested"), o.out);
+  return study::cyclic_study_summary(result);
 }
 
-void run_study(const StudyOptions& given) {
-  if (given.which == "impacts") return run_impact_study(given);
-  if (given.which == "cyclic") return run_cyclic_study(given);
-  if (given.which != "paper")
-    throw InputError(fmt::format("study: unknown study '{}'; available: paper, cyclic, impacts", given.which));
+nlohmann::json run_paper_study(const StudyOptions& given) {
   StudyOptions o = given;
-  if (o.out.empty()) o.out = "results/paper-study";
+  if (o.out.empty() && o.command) o.out = "results/paper-study";
   if (o.particles == 0) o.particles = 2000;
   check_particles(o);
   if (!(o.final_strain > 0.0 && o.final_strain < 0.2)) throw InputError("--strain: expected an axial strain in (0, 0.2)");
   const double rolling_friction = rolling_friction_of(o);
-  prepare_study_directory(o.out, o.force);
+  if (!o.out.empty()) prepare_study_directory(o.out, o.force);
   study::PaperStudyOptions options;
   options.random_packing = o.packing == "random";
   options.particles = o.particles;
@@ -116,15 +109,27 @@ void run_study(const StudyOptions& given) {
   options.final_strain = o.final_strain;
   options.free_runs = o.free_runs;
   options.rolling_friction = rolling_friction;
-  const study::StudyResult result =
-      study::run_paper_study(options, [](const std::string& what) { fmt::print(stderr, "study: {}\n", what); });
-  study::write_study_outputs(result, o.out);
+  const study::StudyResult result = study::run_paper_study(options, progress_of(o));
+  if (!o.out.empty()) study::write_study_outputs(result, o.out);
+  if (!o.command) return study::study_summary(result);
   plot("plot_study.py", {o.out, fmt::format("{}", options.random_packing ? 100.0 * o.final_strain / 2.0 : 0.15)}, "comparison.png");
   fmt::print("paper study ({}): {} runs in {:.1f} s; k_t/k_n fit {:.3f}; results in {}\n", o.packing,
              result.runs.size() + result.free_runs.size(), result.wall_seconds, result.kt_over_kn_fit, o.out);
+  return study::study_summary(result);
 }
 
 }  // namespace
+
+nlohmann::json run_study(const StudyRequest& request) {
+  if (request.which == "impacts") {
+    if (!request.command) throw InputError("study: 'impacts' runs from the command line only (granite study impacts)");
+    run_impact_study(request);
+    return nlohmann::json::object();
+  }
+  if (request.which == "cyclic") return run_cyclic_study(request);
+  if (request.which != "paper") throw InputError(fmt::format("study: unknown study '{}'; available: paper, cyclic, impacts", request.which));
+  return run_paper_study(request);
+}
 
 void add_study_command(CLI::App& app) {
   auto o = std::make_shared<StudyOptions>();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -217,7 +218,7 @@ class ControlAttachment {
 };
 
 RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& out, RunObserver& observer,
-                   RunState& state) {
+                   RunState& state, const RunPause& pause) {
   const auto started = std::chrono::steady_clock::now();
   World& w = sim.world();
   RunReport report;
@@ -226,16 +227,17 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     if (state.last_snapshot < 0 || final) return true;
     return out.vtk_interval > 0 && w.step - state.last_snapshot >= out.vtk_interval;
   };
-  auto measure_and_report = [&](const StageSetup& stage, bool final) {
+  auto measure_and_report = [&](const StageSetup& stage, bool final, bool closing) {
     const bool snapshot = snapshot_due(final);
-    const measure::Measurement m = sim.step_and_measure(snapshot);
+    const measure::Measurement m = sim.step_and_measure(snapshot || observer.keep_contacts(closing));
     check_state(w, stage, m);
     if (snapshot) state.last_snapshot = m.step;
     observer.measured(stage, m, sim.last_sums(), snapshot);
     return m;
   };
 
-  for (; state.stage < stages.size(); ++state.stage) {
+  const std::size_t end = std::min(stages.size(), pause.before_stage);
+  for (; state.stage < end; ++state.stage) {
     const StageSetup& stage = stages[state.stage];
     StageReport& r = state.current;
     if (!state.stage_started) {
@@ -307,6 +309,12 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
     // sees the cell as the loop left it.
     ControlAttachment attached(sim, attached_control);
     for (;;) {
+      if (w.step >= pause.at_step) {  // paused inside the stage: it goes on from here when called again
+        report.stages = state.finished;
+        report.steps = w.step;
+        report.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+        return report;
+      }
       if (interrupt_requested) {
         observer.checkpoint(sim, state);
         throw Interrupted(fmt::format("interrupted at step {} (t = {:.6g} s) in stage '{}'", w.step, w.time, stage.name));
@@ -325,9 +333,13 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
         }
       }
       if (w.step % interval == 0) {
-        const measure::Measurement m = measure_and_report(stage, false);
+        const measure::Measurement m = measure_and_report(stage, false, false);
         state.unbalanced = m.unbalanced_force;
         if (servo) track_drift(r, *servo, m);
+        if (observer.end_stage()) {
+          r.ended_by = "observer";
+          break;
+        }
         if (!servoed && stage.end.unbalanced_force && m.contacts > 0 && m.unbalanced_force < *stage.end.unbalanced_force) {
           r.ended_by = "unbalanced_force";
           break;
@@ -357,7 +369,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       }
     }
     attached.detach();
-    report.final = measure_and_report(stage, last_stage);
+    report.final = measure_and_report(stage, last_stage, true);
     if (servo) track_drift(r, *servo, report.final);
     // A servoed wall stops along its normal with its stage (the rest of its velocity stays).
     if (stage.wall_servo)
@@ -370,7 +382,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
           "stage '{}': its end condition ({}) was not met within {} steps, the cap of a stage that gives neither steps nor "
           "duration (docs/case-file.md): give the stage steps or duration to let it run longer",
           stage.name, stage.end.strain ? "strain" : "unbalanced_force", stage.end.step_cap));
-    if (stage.end.stress_reached && r.ended_by != "stress_reached" && r.ended_by != "strain")
+    if (stage.end.stress_reached && r.ended_by != "stress_reached" && r.ended_by != "strain" && r.ended_by != "observer")
       throw NumericalFault(fmt::format(
           "stage '{}': the controller did not reach its stress target within {} steps (off by {:.3g}% of the target, "
           "tolerance {:.3g}%): raise the stage's steps or duration, the max_strain_rate of its control or wall_servo, or lower its "
@@ -398,8 +410,13 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
 
 RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& out, RunObserver& observer,
                      RunState state) {
+  return run_stages(sim, stages, out, observer, state, RunPause{});
+}
+
+RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& out, RunObserver& observer,
+                     RunState& state, const RunPause& pause) {
   try {
-    return run_from(sim, stages, out, observer, state);
+    return run_from(sim, stages, out, observer, state, pause);
   } catch (const NumericalFault&) {
     try {
       observer.fault(sim, state);

@@ -5,8 +5,10 @@
 // keeps, and tells it how far the stage has come (stage_progress). The runner stops a run that
 // has gone wrong (non-finite state, a controller that misses its target, a particle through a
 // wall) with a NumericalFault, and asks the observer for checkpoints.
+#include <climits>
 #include <cmath>
 #include <csignal>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -21,7 +23,7 @@ struct StageReport {
   std::string name;
   std::int64_t steps = 0;
   double time = 0.0;      // s simulated in the stage
-  std::string ended_by;   // duration | steps | strain | unbalanced_force | stress_reached | cycles | step_cap
+  std::string ended_by;   // duration | steps | strain | unbalanced_force | stress_reached | cycles | step_cap | observer
   // Under a stress-path control: the largest drift of the mean stress (relative) and of the Lode
   // parameter (where q > 0.05 p: below that the Lode parameter is ill-conditioned) seen at the
   // outputs, and the inertial number of the driven strain rate.
@@ -66,6 +68,15 @@ class RunObserver {
   virtual void checkpoint(const Simulation&, const RunState&) {}
   // Called with the state at which a NumericalFault was found, before it propagates.
   virtual void fault(const Simulation&, const RunState&) {}
+  // Asked after each output's measured(): true ends the stage there, as its own end condition
+  // would ("observer" in StageReport::ended_by; a script's criterion, the Python module's).
+  virtual bool end_stage() { return false; }
+  // Whether a measurement keeps its contact records (measure::ContactSums::records) for the
+  // observer besides a snapshot's; `closing`: a stage's closing measurement.
+  virtual bool keep_contacts(bool closing) const {
+    (void)closing;
+    return false;
+  }
 };
 
 struct RunReport {
@@ -90,6 +101,19 @@ double cyclic_expected_steps(const control::CyclicLoading& c, double time_step);
 // Runs the stages from `resume` (a default RunState starts at the beginning).
 RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& output, RunObserver& observer,
                      RunState resume = {});
+
+// Where a run driven piece by piece (the Python module) pauses: before stage `before_stage` starts,
+// or between two steps once the clock reaches `at_step`, within a stage that then goes on where it
+// stopped when run_stages is called again with the same state (the bits of a run that never
+// paused, as a checkpoint's resume).
+struct RunPause {
+  std::size_t before_stage = SIZE_MAX;
+  std::int64_t at_step = INT64_MAX;
+};
+// The same on `state`, which follows the run as it goes, so that it says where the run stands
+// however run_stages returns or throws. The report's stages are the finished ones.
+RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, const OutputSetup& output, RunObserver& observer,
+                     RunState& state, const RunPause& pause);
 
 // A quantity on its way from `first` (at the stage's first measurement) to `target`.
 struct Approach {

@@ -40,6 +40,7 @@
 #include "granite/core/memory.hpp"
 #include "granite/engine/runner.hpp"
 #include "granite/engine/world.hpp"
+#include "granite/io/case_document.hpp"
 #include "granite/io/case_overrides_toml.hpp"
 #include "granite/io/case_schema.hpp"
 #include "granite/io/units.hpp"
@@ -233,14 +234,19 @@ constexpr double fraction_sum_tolerance = 1e-9;
 
 class Context {
  public:
-  explicit Context(std::string file, const CaseOverrides& overrides = {}) : file_(std::move(file)) {
+  explicit Context(std::string file, const CaseOverrides& overrides = {})
+      : file_(std::move(file)), folder_(std::filesystem::path(file_).parent_path()) {
     for (const CaseOverride& o : overrides) overrides_.push_back(o.label());
   }
+  // A document built in memory (case_document.hpp): a value without a line is named by its key only.
+  Context(const CaseSource& source) : file_(source.name), folder_(source.folder), lines_optional_(true) {}
   const std::string& file() const { return file_; }
+  const std::filesystem::path& folder() const { return folder_; }  // relative paths are from here
 
   // "FILE:LINE", or the override that set the value.
   std::string where(Line line) const {
     if (line >= first_override_line && line - first_override_line < overrides_.size()) return overrides_[line - first_override_line];
+    if (line == 0 && lines_optional_) return file_;
     return fmt::format("{}:{}", file_, std::max<Line>(line, 1));
   }
   // "line LINE", or the override, inside a message.
@@ -260,6 +266,8 @@ class Context {
 
  private:
   std::string file_;
+  std::filesystem::path folder_;
+  bool lines_optional_ = false;
   std::vector<std::string> overrides_;  // their labels, "--set KEY=VALUE"
   mutable std::vector<std::string> warnings_;
 };
@@ -927,7 +935,7 @@ class Reader {
   void read_saved_state(Table& t) {
     const std::optional<std::string> from = t.string("from");
     if (!from) t.fail_missing("from", "a run's output directory (its state.bin), or a state.bin, checkpoint.bin or fault.bin");
-    std::filesystem::path file = std::filesystem::path(cx_.file()).parent_path() / *from;
+    std::filesystem::path file = cx_.folder() / *from;
     std::error_code ec;
     if (std::filesystem::is_directory(file, ec)) file /= "state.bin";
     if (!std::filesystem::exists(file, ec))
@@ -1765,15 +1773,29 @@ engine::Setup read_case_text(std::string_view text, const std::string& source_na
 engine::Setup read_case_text(std::string_view text, const std::string& source_name, const CaseOverrides& overrides,
                              bool generate_packings, const packing::PackingProgress& progress) {
   const Context cx(source_name, overrides);
-  toml::table doc;
-  try {
-    doc = toml::parse(text, std::string_view(source_name));
-  } catch (const toml::parse_error& e) {
-    cx.fail(e.source().begin.line, fmt::format("syntax error: {}", e.description()));
-  }
+  toml::table doc = parse_case_text(text, source_name);
   apply_overrides(doc, overrides);
   check_keys(cx, doc);
   Reader reader(cx, doc, std::filesystem::path(source_name).stem().string());
+  engine::Setup setup = reader.read(generate_packings, progress);
+  setup.warnings = cx.take_warnings();
+  return setup;
+}
+
+toml::table parse_case_text(std::string_view text, const std::string& source_name) {
+  const Context cx(source_name);
+  try {
+    return toml::parse(text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    cx.fail(e.source().begin.line, fmt::format("syntax error: {}", e.description()));
+  }
+}
+
+engine::Setup read_case_document(const toml::table& doc, const CaseSource& source, bool generate_packings,
+                                 const packing::PackingProgress& progress) {
+  const Context cx(source);
+  check_keys(cx, doc);
+  Reader reader(cx, doc, source.default_name);
   engine::Setup setup = reader.read(generate_packings, progress);
   setup.warnings = cx.take_warnings();
   return setup;
@@ -1783,8 +1805,7 @@ engine::Setup read_case_file(const std::filesystem::path& file, const packing::P
   return read_case_file(file, CaseOverrides{}, true, progress);
 }
 
-engine::Setup read_case_file(const std::filesystem::path& file, const CaseOverrides& overrides, bool generate_packings,
-                             const packing::PackingProgress& progress) {
+std::string read_case_file_text(const std::filesystem::path& file) {
   const std::string name = file.string();
   std::error_code ec;
   std::ifstream in;
@@ -1797,7 +1818,12 @@ engine::Setup read_case_file(const std::filesystem::path& file, const CaseOverri
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw CaseError(one_line(fmt::format("{}: cannot read the case file", name)));
-  return read_case_text(text.str(), name, overrides, generate_packings, progress);
+  return text.str();
+}
+
+engine::Setup read_case_file(const std::filesystem::path& file, const CaseOverrides& overrides, bool generate_packings,
+                             const packing::PackingProgress& progress) {
+  return read_case_text(read_case_file_text(file), file.string(), overrides, generate_packings, progress);
 }
 
 }  // namespace granite::io

@@ -34,6 +34,9 @@ engine::Setup read_case_file(const std::filesystem::path& file, const packing::P
 engine::Setup read_case_file(const std::filesystem::path& file, const CaseOverrides& overrides, bool generate_packings = true,
                              const packing::PackingProgress& progress = {});
 
+// A case file's text, read with the reader's limits and messages (CaseError).
+std::string read_case_file_text(const std::filesystem::path& file);
+
 // The same for text already in memory; source_name stands for the file in messages, and its stem
 // is the default name.
 // `generate_packings = false` checks everything but does not build the [packing] (the fuzzer's

@@ -4,12 +4,24 @@
 // energies in J; the columns are listed in docs/output.md.
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
+#include <string_view>
 
 #include "granite/io/row_file.hpp"
 #include "granite/measure/measurement.hpp"
 
 namespace granite::io {
+
+// A numeric column of history.csv (every one after `stage`), in order: its name, the significant
+// digits it is written with (0: an integer) and its value in a measurement. The Python module's
+// history takes its keys and values from here too.
+struct HistoryColumn {
+  std::string_view name;
+  int digits;
+  double (*value)(const measure::Measurement&);
+};
+std::span<const HistoryColumn> history_columns();
 
 class HistoryCsv {
  public:

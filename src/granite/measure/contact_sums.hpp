@@ -36,9 +36,19 @@ struct ContactSums {
   std::vector<std::uint16_t> per_particle;  // contacts of each particle (walls included)
   bool keep_records = false;
   std::vector<ContactRecord> records;
+  // With the records: each record's contact history as the law declares it (law_registry.hpp,
+  // LawEntry::history), its fields' doubles one after the other, history_width per record.
+  std::vector<double> record_histories;
+  std::size_t history_width = 0;
 
   void reset(std::size_t particles, bool records_wanted) {
+    std::vector<ContactRecord> kept_records = std::move(records);  // their capacity, not their contents
+    std::vector<double> kept_histories = std::move(record_histories);
     *this = ContactSums{};
+    if (records_wanted) {
+      records = std::move(kept_records), records.clear();
+      record_histories = std::move(kept_histories), record_histories.clear();
+    }
     per_particle.assign(particles, 0);
     keep_records = records_wanted;
   }
@@ -56,6 +66,8 @@ struct ContactSums {
     elastic_tangential += part.elastic_tangential;
     elastic_rolling += part.elastic_rolling;
     records.insert(records.end(), part.records.begin(), part.records.end());
+    record_histories.insert(record_histories.end(), part.record_histories.begin(), part.record_histories.end());
+    if (!part.records.empty()) history_width = part.history_width;
   }
   // What every contact adds, sphere-sphere or wall.
   void add_state(bool at_coulomb_limit, double total_normal_force, double energy_normal, double energy_tangential) {
