@@ -5,7 +5,9 @@
 #include <fmt/format.h>
 #include <fmt/ostream.h>
 
+#include <bit>
 #include <cstdint>
+#include <type_traits>
 #include <sstream>
 
 #include "bindings.hpp"
@@ -32,50 +34,79 @@ bool is_array(py::handle v) {
   return py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v) || py::isinstance(v, py::module_::import("numpy").attr("ndarray"));
 }
 
-// A Python value as a TOML node of its own kind, visited by `put` (a table, an array, or a value).
-// `original`: the file's node at this place; returned as it is when the value is still its value.
+// A Python value as a new TOML node of its own kind (a table, an array or a value), handed to `put`.
 template <class Put>
-void convert(py::handle v, const toml::node* original, const CaseOrigin& origin, const std::string& path, Put&& put);
+void convert(py::handle v, const CaseOrigin& origin, const std::string& path, Put&& put);
 
-toml::table table_of(py::handle v, const toml::table* original, const CaseOrigin& origin, const std::string& path) {
-  // A copy of the file's table, emptied, keeps its line; its keys keep theirs (std::map keys).
-  toml::table t = original ? toml::table(*original) : toml::table{};
-  t.clear();
-  for (const auto& item : py::reinterpret_borrow<py::object>(v).attr("items")()) {
+py::list items_of(py::handle v) {
+  if (py::isinstance(v, py::module_::import("numpy").attr("ndarray"))) return py::list(v.attr("tolist")());
+  return py::list(py::reinterpret_borrow<py::object>(v));
+}
+
+// Makes `t` hold the dict's keys and values, leaving in place (with their lines) the nodes that
+// already hold them: toml++ copies no source region with a node, so a file's lines live only in
+// the nodes its parse made.
+void patch_table(toml::table& t, py::handle v, const CaseOrigin& origin, const std::string& path);
+void patch_array(toml::array& a, py::handle v, const CaseOrigin& origin, const std::string& path);
+
+// Whether node `n` now holds `v`: patched in place where both are tables or arrays, untouched
+// where it is the same value; false where it must be replaced.
+bool patch(toml::node& n, py::handle v, const CaseOrigin& origin, const std::string& path) {
+  if (is_table(v)) {
+    if (toml::table* t = n.as_table()) return patch_table(*t, v, origin, path), true;
+    return false;
+  }
+  if (is_array(v)) {
+    if (toml::array* a = n.as_array()) return patch_array(*a, v, origin, path), true;
+    return false;
+  }
+  bool same = false;
+  convert(v, origin, path, [&](auto&& node) {
+    using N = std::decay_t<decltype(node)>;
+    if constexpr (requires { node.get(); })
+      if (const auto* old = n.as<typename N::value_type>()) {
+        if constexpr (std::is_same_v<typename N::value_type, double>)  // bit for bit: a NaN is its own value
+          same = std::bit_cast<std::uint64_t>(old->get()) == std::bit_cast<std::uint64_t>(node.get());
+        else
+          same = old->get() == node.get();
+      }
+  });
+  return same;
+}
+
+void patch_table(toml::table& t, py::handle v, const CaseOrigin& origin, const std::string& path) {
+  const py::object mapping = py::reinterpret_borrow<py::object>(v);
+  std::vector<std::string> gone;
+  for (const auto& [key, node] : t)
+    if (!mapping.contains(py::str(std::string(key.str())))) gone.emplace_back(key.str());
+  for (const std::string& key : gone) t.erase(key);
+  for (const auto& item : mapping.attr("items")()) {
     const py::tuple kv = item.cast<py::tuple>();
     if (!py::isinstance<py::str>(kv[0])) fail(origin, path, fmt::format("a key must be a string, got {}", type_name(kv[0])));
     const std::string key = kv[0].cast<std::string>();
-    const toml::node* before = nullptr;
-    toml::key name(key);
-    if (original)
-      if (const auto found = original->find(key); found != original->end()) before = &found->second, name = found->first;
-    convert(kv[1], before, origin, key_path(path, key), [&](auto&& node) { t.insert_or_assign(name, std::forward<decltype(node)>(node)); });
+    if (toml::node* n = t.get(key); n && patch(*n, kv[1], origin, key_path(path, key))) continue;
+    convert(kv[1], origin, key_path(path, key), [&](auto&& node) { t.insert_or_assign(key, std::forward<decltype(node)>(node)); });
   }
-  return t;
 }
 
-toml::array array_of(py::handle v, const toml::array* original, const CaseOrigin& origin, const std::string& path) {
-  toml::array a = original ? toml::array(*original) : toml::array{};
-  a.clear();
-  const py::list items = py::isinstance(v, py::module_::import("numpy").attr("ndarray")) ? py::list(v.attr("tolist")()) : py::list(py::reinterpret_borrow<py::object>(v));
+void patch_array(toml::array& a, py::handle v, const CaseOrigin& origin, const std::string& path) {
+  const py::list items = items_of(v);
+  if (a.size() > items.size()) a.erase(a.cbegin() + static_cast<std::ptrdiff_t>(items.size()), a.cend());
   for (std::size_t k = 0; k < items.size(); ++k) {
-    const toml::node* before = original && k < original->size() ? original->get(k) : nullptr;
-    convert(items[k], before, origin, item_path(path, k), [&](auto&& node) { a.push_back(std::forward<decltype(node)>(node)); });
+    if (k < a.size() && patch(*a.get(k), items[k], origin, item_path(path, k))) continue;
+    convert(items[k], origin, item_path(path, k), [&](auto&& node) {
+      if (k < a.size())
+        a.replace(a.cbegin() + static_cast<std::ptrdiff_t>(k), std::forward<decltype(node)>(node));
+      else
+        a.push_back(std::forward<decltype(node)>(node));
+    });
   }
-  return a;
-}
-
-template <class T, class Put>
-void scalar(const T& x, const toml::node* original, Put&& put) {
-  if (original)
-    if (const auto* same = original->as<T>(); same && same->get() == x) return put(toml::value<T>(*same));  // keeps its line
-  put(toml::value<T>(x));
 }
 
 template <class Put>
-void convert(py::handle v, const toml::node* original, const CaseOrigin& origin, const std::string& path, Put&& put) {
+void convert(py::handle v, const CaseOrigin& origin, const std::string& path, Put&& put) {
   const py::module_ datetime = py::module_::import("datetime");
-  if (py::isinstance<py::bool_>(v)) return scalar(v.cast<bool>(), original, put);
+  if (py::isinstance<py::bool_>(v)) return put(toml::value<bool>(v.cast<bool>()));
   if (py::isinstance(v, py::module_::import("numbers").attr("Integral"))) {
     std::int64_t x = 0;
     try {
@@ -83,26 +114,32 @@ void convert(py::handle v, const toml::node* original, const CaseOrigin& origin,
     } catch (const py::cast_error&) {
       fail(origin, path, "an integer beyond the 64 bits TOML holds");
     }
-    return scalar(x, original, put);
+    return put(toml::value<std::int64_t>(x));
   }
-  if (py::isinstance(v, py::module_::import("numbers").attr("Real"))) return scalar(py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>(), original, put);
-  if (py::isinstance<py::str>(v)) return scalar(v.cast<std::string>(), original, put);
-  if (is_table(v)) return put(table_of(v, original ? original->as_table() : nullptr, origin, path));
-  if (is_array(v)) return put(array_of(v, original ? original->as_array() : nullptr, origin, path));
+  if (py::isinstance(v, py::module_::import("numbers").attr("Real")))
+    return put(toml::value<double>(py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>()));
+  if (py::isinstance<py::str>(v)) return put(toml::value<std::string>(v.cast<std::string>()));
+  if (is_table(v)) {
+    toml::table t;
+    patch_table(t, v, origin, path);
+    return put(std::move(t));
+  }
+  if (is_array(v)) {
+    toml::array a;
+    patch_array(a, v, origin, path);
+    return put(std::move(a));
+  }
+  const auto time_of = [](py::handle t) {
+    return toml::time(t.attr("hour").cast<int>(), t.attr("minute").cast<int>(), t.attr("second").cast<int>(),
+                      t.attr("microsecond").cast<int>() * 1000);
+  };
+  const auto date_of = [](py::handle d) { return toml::date(d.attr("year").cast<int>(), d.attr("month").cast<int>(), d.attr("day").cast<int>()); };
   if (py::isinstance(v, datetime.attr("datetime"))) {
-    if (v.attr("tzinfo").is_none() == false)
-      fail(origin, path, "a date-time with a time zone is not read by any key; give a number or a string");
-    const toml::date_time t{toml::date(v.attr("year").cast<int>(), v.attr("month").cast<int>(), v.attr("day").cast<int>()),
-                            toml::time(v.attr("hour").cast<int>(), v.attr("minute").cast<int>(), v.attr("second").cast<int>(),
-                                       v.attr("microsecond").cast<int>() * 1000)};
-    return scalar(t, original, put);
+    if (!v.attr("tzinfo").is_none()) fail(origin, path, "a date-time with a time zone is not read by any key; give a number or a string");
+    return put(toml::value<toml::date_time>(toml::date_time{date_of(v), time_of(v)}));
   }
-  if (py::isinstance(v, datetime.attr("date")))
-    return scalar(toml::date(v.attr("year").cast<int>(), v.attr("month").cast<int>(), v.attr("day").cast<int>()), original, put);
-  if (py::isinstance(v, datetime.attr("time")))
-    return scalar(toml::time(v.attr("hour").cast<int>(), v.attr("minute").cast<int>(), v.attr("second").cast<int>(),
-                             v.attr("microsecond").cast<int>() * 1000),
-                  original, put);
+  if (py::isinstance(v, datetime.attr("date"))) return put(toml::value<toml::date>(date_of(v)));
+  if (py::isinstance(v, datetime.attr("time"))) return put(toml::value<toml::time>(time_of(v)));
   if (v.is_none()) fail(origin, path, "None is no TOML value: leave the key out (del case[...]) for its default");
   fail(origin, path, fmt::format("expected a TOML value (a number, string, bool, list or dict), got {}", type_name(v)));
 }
@@ -142,8 +179,9 @@ py::dict python_table(const toml::table& t) {
 
 toml::table case_document(py::handle data, const CaseOrigin& origin) {
   if (!is_table(data)) throw io::CaseError(fmt::format("{}: a case is a dict of its sections, got {}", origin.name, type_name(data)));
-  const std::optional<toml::table> file = origin.text ? std::optional(io::parse_case_text(*origin.text, origin.name)) : std::nullopt;
-  return table_of(data, file ? &*file : nullptr, origin, "");
+  toml::table doc = origin.text ? io::parse_case_text(*origin.text, origin.name) : toml::table{};
+  patch_table(doc, data, origin, "");
+  return doc;
 }
 
 std::string toml_text(const toml::table& doc) {
