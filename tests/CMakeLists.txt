@@ -43,3 +43,17 @@ endif()
 # outside the checkout or a tracker issue.
 add_test(NAME Docs.ReferencesResolveInsideTheProject
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_references.py ${PROJECT_SOURCE_DIR})
+
+# The Python module's tests (tests/python, pytest), one CTest test per file so they run in
+# parallel, with Debian's interpreter (the one the module is built for, not a pyenv or venv
+# python3 first on PATH) and the module from the build tree.
+if(GRANITE_PYTHON)
+  file(GLOB granite_python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(test_file IN LISTS granite_python_tests)
+    get_filename_component(test_name ${test_file} NAME_WE)
+    add_test(NAME Python.${test_name} COMMAND ${GRANITE_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(Python.${test_name} PROPERTIES TIMEOUT 600
+                         ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRANITE_BINARY=$<TARGET_FILE:granite>;GRANITE_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()

@@ -179,8 +179,10 @@ class Simulation:
         """Writes a checkpoint (the format of checkpoint.bin) to path and the case to path + ".toml"."""
         path = os.fspath(path)
         self._apply()
-        self._core.save(path)
-        self.case.write(path + ".toml")
+        text = self.case.to_toml()
+        self._core.save(path, text)
+        with open(path + ".toml", "w", encoding="utf-8") as out:
+            out.write(text)
 
     def _apply(self):
         if self.case.data != self._applied:

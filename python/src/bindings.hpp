@@ -28,6 +28,9 @@ struct CaseOrigin {
   std::string default_name = "case";
 };
 
+// The origin as the Python layer passes it: a dict of name, text, folder and default_name.
+CaseOrigin origin_of(const py::dict& origin);
+
 py::dict python_table(const toml::table& t);
 // The case as the TOML document the reader checks; CaseError for a value TOML cannot hold.
 toml::table case_document(py::handle data, const CaseOrigin& origin);

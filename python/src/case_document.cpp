@@ -171,6 +171,15 @@ py::object python_value(const toml::node& n) {
 
 }  // namespace
 
+CaseOrigin origin_of(const py::dict& o) {
+  CaseOrigin origin;
+  origin.name = o["name"].cast<std::string>();
+  if (!o["text"].is_none()) origin.text = o["text"].cast<std::string>();
+  origin.folder = o["folder"].cast<std::string>();
+  origin.default_name = o["default_name"].cast<std::string>();
+  return origin;
+}
+
 py::dict python_table(const toml::table& t) {
   py::dict d;
   for (const auto& [key, node] : t) d[py::str(std::string(key.str()))] = python_value(node);
@@ -192,10 +201,10 @@ std::string toml_text(const toml::table& doc) {
 
 std::uint64_t case_fingerprint(py::handle data, const CaseOrigin& origin) {
   // A case still as its file gives it has the fingerprint `granite run` gives the file, so either
-  // resumes the other's checkpoints; an edited one, its TOML text's.
+  // resumes the other's checkpoints; an edited one, that of its TOML text (to_toml).
   if (origin.text && python_table(io::parse_case_text(*origin.text, origin.name)).equal(py::reinterpret_borrow<py::object>(data)))
     return fnv1a(*origin.text + io::fingerprint_text({}));
-  return fnv1a(toml_text(case_document(data, origin)));
+  return fnv1a(toml_text(case_document(data, origin)) + io::fingerprint_text({}));
 }
 
 engine::Setup read_setup(py::handle data, const CaseOrigin& origin, bool generate_packings) {

@@ -64,18 +64,9 @@ PYBIND11_MODULE(_core, m) {
     const std::string text = io::read_case_file_text(file);
     return py::make_tuple(python_table(io::parse_case_text(text, file)), text);
   });
-  m.def("to_toml", [](py::object data, const py::dict& origin) {
-    CaseOrigin o;
-    o.name = origin["name"].cast<std::string>();
-    return toml_text(case_document(data, o));
-  });
+  m.def("to_toml", [](py::object data, const py::dict& origin) { return toml_text(case_document(data, origin_of(origin))); });
   m.def("check_case", [](py::object data, const py::dict& origin) {
-    CaseOrigin o;
-    o.name = origin["name"].cast<std::string>();
-    if (!origin["text"].is_none()) o.text = origin["text"].cast<std::string>();
-    o.folder = origin["folder"].cast<std::string>();
-    o.default_name = origin["default_name"].cast<std::string>();
-    const engine::Setup setup = read_setup(data, o, false);
+    const engine::Setup setup = read_setup(data, origin_of(origin), false);
     return py::cast(setup.warnings);
   });
 

@@ -21,6 +21,7 @@
 #include "granite/engine/runner.hpp"
 #include "granite/engine/start_state.hpp"
 #include "granite/io/case_file.hpp"
+#include "granite/io/case_overrides.hpp"
 #include "granite/io/checkpoint.hpp"
 #include "granite/io/cycles_csv.hpp"
 #include "granite/io/files.hpp"
@@ -212,11 +213,18 @@ class Simulation final : public engine::RunObserver {
       throw io::CaseError(fmt::format("{}: key 'material': {} materials, where the particles use {}", origin.name, next.materials.size(),
                                       materials));
     next.start.reset();
+    if (w.cell) {  // the cell as it stands (a generated packing's is not in the case)
+      next.cell.edges = w.cell->edges;
+      next.cell.axes = w.cell->periodic;
+      next.cell.velocity_gradient = w.cell->velocity_gradient;
+      next.cell.last_velocity_gradient = w.cell->last_velocity_gradient;
+    }
     BinaryWriter saved;
     sim_->save(saved);
     auto fresh = std::make_shared<engine::Simulation>(next, warn);
     const double time_step = fresh->world().time_step;  // the changed case's integration settings
-    BinaryReader in(saved.bytes());
+    const std::string bytes = saved.bytes();
+    BinaryReader in(bytes);
     fresh->load(in);
     fresh->world().time_step = time_step;
     next.particles.clear();
@@ -227,8 +235,10 @@ class Simulation final : public engine::RunObserver {
     if (files_) files_->rebind(world());
   }
 
-  void save(const std::string& file) const {
-    io::write_run_checkpoint(file, fingerprint_, *sim_, state_, files_ ? files_->written() : io::OutputState{});
+  // A checkpoint tied to the case text `case_text` (Case.to_toml(), which save() writes beside it).
+  void save(const std::string& file, const std::string& case_text) const {
+    io::write_run_checkpoint(file, fnv1a(case_text + io::fingerprint_text({})), *sim_, state_,
+                             files_ ? files_->written() : io::OutputState{});
   }
 
   // ---- read access ----------------------------------------------------------------------------
@@ -455,15 +465,6 @@ class Simulation final : public engine::RunObserver {
   double wall_seconds_ = 0.0;
   std::optional<nlohmann::json> summary_;
 };
-
-CaseOrigin origin_of(const py::dict& o) {
-  CaseOrigin origin;
-  origin.name = o["name"].cast<std::string>();
-  if (!o["text"].is_none()) origin.text = o["text"].cast<std::string>();
-  origin.folder = o["folder"].cast<std::string>();
-  origin.default_name = o["default_name"].cast<std::string>();
-  return origin;
-}
 
 }  // namespace
 
