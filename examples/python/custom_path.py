@@ -2,11 +2,10 @@
 """A loading programme with a stop criterion of one's own.
 
 The random packing of examples/triaxial-random.toml is consolidated to 5 kgf/cm2, then sheared at
-constant p and Lode parameter until it starts to dilate: the on_output callback watches the
-volumetric strain (compression positive) and ends the stage once it has fallen 1e-5 below its
-largest value. The script then adds two stages of its own, an isotropic unloading to 2 kgf/cm2
-and a reloading to 5 kgf/cm2, and runs them. It prints where each stage ended and writes the
-history as CSV (custom_path.csv).
+constant p and Lode parameter past its peak strength: the on_output callback watches the stress
+ratio q/p and ends the stage once it has softened 5% below the largest value seen. The script then
+adds two stages of its own, an isotropic unloading to 2 kgf/cm2 and a reloading to 5 kgf/cm2, and
+runs them. It prints where each stage ended and writes the history as CSV (custom_path.csv).
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/custom_path.py [--out DIR]
 """
@@ -19,20 +18,21 @@ import granite
 HERE = pathlib.Path(__file__).resolve().parent
 
 
-class DilationOnset:
-    """Ends the shear stage once the volumetric strain has turned: the packing dilates."""
+class PastThePeak:
+    """Ends the shear stage once q/p has fallen a fraction `softening` below its largest value."""
 
-    def __init__(self, drop=1e-5):
-        self.drop = drop
-        self.largest = None
-        self.at = None
+    def __init__(self, softening=0.05):
+        self.softening = softening
+        self.peak = None  # the row of the largest q/p so far
+        self.at = None    # the row that ended the stage
 
     def __call__(self, row):
-        if row["stage"] != "shear":
+        if row["stage"] != "shear" or row["p"] <= 0:
             return False
-        v = row["volumetric_strain"]
-        self.largest = v if self.largest is None else max(self.largest, v)
-        if v < self.largest - self.drop:
+        ratio = row["q"] / row["p"]
+        if self.peak is None or ratio > self.peak["q"] / self.peak["p"]:
+            self.peak = row
+        if ratio < (1 - self.softening) * self.peak["q"] / self.peak["p"]:
             self.at = row
             return True
         return False
@@ -51,14 +51,15 @@ def main():
 
     case = granite.Case.from_toml(HERE.parent / "triaxial-random.toml")
     case["stage"][1]["strain"]["value"] = 0.03  # a bound: the criterion ends the shear first
-    onset = DilationOnset()
-    sim = granite.Simulation(case, on_output=onset)
+    criterion = PastThePeak()
+    sim = granite.Simulation(case, on_output=criterion)
     sim.run_stage("isotropic")
     sim.run_stage("shear")
-    if onset.at is None:
-        raise SystemExit("the packing did not dilate before 3% axial strain")
-    print(f"dilation from axial strain {onset.at['strain_xx']:.5f}: q/p = {onset.at['q'] / onset.at['p']:.3f}, "
-          f"volumetric strain {onset.at['volumetric_strain']:.6f} (largest {onset.largest:.6f})")
+    if criterion.at is None:
+        raise SystemExit("no softening past the peak within 3% axial strain")
+    peak, end = criterion.peak, criterion.at
+    print(f"peak q/p = {peak['q'] / peak['p']:.3f} at axial strain {peak['strain_xx']:.5f}; "
+          f"stopped at q/p = {end['q'] / end['p']:.3f}, axial strain {end['strain_xx']:.5f}")
 
     sim.case["stage"].append(isotropic("unload", "2kgf/cm2"))
     sim.case["stage"].append(isotropic("reload", "5kgf/cm2"))

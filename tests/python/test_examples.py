@@ -22,17 +22,22 @@ def test_friction_sweep_orders_the_strength_by_friction(tmp_path):
     assert (tmp_path / "friction_sweep.png").stat().st_size > 10000
 
 
-def test_custom_path_stops_the_shear_at_the_onset_of_dilation(tmp_path):
+def test_custom_path_stops_the_shear_past_its_peak(tmp_path):
     out = run("custom_path.py", tmp_path)
-    assert "stage shear:" in out and re.search(r"stage shear: \d+ steps, ended by observer", out)
+    assert re.search(r"stage shear: \d+ steps, ended by observer", out)
     assert re.search(r"stage unload: \d+ steps, ended by stress_reached", out)
     assert re.search(r"stage reload: \d+ steps, ended by stress_reached", out)
     rows = (tmp_path / "custom_path.csv").read_text().splitlines()
     assert rows[0] == "stage,step,strain_xx,volumetric_strain,p,q"
-    shear = [list(map(float, r.split(",")[1:])) for r in rows[1:] if r.startswith("shear,")]
-    volumetric = [r[2] for r in shear]
-    assert volumetric[-1] < max(volumetric) - 1e-5  # stopped once it dilated
-    assert volumetric.index(max(volumetric)) > 0     # after contracting first
+    table = [(r.split(",")[0], *map(float, r.split(",")[1:])) for r in rows[1:]]
+    ratio = [q / p for stage, _, _, _, p, q in table if stage == "shear" and p > 0]
+    peak = max(ratio)
+    # the stage ended at the first output 5% below the peak (its closing row, one step on, follows)
+    assert ratio[-2] < 0.95 * peak and all(r >= 0.95 * max(ratio[:k + 1]) for k, r in enumerate(ratio[:-2]))
+    assert ratio.index(peak) < len(ratio) - 2
+    kgf_cm2 = 98066.5
+    unload = [p for stage, _, _, _, p, _ in table if stage == "unload"]
+    assert abs(unload[-1] / (2 * kgf_cm2) - 1) < 2e-3 and abs(table[-1][4] / (5 * kgf_cm2) - 1) < 2e-3
 
 
 def test_force_chains_writes_every_contact_to_vtk(tmp_path):
