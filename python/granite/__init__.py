@@ -89,15 +89,19 @@ class Case:
         return iter(self.data)
 
     def get(self, key, default=None):
+        """A section, or ``default`` where the case has none."""
         return self.data.get(key, default)
 
     def keys(self):
+        """The sections' names."""
         return self.data.keys()
 
     def items(self):
+        """The sections' names and contents."""
         return self.data.items()
 
     def setdefault(self, key, default):
+        """A section, added as ``default`` where the case has none (``case.setdefault("output", {})``)."""
         return self.data.setdefault(key, default)
 
     def copy(self):
@@ -156,12 +160,14 @@ class Simulation:
     those of the start.
     """
 
-    def __init__(self, case, threads=None, *, out=None, force=False, on_output=None, contacts_every_output=False,
-                 _checkpoint=None):
+    def __init__(self, case, threads=None, *, out=None, force=False, on_output=None, contacts_every_output=False):
+        self._start(case, threads, out, force, on_output, contacts_every_output, None)
+
+    def _start(self, case, threads, out, force, on_output, contacts_every_output, checkpoint):
         self.case = case if isinstance(case, Case) else Case(case)
         self._applied = copy.deepcopy(self.case.data)
         self._core = _core.Simulation(self.case.data, self.case._origin(), threads, None if out is None else os.fspath(out),
-                                      force, contacts_every_output, _checkpoint)
+                                      force, contacts_every_output, checkpoint)
         self._core.on_output = on_output
 
     @classmethod
@@ -172,8 +178,9 @@ class Simulation:
         path = os.fspath(path)
         if case is None:
             case = Case.from_toml(path + ".toml")
-        return cls(case, threads, out=out, on_output=on_output, contacts_every_output=contacts_every_output,
-                   _checkpoint=path)
+        sim = cls.__new__(cls)
+        sim._start(case, threads, out, False, on_output, contacts_every_output, path)
+        return sim
 
     def save(self, path):
         """Writes a checkpoint (the format of checkpoint.bin) to path and the case to path + ".toml"."""
@@ -216,6 +223,7 @@ class Simulation:
 
     @property
     def on_output(self):
+        """The function called with each output's history row (None: none); settable between runs."""
         return self._core.on_output
 
     @on_output.setter
@@ -281,8 +289,7 @@ class Simulation:
 
     @property
     def contacts(self):
-        """The contacts at the last stage end or step() end (every output with
-        contacts_every_output), a dict of numpy arrays (copies): i, j (particle ids; j = -1 for a
+        """The contacts at the last stage's end (at every output with contacts_every_output), a dict of numpy arrays (copies): i, j (particle ids; j = -1 for a
         wall), wall (its index, -1 between spheres), point (m), branch (from i's centre to j's image
         centre or to the contact point on a wall, m), force (on j, N), normal_force and
         tangential_force (its parts along and across the branch, N), sliding (at the Coulomb limit),
