@@ -1,0 +1,103 @@
+#!/usr/bin/python3
+"""The Python module's overhead: one case run by `granite run` and by a Python script with an
+on_output callback, interleaved (CLI, Python, CLI, Python, ...), each timed as a whole process
+and by its stages' wall time (summary.json's wall_time_stages, the time stepping).
+
+The case is benchmark B1's FCC array (bench/README.md) at 4 n^3 spheres (default n = 20: 32,000),
+Hertz-Mindlin, sheared at a constant velocity gradient for the given steps with a history row
+every 100 steps, no VTK. The script's callback reads each row (q/p) and the sphere positions
+(a view, no copy). Prints each run's times, the medians and their ratios (Python / CLI), the whole process's last.
+
+    PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py [--cubes 20] [--steps 2000] [--threads 1] [--repeats 3]
+"""
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+CASE = """
+name = "python-overhead"
+[[material]]
+name = "rock"
+young = "5e5kgf/cm2"
+poisson = 0.2
+density = "2650kg/m3"
+friction_angle = 25
+[law]
+name = "hertz-mindlin"
+[packing]
+kind = "fcc"
+cubes = [{n}, {n}, {n}]
+radius = "1e-2cm"
+overlap = "9.3e-8m"
+[integration]
+local_damping = 0.05
+[[stage]]
+name = "shear"
+steps = {steps}
+velocity_gradient = [[0, 1, 0], [0, 0, 0], [0, 0, 0]]
+[output]
+interval = 100
+vtk = false
+progress = false
+checkpoint_interval = 0
+"""
+
+SCRIPT = """
+import sys, granite
+rows = []
+def on_output(row):
+    x = sim.unwrapped_positions  # a view of the engine's records
+    rows.append((row["step"], row["q"] / row["p"] if row["p"] > 0 else 0.0, x[0, 0]))
+sim = granite.Simulation(granite.Case.from_toml(sys.argv[1]), threads=int(sys.argv[2]), on_output=on_output)
+sim.run()
+assert len(rows) == {rows}, len(rows)
+print(sim.summary["wall_time_stages"])
+"""
+
+
+def timed(command, env=None):
+    """The command's wall time and its standard output."""
+    started = time.perf_counter()
+    done = subprocess.run(command, check=True, stdout=subprocess.PIPE, text=True, env=env)
+    return time.perf_counter() - started, done.stdout
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cubes", type=int, default=20)
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--granite", default=str(pathlib.Path(__file__).resolve().parents[1] / "build" / "granite"))
+    o = parser.parse_args()
+    with tempfile.TemporaryDirectory() as work:
+        case = pathlib.Path(work) / "overhead.toml"
+        case.write_text(CASE.format(n=o.cubes, steps=o.steps))
+        script = SCRIPT.format(rows=o.steps // 100 + 1)
+        cli, python, cli_stages, python_stages = [], [], [], []
+        for k in range(o.repeats):
+            seconds, _ = timed([o.granite, "run", str(case), "--out", f"{work}/cli", "--force", "--threads", str(o.threads)])
+            cli.append(seconds)
+            cli_stages.append(json.loads((pathlib.Path(work) / "cli" / "summary.json").read_text())["wall_time_stages"])
+            seconds, out = timed([sys.executable, "-c", script, str(case), str(o.threads)], env=dict(os.environ))
+            python.append(seconds)
+            python_stages.append(float(out.split()[-1]))
+            print(f"round {k + 1}: granite run {cli[-1]:.3f} s (stages {cli_stages[-1]:.3f} s), "
+                  f"Python {python[-1]:.3f} s (stages {python_stages[-1]:.3f} s)", flush=True)
+    n = 4 * o.cubes ** 3
+    c, p = statistics.median(cli), statistics.median(python)
+    cs, ps = statistics.median(cli_stages), statistics.median(python_stages)
+    print(f"{n} spheres, {o.steps} steps, {o.threads} thread(s): median granite run {c:.3f} s, Python {p:.3f} s; "
+          f"stages {cs:.3f} s and {ps:.3f} s ({n * o.steps / cs:.3g} and {n * o.steps / ps:.3g} particle-steps/s)")
+    print(f"stages ratio: {ps / cs:.4f}")
+    print(f"ratio: {p / c:.4f}")
+
+
+if __name__ == "__main__":
+    main()
