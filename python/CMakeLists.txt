@@ -23,14 +23,11 @@ foreach(file IN LISTS granite_python_files)
   configure_file(${file} ${PROJECT_BINARY_DIR}/python/granite/${name} COPYONLY)
 endforeach()
 
-# Debian's python3 reads <prefix>/lib/python3/dist-packages for the prefix /usr and
-# <prefix>/lib/python3.X/dist-packages for /usr/local.
-if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
-  set(granite_python_default_dir lib/python3/dist-packages)
-else()
-  set(granite_python_default_dir lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages)
-endif()
-set(GRANITE_PYTHON_DIR ${granite_python_default_dir} CACHE STRING "Where the granite package is installed, relative to the prefix")
+# Debian's python3 reads /usr/local/lib/python3.X/dist-packages and /usr/lib/python3.X/dist-packages:
+# the module goes to lib/python3.X/dist-packages under the prefix (`cmake --install --prefix` may
+# choose the prefix after the configure; this stays relative to it).
+set(GRANITE_PYTHON_DIR lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages
+    CACHE STRING "Where the granite package is installed, relative to the prefix")
 install(TARGETS granite_python LIBRARY DESTINATION ${GRANITE_PYTHON_DIR}/granite)
 install(FILES ${granite_python_files} DESTINATION ${GRANITE_PYTHON_DIR}/granite)
 set(GRANITE_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} PARENT_SCOPE)

@@ -17,7 +17,8 @@ if(NOT GRANITE_SANITIZE)
   add_test(NAME Install.ConsumerFindsThePackage
            COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test
                    -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
-                   -DVERSION=${PROJECT_VERSION} -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
+                   -DVERSION=${PROJECT_VERSION} -DPYTHON=${GRANITE_PYTHON_EXECUTABLE} -DPYTHON_DIR=${GRANITE_PYTHON_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.cmake)
   set_tests_properties(Install.ConsumerFindsThePackage PROPERTIES TIMEOUT 300)
 endif()
 

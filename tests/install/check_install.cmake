@@ -54,3 +54,19 @@ foreach(figure test1.png test8.png)
     message(FATAL_ERROR "installed granite study impacts drew no ${figure} (script or Python not found?):\n${step_output}")
   endif()
 endforeach()
+
+# The Python module, where the build has it: installed under GRANITE_PYTHON_DIR and imported from
+# there (not from the build tree) by the interpreter it was built for.
+if(DEFINED PYTHON AND NOT PYTHON STREQUAL "")
+  set(module_dir ${prefix}/${PYTHON_DIR})
+  foreach(file granite/__init__.py granite/study.py)
+    if(NOT EXISTS ${module_dir}/${file})
+      message(FATAL_ERROR "not installed: ${module_dir}/${file}")
+    endif()
+  endforeach()
+  run_step("installed Python module" ${CMAKE_COMMAND} -E env PYTHONPATH=${module_dir} ${PYTHON} -c
+           "import granite; assert granite.__file__.startswith('${module_dir}'), granite.__file__; print(granite.version, granite.calibrate(young='5e5kgf/cm2', poisson=0.2, radius='1e-2cm', pressure='5kgf/cm2')['kt_over_kn'])")
+  if(NOT step_output MATCHES "^${VERSION} 0.888888")
+    message(FATAL_ERROR "the installed module printed '${step_output}'")
+  endif()
+endif()
