@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -76,15 +77,13 @@ struct Contacts {
     step = m.step, time = m.time;
     const std::size_t n = sums.records.size();
     id_i.reserve(n), id_j.reserve(n), wall.reserve(n), point.reserve(3 * n), branch.reserve(3 * n), force.reserve(3 * n);
+    const auto put = [](std::vector<double>& to, const Vec3& v) { to.insert(to.end(), {v.x, v.y, v.z}); };
     for (const measure::ContactRecord& r : sums.records) {
       const bool on_wall = r.j == UINT32_MAX;
       id_i.push_back(w.particles.id(r.i));
       id_j.push_back(on_wall ? -1 : std::int64_t{w.particles.id(r.j)});
       wall.push_back(on_wall ? std::int64_t{r.wall} : -1);
-      for (const Vec3* v : {&r.point, &r.branch, &r.force_on_j}) {
-        std::vector<double>& to = v == &r.point ? point : v == &r.branch ? branch : force;
-        to.insert(to.end(), {v->x, v->y, v->z});
-      }
+      put(point, r.point), put(branch, r.branch), put(force, r.force_on_j);
       sliding.push_back(r.sliding);
     }
     histories = sums.record_histories;
@@ -145,7 +144,15 @@ class Simulation final : public engine::RunObserver {
       std::tie(state_, outputs) = io::load_run_checkpoint(io::read_checkpoint(*checkpoint, fingerprint_), *sim_);
       if (out) io::verify_outputs(*out, outputs, !world().tracked.empty(), !world().walls.empty(), world().cell.has_value());
     } else if (out) {
-      io::prepare_output_directory(*out, io::OutputKind::run, force);
+      std::vector<std::filesystem::path> protect;
+      if (origin_.text) protect.emplace_back(origin_.name);  // the case file, never replaced
+      std::error_code ec;
+      if (setup_.start && std::filesystem::equivalent(*out, setup_.start->source.parent_path().empty() ? "." : setup_.start->source.parent_path(), ec))
+        throw std::invalid_argument(fmt::format("{}: the output directory is the one the case starts from (packing.from): give another out",
+                                                *out));
+      const std::vector<std::string> kept = io::prepare_output_directory(*out, io::OutputKind::run, force, protect);
+      if (!kept.empty())
+        warn(fmt::format("{}: kept {} entr{} that an earlier run did not write", *out, kept.size(), kept.size() == 1 ? "y" : "ies"));
     }
     if (out) files_ = std::make_unique<io::RunFiles>(*out, world(), setup_.output.vtk, fingerprint_, checkpoint ? &outputs : nullptr);
   }
@@ -160,6 +167,16 @@ class Simulation final : public engine::RunObserver {
   }
   void set_on_output(py::object f) { on_output_ = std::move(f); }
   py::object on_output() const { return on_output_; }
+
+  // A run in progress (the GIL is released while it steps) may be read from its on_output only:
+  // another thread would read what the engine is writing, and a second run would share its state.
+  void check_idle(const char* what) const {
+    if (running_ && !in_callback_) throw std::runtime_error(fmt::format("{}: the simulation is running in another thread", what));
+    if (running_) throw std::runtime_error(fmt::format("{}: not from on_output, while the simulation runs (return True to end the stage)", what));
+  }
+  void check_readable() const {
+    if (running_ && !in_callback_) throw std::runtime_error("the simulation is running in another thread: read it from on_output or after");
+  }
 
   void run() { run_until(engine::RunPause{}); }
   void run_stage(std::size_t index) {
@@ -181,6 +198,7 @@ class Simulation final : public engine::RunObserver {
   // The case, changed between stages: the simulation is made anew from it and takes the running
   // state (the particles, contacts and their histories, the cell, walls and clock).
   void apply(py::object data, CaseOrigin origin) {
+    check_idle("a change of the case");
     engine::Setup next = read_setup(data, origin, false);
     for (const std::string& w : next.warnings) warn(w);
     const engine::World& w = world();
@@ -237,6 +255,7 @@ class Simulation final : public engine::RunObserver {
 
   // A checkpoint tied to the case text `case_text` (Case.to_toml(), which save() writes beside it).
   void save(const std::string& file, const std::string& case_text) const {
+    check_idle("save");
     io::write_run_checkpoint(file, fnv1a(case_text + io::fingerprint_text({})), *sim_, state_,
                              files_ ? files_->written() : io::OutputState{});
   }
@@ -244,6 +263,7 @@ class Simulation final : public engine::RunObserver {
   // ---- read access ----------------------------------------------------------------------------
 
   py::dict history() const {
+    check_readable();
     py::dict d;
     d["stage"] = py::cast(history_.stage);
     const auto c = io::history_columns();
@@ -261,6 +281,7 @@ class Simulation final : public engine::RunObserver {
   }
 
   py::object measurement() const {
+    check_readable();
     if (!last_) return py::none();
     py::dict d = from_json(io::measurement_json(*last_));
     d["stage"] = last_stage_;
@@ -270,6 +291,7 @@ class Simulation final : public engine::RunObserver {
   // A read-only view of a field of every particle record, in store order (no copy).
   template <class T>
   py::array view(std::size_t offset, std::size_t width, bool body) const {
+    check_readable();
     const engine::ParticleStore& ps = world().particles;
     const char* base = body ? reinterpret_cast<const char*>(ps.body.data()) : reinterpret_cast<const char*>(ps.load.data());
     const py::ssize_t stride = body ? sizeof(engine::Body) : sizeof(engine::Load);
@@ -294,6 +316,7 @@ class Simulation final : public engine::RunObserver {
   py::array forces() const { return view<double>(offsetof(engine::Load, f), 3, false); }
   py::array torques() const { return view<double>(offsetof(engine::Load, t), 3, false); }
   py::array_t<double> positions() const {  // wrapped into the cell along its periodic axes: a copy
+    check_readable();
     const engine::ParticleStore& ps = world().particles;
     py::array_t<double> a({static_cast<py::ssize_t>(ps.size()), py::ssize_t{3}});
     auto x = a.mutable_unchecked<2>();
@@ -305,6 +328,7 @@ class Simulation final : public engine::RunObserver {
     return a;
   }
   py::array_t<bool> fixed() const {
+    check_readable();
     const engine::ParticleStore& ps = world().particles;
     py::array_t<bool> a(static_cast<py::ssize_t>(ps.size()));
     for (std::size_t p = 0; p < ps.size(); ++p) a.mutable_at(p) = ps.fixed(p);
@@ -312,6 +336,7 @@ class Simulation final : public engine::RunObserver {
   }
 
   py::object contacts() const {
+    check_readable();
     if (contacts_.step < 0) return py::none();
     const Contacts& c = contacts_;
     py::dict d;
@@ -330,7 +355,8 @@ class Simulation final : public engine::RunObserver {
       const double length = norm(b);
       const Vec3 n = length > 0.0 ? b / length : Vec3{};
       const Vec3 fn = n * dot(f, n), ft = f - fn;
-      for (int a = 0; a < 3; ++a) normal[k + a] = (&fn.x)[a], tangential[k + a] = (&ft.x)[a];
+      normal[k] = fn.x, normal[k + 1] = fn.y, normal[k + 2] = fn.z;
+      tangential[k] = ft.x, tangential[k + 1] = ft.y, tangential[k + 2] = ft.z;
     }
     d["normal_force"] = vectors(normal);
     d["tangential_force"] = vectors(tangential);
@@ -388,6 +414,11 @@ class Simulation final : public engine::RunObserver {
     if (files_) files_->measured(stage, m, sums, snapshot);
     if (on_output_.is_none()) return;
     py::gil_scoped_acquire gil;
+    in_callback_ = true;
+    struct Leave {
+      bool& flag;
+      ~Leave() { flag = false; }
+    } leave{in_callback_};
     const py::object result = on_output_(row_of(stage.name, m));
     end_stage_ = !result.is_none() && py::bool_(result);
   }
@@ -414,11 +445,18 @@ class Simulation final : public engine::RunObserver {
   }
 
   void run_until(const engine::RunPause& pause) {
+    check_idle("run");
     set_threads();
     const InterruptHandler interrupts;
     const auto started = std::chrono::steady_clock::now();
     engine::RunReport report;
+    struct Running {
+      std::atomic<bool>& flag;
+      explicit Running(std::atomic<bool>& f) : flag(f) { flag = true; }
+      ~Running() { flag = false; }
+    };
     try {
+      const Running running(running_);
       py::gil_scoped_release released;
       report = engine::run_stages(*sim_, setup_.stages, setup_.output, *this, state_, pause);
     } catch (const engine::Interrupted& e) {
@@ -458,6 +496,8 @@ class Simulation final : public engine::RunObserver {
   std::unique_ptr<io::RunFiles> files_;
   py::object on_output_ = py::none();
   bool end_stage_ = false;
+  std::atomic<bool> running_{false};  // run_until is stepping (the GIL released); read by other threads
+  bool in_callback_ = false;  // on_output is being called
   History history_;
   std::optional<measure::Measurement> last_;
   std::string last_stage_;

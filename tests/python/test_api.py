@@ -131,3 +131,38 @@ def test_the_gil_is_released_while_the_engine_steps():
         done.set()
         counter.join()
     assert during > 1000  # the counter ran while the engine stepped
+
+
+def test_a_running_simulation_is_read_from_its_on_output_only():
+    sim = granite.Simulation(granite.Case.from_toml(example("triaxial-random.toml")), threads=1)
+    seen, errors = [], []
+
+    def on_output(row):
+        seen.append(sim.unwrapped_positions[0, 0])  # reading from the callback is fine
+        try:
+            sim.run()
+        except RuntimeError as e:
+            errors.append(str(e))
+        return False
+
+    sim.on_output = on_output
+    reader_errors = []
+    done = threading.Event()
+
+    def read_meanwhile():
+        while not done.is_set():
+            try:
+                sim.history
+            except RuntimeError as e:
+                reader_errors.append(str(e))
+
+    reader = threading.Thread(target=read_meanwhile)
+    reader.start()
+    try:
+        sim.run()
+    finally:
+        done.set()
+        reader.join()
+    assert seen and errors and "not from on_output" in errors[0]
+    assert reader_errors and "running in another thread" in reader_errors[0]
+    assert sim.finished and len(sim.history["step"]) == len(seen)  # every row went through on_output
