@@ -31,7 +31,8 @@ std::string type_name(py::handle v) { return py::str(py::type::of(v).attr("__nam
 
 bool is_table(py::handle v) { return py::isinstance(v, py::module_::import("collections.abc").attr("Mapping")); }
 bool is_array(py::handle v) {
-  return py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v) || py::isinstance(v, py::module_::import("numpy").attr("ndarray"));
+  return py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v) ||
+         py::isinstance(v, py::module_::import("numpy").attr("ndarray"));
 }
 
 // A Python value as a new TOML node of its own kind (a table, an array or a value), handed to `put`.
@@ -85,7 +86,8 @@ void patch_table(toml::table& t, py::handle v, const CaseOrigin& origin, const s
     if (!py::isinstance<py::str>(kv[0])) fail(origin, path, fmt::format("a key must be a string, got {}", type_name(kv[0])));
     const std::string key = kv[0].cast<std::string>();
     if (toml::node* n = t.get(key); n && patch(*n, kv[1], origin, key_path(path, key))) continue;
-    convert(kv[1], origin, key_path(path, key), [&](auto&& node) { t.insert_or_assign(key, std::forward<decltype(node)>(node)); });
+    convert(kv[1], origin, key_path(path, key),
+            [&](auto&& node) { t.insert_or_assign(key, std::forward<decltype(node)>(node)); });
   }
 }
 
@@ -133,9 +135,12 @@ void convert(py::handle v, const CaseOrigin& origin, const std::string& path, Pu
     return toml::time(t.attr("hour").cast<int>(), t.attr("minute").cast<int>(), t.attr("second").cast<int>(),
                       t.attr("microsecond").cast<int>() * 1000);
   };
-  const auto date_of = [](py::handle d) { return toml::date(d.attr("year").cast<int>(), d.attr("month").cast<int>(), d.attr("day").cast<int>()); };
+  const auto date_of = [](py::handle d) {
+    return toml::date(d.attr("year").cast<int>(), d.attr("month").cast<int>(), d.attr("day").cast<int>());
+  };
   if (py::isinstance(v, datetime.attr("datetime"))) {
-    if (!v.attr("tzinfo").is_none()) fail(origin, path, "a date-time with a time zone is not read by any key; give a number or a string");
+    if (!v.attr("tzinfo").is_none())
+      fail(origin, path, "a date-time with a time zone is not read by any key; give a number or a string");
     return put(toml::value<toml::date_time>(toml::date_time{date_of(v), time_of(v)}));
   }
   if (py::isinstance(v, datetime.attr("date"))) return put(toml::value<toml::date>(date_of(v)));
@@ -187,7 +192,8 @@ py::dict python_table(const toml::table& t) {
 }
 
 toml::table case_document(py::handle data, const CaseOrigin& origin) {
-  if (!is_table(data)) throw io::CaseError(fmt::format("{}: a case is a dict of its sections, got {}", origin.name, type_name(data)));
+  if (!is_table(data))
+    throw io::CaseError(fmt::format("{}: a case is a dict of its sections, got {}", origin.name, type_name(data)));
   toml::table doc = origin.text ? io::parse_case_text(*origin.text, origin.name) : toml::table{};
   patch_table(doc, data, origin, "");
   return doc;

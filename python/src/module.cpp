@@ -81,14 +81,14 @@ PYBIND11_MODULE(_core, m) {
         r.keywords = true;
         return from_json(app::calibrate(r));
       },
-      py::arg("young") = py::none(), py::arg("poisson") = py::none(), py::arg("radius") = py::none(), py::arg("pressure") = py::none(),
-      py::arg("contacts_per_cell") = py::none(), py::arg("coordination") = py::none(), py::arg("solid_fraction") = py::none(),
-      py::arg("friction_angle") = py::none());
+      py::arg("young") = py::none(), py::arg("poisson") = py::none(), py::arg("radius") = py::none(),
+      py::arg("pressure") = py::none(), py::arg("contacts_per_cell") = py::none(), py::arg("coordination") = py::none(),
+      py::arg("solid_fraction") = py::none(), py::arg("friction_angle") = py::none());
 
   m.def(
       "study",
-      [](const std::string& which, const std::string& packing, std::size_t particles, std::uint64_t seed, double strain, bool free_runs,
-         const std::vector<double>& amplitudes, double rolling_friction, const std::string& out, bool force) {
+      [](const std::string& which, const std::string& packing, std::size_t particles, std::uint64_t seed, double strain,
+         bool free_runs, const std::vector<double>& amplitudes, double rolling_friction, const std::string& out, bool force) {
         app::StudyRequest r;
         r.which = which, r.packing = packing, r.particles = particles, r.seed = seed, r.final_strain = strain;
         r.free_runs = free_runs, r.amplitudes = amplitudes, r.rolling_friction = rolling_friction, r.out = out, r.force = force;

@@ -147,14 +147,17 @@ class Simulation final : public engine::RunObserver {
       std::vector<std::filesystem::path> protect;
       if (origin_.text) protect.emplace_back(origin_.name);  // the case file, never replaced
       std::error_code ec;
-      if (setup_.start && std::filesystem::equivalent(*out, setup_.start->source.parent_path().empty() ? "." : setup_.start->source.parent_path(), ec))
-        throw std::invalid_argument(fmt::format("{}: the output directory is the one the case starts from (packing.from): give another out",
-                                                *out));
+      if (setup_.start && std::filesystem::equivalent(
+                              *out, setup_.start->source.parent_path().empty() ? "." : setup_.start->source.parent_path(), ec))
+        throw std::invalid_argument(
+            fmt::format("{}: the output directory is the one the case starts from (packing.from): give another out", *out));
       const std::vector<std::string> kept = io::prepare_output_directory(*out, io::OutputKind::run, force, protect);
       if (!kept.empty())
-        warn(fmt::format("{}: kept {} entr{} that an earlier run did not write", *out, kept.size(), kept.size() == 1 ? "y" : "ies"));
+        warn(fmt::format("{}: kept {} entr{} that an earlier run did not write", *out, kept.size(),
+                         kept.size() == 1 ? "y" : "ies"));
     }
-    if (out) files_ = std::make_unique<io::RunFiles>(*out, world(), setup_.output.vtk, fingerprint_, checkpoint ? &outputs : nullptr);
+    if (out)
+      files_ = std::make_unique<io::RunFiles>(*out, world(), setup_.output.vtk, fingerprint_, checkpoint ? &outputs : nullptr);
   }
 
   const engine::World& world() const { return sim_->world(); }
@@ -172,10 +175,13 @@ class Simulation final : public engine::RunObserver {
   // another thread would read what the engine is writing, and a second run would share its state.
   void check_idle(const char* what) const {
     if (running_ && !in_callback_) throw std::runtime_error(fmt::format("{}: the simulation is running in another thread", what));
-    if (running_) throw std::runtime_error(fmt::format("{}: not from on_output, while the simulation runs (return True to end the stage)", what));
+    if (running_)
+      throw std::runtime_error(
+          fmt::format("{}: not from on_output, while the simulation runs (return True to end the stage)", what));
   }
   void check_readable() const {
-    if (running_ && !in_callback_) throw std::runtime_error("the simulation is running in another thread: read it from on_output or after");
+    if (running_ && !in_callback_)
+      throw std::runtime_error("the simulation is running in another thread: read it from on_output or after");
   }
 
   void run() { run_until(engine::RunPause{}); }
@@ -203,18 +209,20 @@ class Simulation final : public engine::RunObserver {
     for (const std::string& w : next.warnings) warn(w);
     const engine::World& w = world();
     if (next.law.history_kind() != sim_->history_kind())
-      throw io::CaseError(fmt::format("{}: key 'law': the contacts follow {} and the changed case's law {}: a law whose histories "
-                                      "differ cannot take over a running simulation (start a case from its saved state instead)",
-                                      origin.name, sim_->history_kind(), next.law.history_kind()));
+      throw io::CaseError(
+          fmt::format("{}: key 'law': the contacts follow {} and the changed case's law {}: a law whose histories "
+                      "differ cannot take over a running simulation (start a case from its saved state instead)",
+                      origin.name, sim_->history_kind(), next.law.history_kind()));
     if (next.walls.size() != w.walls.size())
-      throw io::CaseError(fmt::format("{}: key 'wall': {} walls, where the running simulation has {}: walls cannot be added or "
-                                      "removed between stages",
-                                      origin.name, next.walls.size(), w.walls.size()));
+      throw io::CaseError(
+          fmt::format("{}: key 'wall': {} walls, where the running simulation has {}: walls cannot be added or "
+                      "removed between stages",
+                      origin.name, next.walls.size(), w.walls.size()));
     if (next.cell.periodic != w.cell.has_value())
       throw io::CaseError(fmt::format("{}: key 'cell': the periodic cell cannot come or go between stages", origin.name));
     if (next.stages.size() < state_.stage + (state_.stage_started ? 1 : 0))
-      throw io::CaseError(fmt::format("{}: key 'stage': {} stages, fewer than the {} run or running", origin.name, next.stages.size(),
-                                      state_.stage + (state_.stage_started ? 1 : 0)));
+      throw io::CaseError(fmt::format("{}: key 'stage': {} stages, fewer than the {} run or running", origin.name,
+                                      next.stages.size(), state_.stage + (state_.stage_started ? 1 : 0)));
     std::uint32_t materials = 0;
     const std::size_t own = w.glued.empty() ? w.particles.size() : std::min<std::size_t>(w.particles.size(), first_glued(w));
     next.particles.assign(own, {});
@@ -228,8 +236,8 @@ class Simulation final : public engine::RunObserver {
     }
     for (const std::uint32_t id : w.tracked) next.particles[id].tracked = true;
     if (materials > next.materials.size())
-      throw io::CaseError(fmt::format("{}: key 'material': {} materials, where the particles use {}", origin.name, next.materials.size(),
-                                      materials));
+      throw io::CaseError(fmt::format("{}: key 'material': {} materials, where the particles use {}", origin.name,
+                                      next.materials.size(), materials));
     next.start.reset();
     if (w.cell) {  // the cell as it stands (a generated packing's is not in the case)
       next.cell.edges = w.cell->edges;
@@ -301,8 +309,8 @@ class Simulation final : public engine::RunObserver {
     auto* keep = new std::shared_ptr<const engine::Simulation>(sim_);
     py::capsule owner(keep, [](void* p) { delete static_cast<std::shared_ptr<const engine::Simulation>*>(p); });
     py::array a = width == 1 ? py::array(py::dtype::of<T>(), {n}, {stride}, reinterpret_cast<const T*>(base + offset), owner)
-                             : py::array(py::dtype::of<T>(), {n, static_cast<py::ssize_t>(width)}, {stride, py::ssize_t(sizeof(T))},
-                                         reinterpret_cast<const T*>(base + offset), owner);
+                             : py::array(py::dtype::of<T>(), {n, static_cast<py::ssize_t>(width)},
+                                         {stride, py::ssize_t(sizeof(T))}, reinterpret_cast<const T*>(base + offset), owner);
     py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
     return a;
   }
@@ -369,7 +377,8 @@ class Simulation final : public engine::RunObserver {
     std::size_t offset = 0;
     for (const contact::HistoryFieldInfo& f : setup_.law.entry().history) {
       const std::size_t width = f.bytes / sizeof(double);
-      py::array_t<double> a = width == 1 ? py::array_t<double>(rows) : py::array_t<double>({rows, static_cast<py::ssize_t>(width)});
+      py::array_t<double> a =
+          width == 1 ? py::array_t<double>(rows) : py::array_t<double>({rows, static_cast<py::ssize_t>(width)});
       double* out = a.mutable_data();
       for (py::ssize_t r = 0; r < rows; ++r)
         for (std::size_t k = 0; k < width; ++k) out[r * width + k] = c.histories[r * c.width + offset + k];
@@ -497,7 +506,7 @@ class Simulation final : public engine::RunObserver {
   py::object on_output_ = py::none();
   bool end_stage_ = false;
   std::atomic<bool> running_{false};  // run_until is stepping (the GIL released); read by other threads
-  bool in_callback_ = false;  // on_output is being called
+  bool in_callback_ = false;          // on_output is being called
   History history_;
   std::optional<measure::Measurement> last_;
   std::string last_stage_;
@@ -510,12 +519,12 @@ class Simulation final : public engine::RunObserver {
 
 void define_simulation(py::module_& m) {
   py::class_<Simulation>(m, "Simulation")
-      .def(py::init([](py::object data, const py::dict& origin, std::optional<int> threads, std::optional<std::string> out, bool force,
-                       bool contacts_every_output, std::optional<std::string> checkpoint) {
+      .def(py::init([](py::object data, const py::dict& origin, std::optional<int> threads, std::optional<std::string> out,
+                       bool force, bool contacts_every_output, std::optional<std::string> checkpoint) {
              return std::make_unique<Simulation>(data, origin_of(origin), threads, out, force, contacts_every_output, checkpoint);
            }),
-           py::arg("data"), py::arg("origin"), py::arg("threads"), py::arg("out"), py::arg("force"), py::arg("contacts_every_output"),
-           py::arg("checkpoint"))
+           py::arg("data"), py::arg("origin"), py::arg("threads"), py::arg("out"), py::arg("force"),
+           py::arg("contacts_every_output"), py::arg("checkpoint"))
       .def("run", &Simulation::run)
       .def("run_stage", &Simulation::run_stage)
       .def("step", &Simulation::step)

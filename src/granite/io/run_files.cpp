@@ -23,7 +23,8 @@ void put_cycles(BinaryWriter& w, const std::vector<control::CycleResult>& cycles
   w.put<std::uint64_t>(cycles.size());
   for (const control::CycleResult& c : cycles) {
     w.put(c.cycle), w.put(c.strain_max), w.put(c.strain_min), w.put(c.stress_max), w.put(c.stress_min), w.put(c.modulus);
-    w.put(c.loop_energy), w.put(c.loop_area), w.put(c.elastic_energy), w.put(c.damping_ratio), w.put(c.strain_gap), w.put(c.stress_gap);
+    w.put(c.loop_energy), w.put(c.loop_area), w.put(c.elastic_energy), w.put(c.damping_ratio), w.put(c.strain_gap),
+        w.put(c.stress_gap);
     w.put(c.mean_stress), w.put(c.steps);
   }
 }
@@ -33,8 +34,8 @@ std::vector<control::CycleResult> get_cycles(BinaryReader& in) {
   std::vector<control::CycleResult> cycles(n);
   for (control::CycleResult& c : cycles) {
     c.cycle = in.get<std::int64_t>();
-    for (double* v : {&c.strain_max, &c.strain_min, &c.stress_max, &c.stress_min, &c.modulus, &c.loop_energy, &c.loop_area, &c.elastic_energy,
-                      &c.damping_ratio, &c.strain_gap, &c.stress_gap, &c.mean_stress})
+    for (double* v : {&c.strain_max, &c.strain_min, &c.stress_max, &c.stress_min, &c.modulus, &c.loop_energy, &c.loop_area,
+                      &c.elastic_energy, &c.damping_ratio, &c.strain_gap, &c.stress_gap, &c.mean_stress})
       *v = in.get<double>();
     c.steps = in.get<std::int64_t>();
   }
@@ -93,8 +94,11 @@ engine::StageReport get_report(BinaryReader& in) {
 
 RunFiles::RunFiles(const std::filesystem::path& dir, const engine::World& w, bool vtk, std::uint64_t fingerprint,
                    const OutputState* resume, Progress progress)
-    : dir_(dir), world_(&w), history_(resume ? HistoryCsv(dir / "history.csv", resume->history) : HistoryCsv(dir / "history.csv")),
-      progress_(std::move(progress)), fingerprint_(fingerprint) {
+    : dir_(dir),
+      world_(&w),
+      history_(resume ? HistoryCsv(dir / "history.csv", resume->history) : HistoryCsv(dir / "history.csv")),
+      progress_(std::move(progress)),
+      fingerprint_(fingerprint) {
   if (!w.tracked.empty())
     particles_ = resume ? std::make_unique<ParticlesCsv>(dir / "particles.csv", resume->particles)
                         : std::make_unique<ParticlesCsv>(dir / "particles.csv");
@@ -112,7 +116,8 @@ RunFiles::RunFiles(const std::filesystem::path& dir, const engine::World& w, boo
 
 RunFiles::~RunFiles() = default;
 
-void RunFiles::measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums, bool snapshot) {
+void RunFiles::measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums,
+                        bool snapshot) {
   history_.write(stage.name, m);
   if (particles_) particles_->write(*world_);
   if (walls_) walls_->write(stage.name, m);
@@ -191,7 +196,6 @@ std::pair<engine::RunState, OutputState> load_run_checkpoint(const std::string& 
   return {s, o};
 }
 
-
 void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs, bool particles, bool walls, bool cell) {
   verify_extent(dir / "history.csv", outputs.history);
   if (particles) verify_extent(dir / "particles.csv", outputs.particles);
@@ -199,8 +203,9 @@ void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs
   for (const auto& [time, name] : outputs.snapshots)
     for (const std::string& file : snapshot_files(name, cell))
       if (!std::filesystem::is_regular_file(dir / "vtk" / file))
-        throw CheckpointError(fmt::format("{}: missing; vtk/snapshots.pvd lists its snapshot (restore it, or start the run afresh)",
-                                          (dir / "vtk" / file).string()));
+        throw CheckpointError(
+            fmt::format("{}: missing; vtk/snapshots.pvd lists its snapshot (restore it, or start the run afresh)",
+                        (dir / "vtk" / file).string()));
 }
 
 }  // namespace granite::io

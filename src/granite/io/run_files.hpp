@@ -36,8 +36,8 @@ class RunFiles : public engine::RunObserver {
   using Progress = std::function<void(const engine::StageSetup&, double fraction, std::int64_t step)>;
   // Creates the files in `dir` (which must exist), or with `resume` continues them from a
   // checkpoint's extents. `fingerprint` identifies the case in the checkpoints written.
-  RunFiles(const std::filesystem::path& dir, const engine::World& w, bool vtk, std::uint64_t fingerprint, const OutputState* resume,
-           Progress progress = {});
+  RunFiles(const std::filesystem::path& dir, const engine::World& w, bool vtk, std::uint64_t fingerprint,
+           const OutputState* resume, Progress progress = {});
   ~RunFiles() override;
 
   void measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums,
