@@ -54,6 +54,10 @@ if(GRANITE_PYTHON)
   # a shared module needs them position-independent (which changes no floating-point operation).
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
   add_compile_options(-fno-semantic-interposition)  # inline as a static build does
+  # The library's symbols hidden: inside the module its calls are then direct (no PLT, no GOT),
+  # as in the executable, and the module exports only its entry point.
+  set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+  set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 endif()
 
 include(GNUInstallDirs)

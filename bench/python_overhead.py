@@ -9,10 +9,17 @@ every 100 steps, no VTK. The script's callback reads each row (q/p) and the sphe
 (a view, no copy). Prints each run's times, the medians and their ratios (Python / CLI), the whole process's last.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py [--cubes 20] [--steps 2000] [--threads 1] [--repeats 3]
+
+With --callgrind DIR, it counts instead the instructions both spend inside the runner
+(engine::run_stages, the stepping and every output, the callback included) under valgrind's
+callgrind, with the granite and the module of the build DIR (valgrind needs a build without
+-march=native where the machine has AVX-512: -DGRANITE_NATIVE=OFF). Counts repeat exactly, where
+this machine's wall times scatter by 10-30% from run to run.
 """
 import argparse
 import json
 import os
+import re
 import pathlib
 import statistics
 import subprocess
@@ -75,7 +82,10 @@ def main():
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--granite", default=str(pathlib.Path(__file__).resolve().parents[1] / "build" / "granite"))
+    parser.add_argument("--callgrind", metavar="DIR", help="count instructions with this build's granite and module instead")
     o = parser.parse_args()
+    if o.callgrind:
+        return count_instructions(o)
     with tempfile.TemporaryDirectory() as work:
         case = pathlib.Path(work) / "overhead.toml"
         case.write_text(CASE.format(n=o.cubes, steps=o.steps))
@@ -95,8 +105,38 @@ def main():
     cs, ps = statistics.median(cli_stages), statistics.median(python_stages)
     print(f"{n} spheres, {o.steps} steps, {o.threads} thread(s): median granite run {c:.3f} s, Python {p:.3f} s; "
           f"stages {cs:.3f} s and {ps:.3f} s ({n * o.steps / cs:.3g} and {n * o.steps / ps:.3g} particle-steps/s)")
-    print(f"stages ratio: {ps / cs:.4f}")
-    print(f"ratio: {p / c:.4f}")
+    # The machine's speed drifts over minutes: each round's own ratio, then their median, and the
+    # ratio of the best times, say more than the ratio of the medians.
+    paired = statistics.median(b / a for a, b in zip(cli, python))
+    paired_stages = statistics.median(b / a for a, b in zip(cli_stages, python_stages))
+    print(f"per-round ratios: {', '.join(f'{b / a:.3f}' for a, b in zip(cli, python))}; best times: granite run {min(cli):.3f} s, "
+          f"Python {min(python):.3f} s (ratio {min(python) / min(cli):.4f})")
+    print(f"stages ratio: {paired_stages:.4f} (median of the rounds'; of the medians {ps / cs:.4f})")
+    print(f"ratio: {paired:.4f}")
+
+
+def count_instructions(o):
+    build = pathlib.Path(o.callgrind).resolve()
+    with tempfile.TemporaryDirectory() as work:
+        case = pathlib.Path(work) / "overhead.toml"
+        case.write_text(CASE.format(n=o.cubes, steps=o.steps))
+        script = pathlib.Path(work) / "driver.py"
+        script.write_text(SCRIPT.format(rows=o.steps // 100 + 1))
+        env = dict(os.environ, PYTHONPATH=str(build / "python"))
+        counts = {}
+        for name, command in (("granite run", [str(build / "granite"), "run", str(case), "--out", f"{work}/cli", "--threads", "1"]),
+                              ("Python", [sys.executable, str(script), str(case), "1"])):
+            out = pathlib.Path(work) / f"{name.split()[0]}.callgrind"
+            done = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                                   "--toggle-collect=granite::engine::run_stages*", *command],
+                                  capture_output=True, text=True, env=env)
+            if done.returncode != 0:
+                raise SystemExit(f"{name} under callgrind failed:\n{done.stderr[-2000:]}")
+            counts[name] = int(re.search(r"Collected : (\d+)", done.stderr).group(1))
+            print(f"{name}: {counts[name]:,} instructions in the runner", flush=True)
+    n = 4 * o.cubes ** 3
+    print(f"{n} spheres, {o.steps} steps, 1 thread: {counts['granite run'] / (n * o.steps):.1f} instructions per particle-step")
+    print(f"instructions ratio: {counts['Python'] / counts['granite run']:.5f}")
 
 
 if __name__ == "__main__":
