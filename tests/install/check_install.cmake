@@ -64,8 +64,11 @@ if(DEFINED PYTHON AND NOT PYTHON STREQUAL "")
       message(FATAL_ERROR "not installed: ${module_dir}/${file}")
     endif()
   endforeach()
-  run_step("installed Python module" ${CMAKE_COMMAND} -E env PYTHONPATH=${module_dir} ${PYTHON} -c
-           "import granite; assert granite.__file__.startswith('${module_dir}'), granite.__file__; print(granite.version, granite.calibrate(young='5e5kgf/cm2', poisson=0.2, radius='1e-2cm', pressure='5kgf/cm2')['kt_over_kn'])")
+  # Lines, not semicolons: a semicolon would split the argument into a CMake list.
+  set(check "import granite
+assert granite.__file__.startswith('${module_dir}'), granite.__file__
+print(granite.version, granite.calibrate(young='5e5kgf/cm2', poisson=0.2, radius='1e-2cm', pressure='5kgf/cm2')['kt_over_kn'])")
+  run_step("installed Python module" ${CMAKE_COMMAND} -E env PYTHONPATH=${module_dir} ${PYTHON} -c "${check}")
   if(NOT step_output MATCHES "^${VERSION} 0.888888")
     message(FATAL_ERROR "the installed module printed '${step_output}'")
   endif()
