@@ -98,3 +98,16 @@ def test_ctrl_c_raises_keyboard_interrupt_and_leaves_a_consistent_state(tmp_path
     lines = out.splitlines()
     assert lines[0].startswith("interrupted at"), out
     assert lines[1] == "finished True strain", out
+
+
+def test_a_loaded_simulation_continues_its_files(tmp_path):
+    sim = granite.Simulation(granite.Case.from_toml(example("triaxial-random.toml")), out=tmp_path / "run")
+    sim.run_stage(0)
+    sim.step(500)
+    sim.save(tmp_path / "paused.bin")
+    loaded = granite.Simulation.load(tmp_path / "paused.bin", out=tmp_path / "run")
+    loaded.run()
+    granite_cli("run", example("triaxial-random.toml"), "--out", tmp_path / "cli")
+    assert (tmp_path / "run" / "history.csv").read_bytes() == (tmp_path / "cli" / "history.csv").read_bytes()
+    # state.bin: the same state; its header names the case it came from (here the saved case text)
+    assert (tmp_path / "run" / "state.bin").read_bytes()[20:] == (tmp_path / "cli" / "state.bin").read_bytes()[20:]
