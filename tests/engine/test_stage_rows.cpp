@@ -215,3 +215,64 @@ TEST(StageRows, AResumeAtAStagesStartWritesTheSameRows) {
   EXPECT_EQ(resumed.rows, after);
   EXPECT_TRUE(saved(again) == saved(sim)) << "the final states differ";
 }
+
+// A run that pauses (engine::RunPause: at steps inside a stage, before a stage) and goes on with
+// the same state writes the rows of a run in one go and ends in its state; an observer that ends
+// a stage ends it there ("observer"), and the contact records it asks for come with the stage's
+// closing measurement.
+struct Pauser : Keeper {
+  std::int64_t end_after = -1;  // end the stage at the first output past this step
+  std::size_t records = 0;
+  bool end_stage() override { return end_after >= 0 && !rows.empty() && rows.back().step > end_after; }
+  bool keep_contacts(bool closing) const override { return closing; }
+  void measured(const engine::StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums, bool snapshot) override {
+    Keeper::measured(stage, m, sums, snapshot);
+    if (sums.keep_records) records = sums.records.size();
+  }
+};
+
+TEST(StageRows, ARunThatPausesWritesTheRowsOfOneThatDoesNot) {
+  engine::Setup s = test::paper_fcc_setup();
+  s.output.interval = 7;
+  engine::StageSetup settle, iso;
+  settle.name = "settle";
+  settle.end.steps = 30;
+  iso.name = "isotropic";
+  control::StressPath path;
+  path.kind = control::StressPath::Kind::isotropic;
+  path.mean_stress = 4.9e5;
+  path.max_strain_rate = 50.0;
+  iso.control = path;
+  iso.end.steps = 40;
+  const std::vector<engine::StageSetup> stages = {settle, iso};
+  engine::Simulation sim(s);
+  Keeper whole;
+  engine::run_stages(sim, stages, s.output, whole);
+
+  engine::Simulation paused(s);
+  Pauser pieces;
+  engine::RunState state;
+  for (const engine::RunPause& pause : {engine::RunPause{SIZE_MAX, 11}, engine::RunPause{1}, engine::RunPause{SIZE_MAX, 31},
+                                        engine::RunPause{SIZE_MAX, 52}, engine::RunPause{}}) {
+    engine::run_stages(paused, stages, s.output, pieces, state, pause);
+    if (pause.at_step != INT64_MAX) EXPECT_EQ(paused.world().step, pause.at_step);
+    if (pause.before_stage == 1) {
+      EXPECT_EQ(state.stage, 1u);
+      EXPECT_FALSE(state.stage_started);
+    }
+  }
+  EXPECT_EQ(pieces.rows, whole.rows);
+  EXPECT_TRUE(saved(paused) == saved(sim)) << "the final states differ";
+  EXPECT_EQ(state.finished.size(), 2u);
+  EXPECT_GT(pieces.records, 0u) << "the closing measurement kept its contacts";
+
+  engine::Simulation ended(s);
+  Pauser early;
+  early.end_after = 10;
+  engine::RunState early_state;
+  engine::run_stages(ended, stages, s.output, early, early_state, engine::RunPause{});
+  ASSERT_EQ(early_state.finished.size(), 2u);
+  EXPECT_EQ(early_state.finished[0].ended_by, "observer");
+  EXPECT_EQ(early_state.finished[0].steps, 16);  // steps 0-14, the output at 14 the first past 10, then the closing step
+  EXPECT_EQ(early_state.finished[1].ended_by, "observer");
+}
