@@ -19,7 +19,7 @@ from . import _core
 from ._core import CaseError, CheckpointError, InputError, NumericalFault
 from . import study
 
-__all__ = ["Case", "Simulation", "History", "calibrate", "study", "CaseError", "CheckpointError", "InputError",
+__all__ = ["Case", "Simulation", "History", "calibrate", "law_histories", "study", "CaseError", "CheckpointError", "InputError",
            "NumericalFault", "version"]
 version = _core.version
 
@@ -39,6 +39,12 @@ def calibrate(young=None, poisson=None, radius=None, pressure=None, contacts_per
         return None if value is None else (value if isinstance(value, str) else repr(value))
     return _core.calibrate(text(young), text(poisson), text(radius), text(pressure), text(contacts_per_cell),
                            text(coordination), text(solid_fraction), text(friction_angle))
+
+
+def law_histories():
+    """What each contact law keeps per contact, as Simulation.contacts["state"] gives it: a dict of
+    law name -> list of (field, numbers per contact, meaning), in the law's declared order."""
+    return _core.law_histories()
 
 
 class Case:
@@ -293,7 +299,7 @@ class Simulation:
         wall), wall (its index, -1 between spheres), point (m), branch (from i's centre to j's image
         centre or to the contact point on a wall, m), force (on j, N), normal_force and
         tangential_force (its parts along and across the branch, N), sliding (at the Coulomb limit),
-        state (the law's contact history, field by field as ``granite laws`` declares it, e.g.
+        state (the law's contact history field by field, as law_histories() lists it, e.g.
         mindlin-deresiewicz's turning_direction, the loading branch), step and time."""
         return self._core.contacts
 

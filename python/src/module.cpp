@@ -8,6 +8,7 @@
 #include "granite/app/commands.hpp"
 #include "granite/core/binary.hpp"
 #include "granite/engine/fault.hpp"
+#include "granite/engine/law_registry.hpp"
 #include "granite/io/case_document.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/files.hpp"
@@ -102,6 +103,17 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("which"), py::arg("packing"), py::arg("particles"), py::arg("seed"), py::arg("strain"), py::arg("free_runs"),
       py::arg("amplitudes"), py::arg("rolling_friction"), py::arg("out"), py::arg("force"));
+
+  m.def("law_histories", [] {
+    py::dict laws;
+    for (const engine::LawEntry* law : engine::laws()) {
+      py::list fields;
+      for (const contact::HistoryFieldInfo& f : law->history)
+        fields.append(py::make_tuple(std::string(f.name), f.bytes / sizeof(double), std::string(f.doc)));
+      laws[py::str(std::string(law->name))] = fields;
+    }
+    return laws;
+  });
 
   define_simulation(m);
 }

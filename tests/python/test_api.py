@@ -79,6 +79,9 @@ def test_contacts_give_the_measured_stress():
     assert np.allclose(c["normal_force"] + c["tangential_force"], c["force"])
     # the law's history: Mindlin-Deresiewicz's turning points and loading branch
     state = c["state"]
+    declared = granite.law_histories()["mindlin-deresiewicz"]
+    assert list(state) == [name for name, _, _ in declared]
+    assert all(state[name].shape == ((len(c["i"]),) if width == 1 else (len(c["i"]), width)) for name, width, _ in declared)
     assert set(state) >= {"spring", "turning_points", "turning_count", "turning_direction"}
     assert state["turning_points"].shape == (len(c["i"]), 8)
     assert set(np.unique(state["turning_direction"])) <= {-1.0, 0.0, 1.0}
