@@ -174,14 +174,8 @@ struct Keeper : engine::RunObserver {
     state = s;
   }
 };
-}  // namespace
-
-// A checkpoint at the second stage's first step, before its start row: the resumed run writes
-// that start row and every later row as the run that went on.
-TEST(StageRows, AResumeAtAStagesStartWritesTheSameRows) {
-  engine::Setup s = test::paper_fcc_setup();
-  s.output.interval = 7;
-  s.output.checkpoint_interval = 30;
+// 30 steps of settling, then 40 of an isotropic servo to 4.9e5 Pa.
+std::vector<engine::StageSetup> settle_then_isotropic() {
   engine::StageSetup settle, iso;
   settle.name = "settle";
   settle.end.steps = 30;
@@ -192,7 +186,17 @@ TEST(StageRows, AResumeAtAStagesStartWritesTheSameRows) {
   path.max_strain_rate = 50.0;
   iso.control = path;
   iso.end.steps = 40;
-  const std::vector<engine::StageSetup> stages = {settle, iso};
+  return {settle, iso};
+}
+}  // namespace
+
+// A checkpoint at the second stage's first step, before its start row: the resumed run writes
+// that start row and every later row as the run that went on.
+TEST(StageRows, AResumeAtAStagesStartWritesTheSameRows) {
+  engine::Setup s = test::paper_fcc_setup();
+  s.output.interval = 7;
+  s.output.checkpoint_interval = 30;
+  const std::vector<engine::StageSetup> stages = settle_then_isotropic();
   engine::Simulation sim(s);
   Keeper whole;
   whole.at = 30;
@@ -234,17 +238,7 @@ struct Pauser : Keeper {
 TEST(StageRows, ARunThatPausesWritesTheRowsOfOneThatDoesNot) {
   engine::Setup s = test::paper_fcc_setup();
   s.output.interval = 7;
-  engine::StageSetup settle, iso;
-  settle.name = "settle";
-  settle.end.steps = 30;
-  iso.name = "isotropic";
-  control::StressPath path;
-  path.kind = control::StressPath::Kind::isotropic;
-  path.mean_stress = 4.9e5;
-  path.max_strain_rate = 50.0;
-  iso.control = path;
-  iso.end.steps = 40;
-  const std::vector<engine::StageSetup> stages = {settle, iso};
+  const std::vector<engine::StageSetup> stages = settle_then_isotropic();
   engine::Simulation sim(s);
   Keeper whole;
   engine::run_stages(sim, stages, s.output, whole);

@@ -13,10 +13,12 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <string_view>
 #include <tuple>
 #include <type_traits>
+#include <vector>
 
 #include "granite/core/quantity.hpp"
 #include "granite/core/vec3.hpp"
@@ -173,6 +175,22 @@ constexpr bool history_fully_declared() {
   std::size_t bytes = 0;
   for_each_history_field<Law>([&](const auto& d) { bytes += d.info.bytes; });
   return bytes == sizeof(typename Law::History);
+}
+
+// Appends a history's values to `to`, its declared fields in their order (a history holds doubles
+// only), and returns how many: what a contact record carries of its law's state.
+template <class Law>
+std::size_t append_history(std::vector<double>& to, const typename Law::History& h) {
+  std::size_t width = 0;
+  for_each_history_field<Law>([&](const auto& d) {
+    const auto& field = h.*d.member;
+    static_assert(sizeof(field) % sizeof(double) == 0);
+    std::array<double, sizeof(field) / sizeof(double)> values;
+    std::memcpy(values.data(), &field, sizeof(field));
+    to.insert(to.end(), values.begin(), values.end());
+    width += values.size();
+  });
+  return width;
 }
 
 // Rotates every tangent vector of a history by `rotate` (a callable Vec3 -> Vec3): what a rigid

@@ -7,12 +7,10 @@
 // moments to a batch once the law is done (contact/rolling_resistance.hpp); every other piece of
 // state is the engine's, handed in.
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <memory>
 #include <optional>
 #include <string_view>
@@ -49,22 +47,6 @@ struct Block {
   std::size_t first_import = 0, end_import = 0;
   bool holds(std::uint32_t p) const { return p >= first && p < end; }
 };
-
-// Appends a contact's history to ContactSums::record_histories, its declared fields in their order
-// (a law's history holds doubles only: contact/law_schema.hpp).
-template <class Law>
-void add_record_history(measure::ContactSums& sums, const typename Law::History& h) {
-  std::size_t width = 0;
-  contact::for_each_history_field<Law>([&](const auto& d) {
-    const auto& field = h.*d.member;
-    static_assert(sizeof(field) % sizeof(double) == 0);
-    std::array<double, sizeof(field) / sizeof(double)> values;
-    std::memcpy(values.data(), &field, sizeof(field));
-    sums.record_histories.insert(sums.record_histories.end(), values.begin(), values.end());
-    width += values.size();
-  });
-  sums.history_width = width;
-}
 
 // The force and torque of a pair on its j when j lies in another block.
 struct Export {
@@ -214,7 +196,7 @@ class ContactPass final : public ContactPassInterface {
         ++sums->per_particle[i];
         if (sums->keep_records) {
           sums->records.push_back({i, UINT32_MAX, ps.position(i) + k.normal * arm, -f, k.normal * arm, pair.wall, r.sliding});
-          add_record_history<Law>(*sums, h);
+          sums->history_width = contact::append_history<Law>(sums->record_histories, h);
         }
       }
     }
@@ -498,7 +480,7 @@ class ContactPass final : public ContactPassInterface {
         std::atomic_ref<std::uint16_t>(full->per_particle[j]).fetch_add(1, std::memory_order_relaxed);
         if (full->keep_records) {
           m.records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch, 0, s.sliding[l] != 0.0});
-          add_record_history<Law>(m, history.get(c));
+          m.history_width = contact::append_history<Law>(m.record_histories, history.get(c));
         }
       }
     }

@@ -5,7 +5,7 @@
 // time step against the particles, strain targets against the loading, the initial-overlap check,
 // a saved state against the case, the walls against the cell and the particles, a wall servo
 // against the walls).
-// Past 500 lines (about 1,800): the section readers share one Table, one Context and one set of
+// Past 500 lines (about 1,830): the section readers share one Table, one Context and one set of
 // messages, which live here too, and each section's cross-key checks use them. The split that
 // would pay is those shared pieces into an internal header and the readers by section beside it
 // (cell and walls, packings, stages and controls); it moves code without changing any, so it is
