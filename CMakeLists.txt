@@ -60,6 +60,21 @@ if(GRANITE_PYTHON)
   set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
 endif()
 
+# MPI (Open MPI from Debian's libopenmpi-dev): one run over many processes, `mpirun -n P granite run`
+# (docs/architecture.md, "Many processes"). Off where Open MPI is missing (one process, as before),
+# and under the sanitizers, which would report the MPI library's own allocations.
+option(GRANITE_MPI "Build with MPI where Open MPI is found" ON)
+if(GRANITE_SANITIZE)
+  set(GRANITE_MPI OFF)
+endif()
+if(GRANITE_MPI)
+  find_package(MPI COMPONENTS CXX)
+  if(NOT MPI_CXX_FOUND)
+    message(STATUS "MPI not found: building for one process (scripts/install-deps.sh installs Open MPI)")
+    set(GRANITE_MPI OFF)
+  endif()
+endif()
+
 include(GNUInstallDirs)
 add_subdirectory(src)
 if(GRANITE_PYTHON)

@@ -8,6 +8,10 @@ target_include_directories(granite_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(granite_core PUBLIC GRANITE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(granite_core PUBLIC fmt::fmt nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX)
+if(GRANITE_MPI)
+  target_link_libraries(granite_core PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(granite_core PRIVATE GRANITE_MPI)
+endif()
 
 # The thin command line on top; its commands live in a library too so tests can call them.
 file(GLOB granite_app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/granite/app/*.cpp)

@@ -11,12 +11,35 @@
 #include "granite/core/memory.hpp"
 #include "granite/engine/runner.hpp"
 #include "granite/io/files.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::app {
 
 namespace {
 // The longest message printed: values quoted in it are clipped already; this bounds the rest.
 constexpr std::size_t max_message = 2000;
+
+// How long the ranks of an MPI run wait for each other at a failure before one that failed alone
+// ends them all.
+constexpr double failure_wait_seconds = 10.0;
+
+// Reports a failure (`text` starts "granite: ") and gives the exit code. In an MPI run, a
+// failure every rank met at once (a case error, a fault found in data they share) is said once,
+// by rank 0; one that a rank met alone is said by it, and it ends every rank with the same code.
+int fail(int code, const std::string& text) {
+  parallel::Ranks& group = parallel::ranks();
+  if (!group.distributed()) {
+    fmt::print(stderr, "{}", text);
+    return code;
+  }
+  if (group.failed_together(failure_wait_seconds)) {
+    if (group.root()) fmt::print(stderr, "{}", text);
+    return code;
+  }
+  fmt::print(stderr, "granite: rank {} of {} (alone): {}", group.rank(), group.size(), text.substr(std::string("granite: ").size()));
+  std::fflush(stderr);
+  group.abort(code);
+}
 }  // namespace
 
 int run_cli(int argc, const char* const* argv) {
@@ -33,6 +56,10 @@ int run_cli(int argc, const char* const* argv) {
   add_study_command(app);
   add_laws_command(app);
   add_keys_command(app);
+  app.parse_complete_callback([&app] {
+    if (parallel::ranks().distributed() && !app.got_subcommand("run"))
+      throw InputError("under mpirun only `granite run` shares its work among the ranks: run the other commands as one process");
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -42,42 +69,30 @@ int run_cli(int argc, const char* const* argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: {}\n", clipped(e.what(), max_message)));
   } catch (const InputError& e) {
-    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: {}\n", clipped(e.what(), max_message)));
   } catch (const engine::NumericalFault& e) {
-    fmt::print(stderr, "granite: numerical fault: {}\n", clipped(e.what(), max_message));
-    return exit_numerical_fault;
+    return fail(exit_numerical_fault, fmt::format("granite: numerical fault: {}\n", clipped(e.what(), max_message)));
   } catch (const CommandFailed& e) {
-    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
-    return e.code;
+    return fail(e.code, fmt::format("granite: {}\n", clipped(e.what(), max_message)));
   } catch (const engine::Interrupted& e) {
-    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
-    return exit_interrupted;
+    return fail(exit_interrupted, fmt::format("granite: {}\n", clipped(e.what(), max_message)));
   } catch (const std::invalid_argument& e) {
-    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: {}\n", clipped(e.what(), max_message)));
   } catch (const io::OutputError& e) {
-    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: {}\n", clipped(e.what(), max_message)));
   } catch (const std::filesystem::filesystem_error& e) {
-    fmt::print(stderr, "granite: {}\n", clipped(e.what(), max_message));
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: {}\n", clipped(e.what(), max_message)));
   } catch (const OutOfMemory& e) {
-    fmt::print(stderr, "granite: out of memory: {}\n", clipped(e.what(), max_message));
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: out of memory: {}\n", clipped(e.what(), max_message)));
   } catch (const std::bad_alloc&) {
-    fmt::print(stderr, "granite: out of memory: an allocation failed (the case needs more memory than this machine "
-                       "gives it; make it smaller)\n");
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: out of memory: an allocation failed (the case needs more memory than this machine "
+                       "gives it; make it smaller)\n"));
   } catch (const std::exception& e) {
-    fmt::print(stderr, "granite: error: {}\n", clipped(e.what(), max_message));
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: error: {}\n", clipped(e.what(), max_message)));
   } catch (...) {
-    fmt::print(stderr, "granite: error: an unknown exception ended the command\n");
-    return exit_bad_input;
+    return fail(exit_bad_input, fmt::format("granite: error: an unknown exception ended the command\n"));
   }
   return exit_ok;
 }

@@ -30,12 +30,33 @@
 #include "granite/io/output_directory.hpp"
 #include "granite/io/run_files.hpp"
 #include "granite/io/summary.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::app {
 
 namespace {
 
-void warn(const std::string& message) { fmt::print(stderr, "granite: warning: {}\n", message); }
+// Said once in an MPI run, by rank 0 (every rank reads the same case and meets the same warnings).
+void warn(const std::string& message) {
+  if (parallel::ranks().root()) fmt::print(stderr, "granite: warning: {}\n", message);
+}
+
+// Runs `work` on rank 0 only (it touches the output directory): in an MPI run every rank then
+// fails with what it threw, so that no rank goes on alone.
+template <class Work>
+void on_root(Work&& work) {
+  parallel::Ranks& group = parallel::ranks();
+  if (!group.distributed()) return work();
+  std::string failure;
+  if (group.root()) try {
+      work();
+    } catch (const std::exception& e) {
+      failure = e.what();
+      if (failure.empty()) failure = "the output directory could not be prepared";
+    }
+  group.broadcast(failure);
+  if (!failure.empty()) throw InputError(failure);
+}
 
 extern "C" void request_interrupt(int) { engine::interrupt_requested = 1; }
 
@@ -66,7 +87,7 @@ void run_case(const RunOptions& o) {
   try {
     overrides = io::parse_overrides(o.sets);
     setup = io::read_case_file(o.case_file, overrides, true, [&progress](double fraction, std::int64_t step) {
-      progress.report("packing", fraction, step, 0);  // the spheres are not counted here: no rate
+      if (parallel::ranks().root()) progress.report("packing", fraction, step, 0);  // the spheres are not counted here: no rate
     });
     progress.end_line();
     for (const std::string& w : setup.warnings) warn(w);
@@ -96,22 +117,30 @@ void run_case(const RunOptions& o) {
     if (setup.start && same_directory(dir, setup.start->source))
       throw InputError(fmt::format("{}: the output directory is the one the case starts from (packing.from): give another --out",
                                    dir.string()));
-    const std::vector<std::string> kept = io::prepare_output_directory(dir, io::OutputKind::run, o.force, {o.case_file});
-    if (!kept.empty())
-      warn(fmt::format("{}: kept {} entr{} that an earlier run did not write: {}", dir.string(), kept.size(),
-                       kept.size() == 1 ? "y" : "ies",
-                       fmt::join(kept.begin(), kept.begin() + std::min<std::size_t>(kept.size(), 5), ", ")));
+    on_root([&] {
+      const std::vector<std::string> kept = io::prepare_output_directory(dir, io::OutputKind::run, o.force, {o.case_file});
+      if (!kept.empty())
+        warn(fmt::format("{}: kept {} entr{} that an earlier run did not write: {}", dir.string(), kept.size(),
+                         kept.size() == 1 ? "y" : "ies",
+                         fmt::join(kept.begin(), kept.begin() + std::min<std::size_t>(kept.size(), 5), ", ")));
+    });
   }
+  const bool root = parallel::ranks().root();  // in an MPI run rank 0 writes every file
   io::RunFiles::Progress show_progress;
-  if (setup.output.progress)
+  if (setup.output.progress && root)
     show_progress = [&progress, &sim](const engine::StageSetup& stage, double fraction, std::int64_t step) {
       progress.report(stage.name, fraction, step, sim.world().particles.size());
     };
-  io::RunFiles writer(dir, sim.world(), setup.output.vtk, fingerprint, resuming ? &outputs : nullptr, show_progress);
+  std::unique_ptr<io::RunFiles> writer;
+  on_root([&] {
+    writer = std::make_unique<io::RunFiles>(dir, sim.world(), setup.output.vtk, fingerprint, resuming ? &outputs : nullptr, show_progress);
+  });
+  io::RankFollower follower;
   engine::RunReport report;
   const std::int64_t first_step = sim.world().step;
+  const parallel::Traffic traffic_before = parallel::ranks().traffic();
   try {
-    report = engine::run_stages(sim, setup.stages, setup.output, writer, state);
+    report = engine::run_stages(sim, setup.stages, setup.output, writer ? static_cast<engine::RunObserver&>(*writer) : follower, state);
   } catch (const engine::Interrupted& e) {
     std::string sets;
     for (const io::CaseOverride& v : overrides) sets += " --set " + shell_word(v.key + "=" + v.value);
@@ -128,13 +157,16 @@ void run_case(const RunOptions& o) {
                                                  : std::string("the state at the fault could not be written")));
   }
   BinaryWriter final_state;
-  engine::write_start_state(sim, final_state);
+  engine::write_start_state(sim, final_state);  // every rank: the state is shared for it
+  const std::vector<parallel::Traffic> traffic = parallel::ranks().gather_traffic(traffic_before);
+  if (!root) return;
   io::write_checkpoint(dir / "state.bin", fingerprint, final_state.bytes());
   io::write_cycles_csv(dir / "cycles.csv", report.stages);
   const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   nlohmann::json summary = io::run_summary(setup, sim, report, wall_seconds);
   summary["overrides"] = nlohmann::json::object();  // each key as given -> its value as given
   for (const io::CaseOverride& v : overrides) summary["overrides"][v.key] = v.value;
+  summary["ranks"] = io::ranks_summary(sim.rank_share(), traffic, report.steps - first_step);
   io::write_json(dir / "summary.json", summary);
   progress.end_line();
   fmt::print("{}: {} particles, {} steps in {:.3g} s (packing {:.3g} s, stages {:.3g} s at {:.3g} particle-steps/s); "

@@ -9,8 +9,11 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <numeric>
+#include <string>
+#include <string_view>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -84,6 +87,11 @@ class HistoryStore {
   // back into a table of `size` rows, every other row without a history.
   virtual void save(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const = 0;
   virtual void load(BinaryReader& in, std::size_t size, const std::vector<std::uint32_t>& rows) = 0;
+  // Rows [first, end) as bytes, and bytes back into the rows from `first` on: the ranks of an MPI
+  // run share the histories of the contacts each evaluates (engine/distribution.hpp).
+  virtual std::size_t row_bytes() const = 0;
+  virtual std::string pack(std::size_t first, std::size_t end) const = 0;
+  virtual void unpack(std::string_view bytes, std::size_t first) = 0;
 };
 
 template <HistoryDescription D>
@@ -111,6 +119,23 @@ class LawHistories final : public HistoryStore {
     table.resize(size);
     for (std::size_t c = 0; c < size; ++c) table.set(c, History{});
     for (std::size_t k = 0; k < rows.size(); ++k) table.set(rows[k], kept[k]);
+  }
+  std::size_t row_bytes() const override { return sizeof(History); }
+  std::string pack(std::size_t first, std::size_t end) const override {
+    static_assert(std::is_trivially_copyable_v<History>);
+    std::string out((end - first) * sizeof(History), '\0');
+    for (std::size_t c = first; c < end; ++c) {
+      const History h = table.get(c);
+      std::memcpy(out.data() + (c - first) * sizeof(History), &h, sizeof(History));
+    }
+    return out;
+  }
+  void unpack(std::string_view bytes, std::size_t first) override {
+    for (std::size_t k = 0; k < bytes.size() / sizeof(History); ++k) {
+      History h;
+      std::memcpy(&h, bytes.data() + k * sizeof(History), sizeof(History));
+      table.set(first + k, h);
+    }
   }
 };
 
@@ -174,6 +199,17 @@ class ContactTable {
   void sort_by_key() {
     std::vector<std::uint32_t> from = key_order();
     permute(from);
+  }
+
+  // Rows [first, end)'s histories (the law's, then the resistance's) as bytes, and back.
+  std::string pack_histories(std::size_t first, std::size_t end) const {
+    return resistance_ ? histories_->pack(first, end) + resistance_->pack(first, end) : histories_->pack(first, end);
+  }
+  std::size_t history_row_bytes() const { return histories_->row_bytes() + (resistance_ ? resistance_->row_bytes() : 0); }
+  void unpack_histories(std::string_view bytes, std::size_t first, std::size_t end) {
+    const std::size_t law_bytes = histories_->row_bytes() * (end - first);
+    histories_->unpack(bytes.substr(0, law_bytes), first);
+    if (resistance_) resistance_->unpack(bytes.substr(law_bytes), first);
   }
 
   // In key order (the engine keeps its list in blocks' active-first order): every key, then the

@@ -17,6 +17,7 @@
 
 #include "granite/engine/fault.hpp"
 #include "granite/engine/neighbors.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::engine {
 
@@ -55,12 +56,15 @@ Vec3 branch(const Body& i, const Body& j, const Pair& p, const Mat3& H) {
 Engine::Engine(std::unique_ptr<ContactPassInterface> pass, World& world)
     : pass_(std::move(pass)), w_(world), pairs_(pass_->make_histories(), pass_->make_resistance_histories()),
       wall_pairs_(pass_->make_histories(), pass_->make_resistance_histories()) {
+  distributed_ = parallel::ranks().distributed();
+  rank_fault_step_ = distributed_ ? rank_fault_step(parallel::ranks().rank()) : -1;
   sort_interval_ = w_.particles.size() >= spatial_sort_threshold ? default_spatial_sort_interval : 0;
   if (sort_interval_ > 0) sort_particles();
   rebuild();
 }
 
 void Engine::restart_lists() {
+  shared_ = Shared::all;  // every rank has just been given the same particles
   pairs_.replace({});
   wall_pairs_.replace({});
   inactive_pairs_ = 0;  // the blocks are the old list's until the rebuild makes them
@@ -72,21 +76,29 @@ void Engine::restart_lists() {
 
 void Engine::set_rebuild_every(std::int64_t steps) {
   rebuild_every_ = steps;
-  if (steps > 0 && inactive_pairs_ > 0) activate(false);
+  if (steps > 0 && inactive_pairs_ > 0) share(Shared::bodies), activate(false);
 }
 
+// In an MPI run each rank first refreshes the records its pairs read, and sends the forces its
+// pairs put on other ranks' particles before it moves its own (distribution.hpp).
 void Engine::step(measure::ContactSums* sums) {
+  if (w_.step == rank_fault_step_) [[unlikely]]
+    throw RankFault(fmt::format("a fault raised on rank {} alone at step {}, as GRANITE_TEST_RANK_FAULT asks", parallel::ranks().rank(),
+                                w_.step));
+  if (distributed_) send_ghosts();
   pair_forces(sums);
   pass_->wall_forces(w_, wall_pairs_, sums, overlap_fault_);
   if (overlap_fault_) report_overlap_fault();
+  if (distributed_) send_exports();
   integrate();
+  if (distributed_) shared_ = Shared::none;
   ++w_.step;
   w_.time += w_.time_step;
-  if (sort_interval_ > 0 && w_.step % sort_interval_ == 0) sort_particles();
+  if (sort_interval_ > 0 && w_.step % sort_interval_ == 0) share(Shared::all), sort_particles();
   if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild())
-    rebuild();
+    share(Shared::bodies), rebuild();
   else if (inactive_pairs_ > 0 && needs_activation())
-    activate(false);
+    share(Shared::bodies), activate(false);
 }
 
 void Engine::save(BinaryWriter& out) const {
@@ -99,6 +111,7 @@ void Engine::save(BinaryWriter& out) const {
 }
 
 void Engine::load(BinaryReader& in) {
+  shared_ = Shared::all;  // every rank reads the same checkpoint
   const std::size_t n = w_.particles.size(), walls = w_.walls.size();
   pairs_.load(in, [n](const Pair& p) { return p.i < n && p.j < n; });
   wall_pairs_.load(in, [n, walls](const WallPair& p) { return p.particle < n && p.wall < walls; });
@@ -145,12 +158,16 @@ void Engine::pair_forces(measure::ContactSums* sums) {
                              stress,
                              full};
   const ContactPassInterface& pass = *pass_;
-  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
+  const std::ptrdiff_t b0 = static_cast<std::ptrdiff_t>(first_own_block_), b1 = static_cast<std::ptrdiff_t>(end_own_block_);
   // Static, as the integration: a thread keeps the same blocks, whose particles stay in its
   // core's caches (a dynamic schedule moved them between cores and cost a third of the speed).
   // A measuring step too: each block sums its own part, and the parts are added in block order.
-#pragma omp parallel for schedule(static) if (nb > 1)
-  for (std::ptrdiff_t b = 0; b < nb; ++b) pass.evaluate_block(step, blocks_[b], totals_[b]);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 1)
+  for (std::ptrdiff_t b = b0; b < b1; ++b) pass.evaluate_block(step, blocks_[b], totals_[b]);
+  if (distributed_) {
+    share_block_totals(full != nullptr);
+    if (full) parallel::ranks().sum(full->per_particle);  // each pair counted by the rank that evaluated it
+  }
   double boundary_power = 0.0;
   for (const BlockTotals& t : totals_) {
     w_.energy.friction += t.friction;
@@ -172,9 +189,10 @@ void Engine::integrate() {
   for (std::size_t k = 0; k < w_.glued.size(); ++k)
     for (std::uint32_t id = w_.glued[k].first; id < w_.glued[k].first + w_.glued[k].count; ++id)
       w_.particles.set_velocity(w_.particles.index_of(id), w_.walls[k].velocity);
-  const std::ptrdiff_t nb = static_cast<std::ptrdiff_t>(blocks_.size());
-#pragma omp parallel for schedule(static) if (nb > 1)
-  for (std::ptrdiff_t b = 0; b < nb; ++b) integrate_block(static_cast<std::size_t>(b));
+  const std::ptrdiff_t b0 = static_cast<std::ptrdiff_t>(first_own_block_), b1 = static_cast<std::ptrdiff_t>(end_own_block_);
+#pragma omp parallel for schedule(static) if (b1 - b0 > 1)
+  for (std::ptrdiff_t b = b0; b < b1; ++b) integrate_block(static_cast<std::size_t>(b));
+  if (distributed_) share_motion_totals();
   double largest = 0.0;
   largest_radius_ = 0.0;
   for (const MotionTotals& t : motion_totals_) {
@@ -352,6 +370,7 @@ void Engine::make_blocks() {
     block.end_pair = block.end_active = c;
   }
   put_active_first();
+  cut_among_ranks();
   make_exports();
 }
 
@@ -397,6 +416,7 @@ void Engine::make_exports() {
     for (std::size_t k = imports[b]; k < imports[b + 1]; ++k) std::tie(import_target_[k], import_slot_[k]) = by_target[k - imports[b]];
   }
   for (std::size_t b = 0; b < count; ++b) blocks_[b].first_import = imports[b], blocks_[b].end_import = imports[b + 1];
+  make_peer_lists();
 }
 
 // Back to list (key) order.

@@ -37,6 +37,7 @@
 #include "granite/core/binary.hpp"
 #include "granite/engine/contact_pass.hpp"
 #include "granite/engine/contact_table.hpp"
+#include "granite/engine/distribution.hpp"
 #include "granite/engine/world.hpp"
 #include "granite/measure/contact_sums.hpp"
 
@@ -86,6 +87,13 @@ class Engine {
   // contacts), as at construction.
   void restart_lists();
 
+  // In an MPI run (distribution.hpp): makes every rank's copy of the particles and their loads
+  // current, before a measurement reads them; `synchronize` the contact lists and their histories
+  // too, before a checkpoint. Every rank calls them at the same step. Nothing in one process.
+  void share_particles() { share(Shared::particles); }
+  void synchronize() { share(Shared::all); }
+  const RankShare& rank_share() const { return share_; }
+
  private:
   struct alignas(64) MotionTotals {
     double local_damping = 0.0, body_work = 0.0;
@@ -115,6 +123,18 @@ class Engine {
   std::int64_t rebuilds_ = 0, activations_ = 0;
   std::int64_t rebuild_every_ = 0;
   std::int64_t sort_interval_ = 0;
+  // An MPI run's share of the blocks (distribution.cpp): this rank evaluates and moves
+  // [first_own_block_, end_own_block_), every block in one process.
+  bool distributed_ = false;
+  RankShare share_;
+  std::size_t first_own_block_ = 0, end_own_block_ = 0;
+  // What every rank holds current: everything (after construction, a load, a synchronize), the
+  // particles' records and loads, their records, or only what its own blocks read (after a step).
+  enum class Shared { none, bodies, particles, all };
+  Shared shared_ = Shared::all;
+  // The step at which this rank raises a RankFault of its own (GRANITE_TEST_RANK_FAULT=RANK:STEP,
+  // for the test that every rank stops when one fails alone); -1: none.
+  std::int64_t rank_fault_step_ = -1;
 
   [[noreturn]] void report_overlap_fault() const;
   void pair_forces(measure::ContactSums* sums);
@@ -132,6 +152,18 @@ class Engine {
   void list_order();
   void arrange(bool active_first);
   void sort_particles();
+  void cut_among_ranks();
+  void make_peer_lists();
+  void send_ghosts();
+  void send_exports();
+  void share_block_totals(bool full);
+  void share_motion_totals();
+  void share(Shared level);
+  template <class T>
+  void share_ranges(std::vector<T>& values, std::size_t (Engine::*first_of)(std::size_t) const);
+  std::size_t rank_first_block(std::size_t r) const;
+  std::size_t rank_first_particle(std::size_t r) const;
+  std::size_t rank_first_pair(std::size_t r) const;
 };
 
 }  // namespace granite::engine

@@ -9,4 +9,10 @@ struct NumericalFault : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A fault one rank of an MPI run found alone, in data no other rank holds: the ranks cannot
+// share the state at it (a fault.bin), and that rank ends them all (app/cli.cpp).
+struct RankFault : NumericalFault {
+  using NumericalFault::NumericalFault;
+};
+
 }  // namespace granite::engine

@@ -14,6 +14,7 @@
 #include "granite/engine/cyclic_control.hpp"
 #include "granite/engine/stress_control.hpp"
 #include "granite/engine/wall_control.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::engine {
 
@@ -119,6 +120,14 @@ double stage_strain_rate(const World& w, const StageSetup& stage, int component)
 }  // namespace
 
 namespace {
+// Every rank of an MPI run stops at the same step: they agree on the flag every 64 steps (a
+// reduction at every step would cost more than the stop is worth).
+bool interrupt_agreed(std::int64_t step) {
+  parallel::Ranks& group = parallel::ranks();
+  if (!group.distributed()) return interrupt_requested != 0;
+  return step % 64 == 0 && group.any(interrupt_requested != 0);
+}
+
 // Non-finite stress or motion, a particle whose centre went through a wall, or energy created
 // from nothing (an unstable integration).
 void check_state(const World& w, const StageSetup& stage, const measure::Measurement& m) {
@@ -315,7 +324,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
         report.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
         return report;
       }
-      if (interrupt_requested) {
+      if (interrupt_agreed(w.step)) {
         observer.checkpoint(sim, state);
         throw Interrupted(fmt::format("interrupted at step {} (t = {:.6g} s) in stage '{}'", w.step, w.time, stage.name));
       }
@@ -417,6 +426,8 @@ RunReport run_stages(Simulation& sim, const std::vector<StageSetup>& stages, con
                      RunState& state, const RunPause& pause) {
   try {
     return run_from(sim, stages, out, observer, state, pause);
+  } catch (const RankFault&) {
+    throw;  // the other ranks are not there to share the state at it
   } catch (const NumericalFault&) {
     try {
       observer.fault(sim, state);

@@ -66,6 +66,7 @@ std::int64_t Simulation::activations() const { return engine_->activations(); }
 void Simulation::set_spatial_sort_interval(std::int64_t steps) { engine_->set_spatial_sort_interval(steps); }
 std::size_t Simulation::blocks() const { return engine_->blocks(); }
 std::size_t Simulation::export_slots() const { return engine_->export_slots(); }
+const RankShare& Simulation::rank_share() const { return engine_->rank_share(); }
 void Simulation::set_rebuild_every(std::int64_t steps) { engine_->set_rebuild_every(steps); }
 
 void Simulation::advance(std::int64_t steps) {
@@ -87,6 +88,7 @@ void Simulation::advance(std::int64_t steps) {
 // The engine's part as one string, so that a case starting from the state can take it whole or
 // leave it (start_state.hpp).
 void Simulation::save(BinaryWriter& out) const {
+  engine_->synchronize();  // an MPI run's ranks each hold their part current (engine/distribution.hpp)
   save_state(*world_, out);
   out.put(initial_energy_set_);
   BinaryWriter lists;
@@ -121,6 +123,7 @@ measure::Measurement Simulation::measured_step(bool measuring, bool keep_contact
   } else {
     engine_->step(&sums_);
   }
+  engine_->share_particles();  // the measurement reads every particle
   const measure::Measurement m = measure::measure(*world_, sums_);
   if (control_) control_->after_step(*world_, sums_, measuring ? &m : nullptr);
   return m;

@@ -35,6 +35,8 @@ class Simulation {
   void set_spatial_sort_interval(std::int64_t steps);
   std::size_t blocks() const;        // the fixed blocks the contact pass is cut into
   std::size_t export_slots() const;  // pairs whose second particle lies in another block
+  // An MPI run's cut of the blocks among its ranks (engine/distribution.hpp).
+  const RankShare& rank_share() const;
 
   void advance(std::int64_t steps);
   // One step that also measures the state (at the step's force evaluation).

@@ -63,6 +63,22 @@ class RunFiles : public engine::RunObserver {
   std::uint64_t fingerprint_;
 };
 
+// What a rank other than 0 of an MPI run observes, where rank 0's RunFiles writes: no file, but
+// its part in each checkpoint's state, which every rank shares (engine::Simulation::save).
+class RankFollower : public engine::RunObserver {
+ public:
+  void measured(const engine::StageSetup&, const measure::Measurement&, const measure::ContactSums&, bool) override {}
+  void progress(const engine::StageSetup&, double, std::int64_t) override {}
+  void checkpoint(const engine::Simulation& sim, const engine::RunState&) override { take_part(sim); }
+  void fault(const engine::Simulation& sim, const engine::RunState&) override { take_part(sim); }
+
+ private:
+  static void take_part(const engine::Simulation& sim) {
+    BinaryWriter discarded;
+    sim.save(discarded);
+  }
+};
+
 // A checkpoint of `sim` at `state`, with the extents of the output files (empty ones where there
 // are none), written atomically to `file` (io/checkpoint.hpp).
 void write_run_checkpoint(const std::filesystem::path& file, std::uint64_t fingerprint, const engine::Simulation& sim,

@@ -1,0 +1,57 @@
+#pragma once
+// How the engine's blocks are shared among the ranks of an MPI run (parallel/ranks.hpp).
+//
+// The blocks (engine.hpp) are the unit: rank r evaluates the pairs of, and moves the particles of,
+// the blocks [first_block[r], first_block[r + 1]), a contiguous run of blocks along the
+// space-filling curve, so a subdomain of the periodic cell's fractional coordinates (the curve is
+// drawn over them). The runs are cut by the blocks' cost, their active pairs plus their particles,
+// and cut again at a re-sort when the costliest rank carries more than rebalance_threshold times
+// the mean. Whatever the cut, every block is evaluated as a lone process evaluates it, from the
+// same records in the same order, and every sum over blocks is taken over all of them in block
+// order on every rank: the bits do not depend on the number of ranks (docs/architecture.md,
+// "Many processes").
+//
+// Each rank holds every particle's record; at each step it refreshes only those its pairs read
+// (the ghosts: the second particles of its active pairs that other ranks move, and every particle
+// listed against a wall, whose contacts every rank evaluates), and sends the forces its pairs put
+// on other ranks' particles (their export slots). The whole state is shared (each rank's part to
+// every rank) where a step reads all of it: a rebuild or inner-list update (positions), a
+// measuring step (particles and loads), a re-sort or a checkpoint (everything, histories too).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "granite/engine/contact_pass.hpp"
+#include "granite/engine/particles.hpp"
+
+namespace granite::engine {
+
+// A re-sort rebalances when the costliest rank's blocks cost more than this times the mean.
+inline constexpr double rebalance_threshold = 1.1;
+
+// What one rank exchanges with another at every step, in the order both sides list it.
+struct Peer {
+  int rank = 0;
+  std::vector<std::uint32_t> send_bodies, receive_bodies;  // particles (store indices), ascending
+  std::vector<std::uint32_t> send_slots, receive_slots;    // export slots, ascending
+  std::vector<Body> body_buffer;
+  std::vector<Export> export_buffer;
+};
+
+struct RankShare {
+  std::vector<std::size_t> first_block;  // size ranks + 1
+  std::vector<Peer> peers;               // this rank's, those it exchanges anything with
+  double imbalance = 1.0;                // the costliest rank's cost over the mean, at the last cut
+  double largest_imbalance = 1.0;        // the largest seen at a cut or a re-sort
+  std::int64_t cuts = 0;                 // the first and every rebalance
+};
+
+// The runs of consecutive blocks, one per rank, that share `cost` (per block) most evenly: rank
+// r starts at the first block where the cost before it reaches r / ranks of the total.
+std::vector<std::size_t> cut_blocks(const std::vector<double>& cost, int ranks);
+// The step GRANITE_TEST_RANK_FAULT=RANK:STEP names for this rank, or -1.
+std::int64_t rank_fault_step(int rank);
+// The costliest rank's cost over the mean under a cut.
+double cut_imbalance(const std::vector<double>& cost, const std::vector<std::size_t>& first_block);
+
+}  // namespace granite::engine

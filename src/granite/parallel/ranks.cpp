@@ -1,0 +1,185 @@
+#include "granite/parallel/ranks.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <thread>
+
+#ifdef GRANITE_MPI
+#include <mpi.h>
+#endif
+
+namespace granite::parallel {
+
+namespace {
+Ranks the_ranks;
+#ifdef GRANITE_MPI
+bool mpi_started = false;
+// A second communicator for the failure handshake: a rank waiting there never matches a
+// collective another rank is blocked in on the first.
+MPI_Comm failure_comm = MPI_COMM_NULL;
+
+int as_count(std::size_t bytes) {
+  if (bytes > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw std::length_error("an MPI message over 2 GiB: run on more ranks");
+  return static_cast<int>(bytes);
+}
+#endif
+}  // namespace
+
+Ranks& ranks() { return the_ranks; }
+
+bool built_with_mpi() {
+#ifdef GRANITE_MPI
+  return true;
+#else
+  return false;
+#endif
+}
+
+Session::Session(int& argc, char**& argv) {
+#ifdef GRANITE_MPI
+  const bool launched = std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") || std::getenv("PMIX_RANK");
+  if (!launched) return;
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);  // OpenMP threads never call MPI
+  mpi_started = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &the_ranks.rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &the_ranks.size_);
+  MPI_Comm_dup(MPI_COMM_WORLD, &failure_comm);
+#else
+  (void)argc, (void)argv;
+#endif
+}
+
+Session::~Session() {
+#ifdef GRANITE_MPI
+  if (!mpi_started) return;
+  MPI_Comm_free(&failure_comm);
+  MPI_Finalize();
+#endif
+}
+
+std::string Ranks::gather_all(const std::string& mine) {
+  if (!distributed()) return mine;
+#ifdef GRANITE_MPI
+  std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_));
+  const std::uint64_t my_size = mine.size();
+  MPI_Allgather(&my_size, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
+  traffic_.bytes += sizeof(my_size), ++traffic_.messages;
+  std::vector<std::size_t> counts(sizes.begin(), sizes.end());
+  std::size_t total = 0;
+  for (const std::size_t c : counts) total += c;
+  std::string all(total, '\0');
+  std::size_t offset = 0;
+  for (int r = 0; r < rank_; ++r) offset += counts[static_cast<std::size_t>(r)];
+  std::copy(mine.begin(), mine.end(), all.begin() + static_cast<std::ptrdiff_t>(offset));
+  gather_all(all.data(), counts);
+  return all;
+#else
+  return mine;
+#endif
+}
+
+void Ranks::gather_all(void* all, const std::vector<std::size_t>& counts) {
+  if (!distributed()) return;
+#ifdef GRANITE_MPI
+  std::vector<int> sizes(counts.size()), offsets(counts.size());
+  std::size_t at = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) sizes[r] = as_count(counts[r]), offsets[r] = as_count(at), at += counts[r];
+  const std::size_t me = static_cast<std::size_t>(rank_);
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_BYTE, all, sizes.data(), offsets.data(), MPI_BYTE, MPI_COMM_WORLD);
+  traffic_.bytes += counts[me], ++traffic_.messages;
+#else
+  (void)all, (void)counts;
+#endif
+}
+
+void Ranks::exchange(const std::vector<Message>& messages) {
+  if (!distributed()) return;
+#ifdef GRANITE_MPI
+  std::vector<MPI_Request> requests;
+  requests.reserve(2 * messages.size());
+  for (const Message& m : messages)
+    if (m.receive_bytes > 0)
+      MPI_Irecv(m.receive, as_count(m.receive_bytes), MPI_BYTE, m.peer, 0, MPI_COMM_WORLD, &requests.emplace_back());
+  for (const Message& m : messages)
+    if (m.send_bytes > 0) {
+      MPI_Isend(m.send, as_count(m.send_bytes), MPI_BYTE, m.peer, 0, MPI_COMM_WORLD, &requests.emplace_back());
+      traffic_.bytes += m.send_bytes, ++traffic_.messages;
+    }
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+#else
+  (void)messages;
+#endif
+}
+
+void Ranks::sum(std::vector<std::uint16_t>& values) {
+  if (!distributed()) return;
+#ifdef GRANITE_MPI
+  MPI_Allreduce(MPI_IN_PLACE, values.data(), as_count(values.size()), MPI_UINT16_T, MPI_SUM, MPI_COMM_WORLD);
+  traffic_.bytes += values.size() * sizeof(std::uint16_t), ++traffic_.messages;
+#endif
+}
+
+bool Ranks::any(bool mine) {
+  if (!distributed()) return mine;
+#ifdef GRANITE_MPI
+  int flag = mine ? 1 : 0;
+  MPI_Allreduce(MPI_IN_PLACE, &flag, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD);
+  traffic_.bytes += sizeof(flag), ++traffic_.messages;
+  return flag != 0;
+#else
+  return mine;
+#endif
+}
+
+void Ranks::broadcast(std::string& text) {
+  if (!distributed()) return;
+#ifdef GRANITE_MPI
+  std::uint64_t size = text.size();
+  MPI_Bcast(&size, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  text.resize(size);
+  MPI_Bcast(text.data(), as_count(size), MPI_BYTE, 0, MPI_COMM_WORLD);
+  if (root()) traffic_.bytes += sizeof(size) + size, traffic_.messages += 2;
+#endif
+}
+
+std::vector<Traffic> Ranks::gather_traffic(const Traffic& since) {
+  const Traffic mine{traffic_.bytes - since.bytes, traffic_.messages - since.messages};
+  const std::string all = gather_all(std::string(reinterpret_cast<const char*>(&mine), sizeof(mine)));
+  std::vector<Traffic> out(all.size() / sizeof(Traffic));
+  std::memcpy(out.data(), all.data(), out.size() * sizeof(Traffic));
+  return out;
+}
+
+bool Ranks::failed_together(double wait_seconds) {
+  if (!distributed()) return true;
+#ifdef GRANITE_MPI
+  MPI_Request request;
+  MPI_Ibarrier(failure_comm, &request);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_seconds);
+  for (;;) {
+    int done = 0;
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (done) return true;
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+#else
+  (void)wait_seconds;
+  return true;
+#endif
+}
+
+void Ranks::abort(int code) {
+#ifdef GRANITE_MPI
+  if (mpi_started) MPI_Abort(MPI_COMM_WORLD, code);
+#endif
+  std::exit(code);
+}
+
+}  // namespace granite::parallel

@@ -1,0 +1,83 @@
+#pragma once
+// The processes of one run: one, or the ranks of an MPI job (`mpirun -n P granite run ...`). The
+// engine splits its blocks among them (engine/distribution.cpp); everything else a run does is
+// the same on every rank, from the same data, so that every rank takes the same decisions.
+// Built without MPI (GRANITE_MPI off, or Open MPI missing), or started without mpirun, there is
+// one rank and none of these calls communicates.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace granite::parallel {
+
+// What this rank sent since the run's start: bytes and messages, collectives counted as what
+// this rank contributes to them (a gather's part, a reduction's operand).
+struct Traffic {
+  std::uint64_t bytes = 0, messages = 0;
+};
+
+// One message of a point-to-point exchange: bytes to or from one peer rank.
+struct Message {
+  int peer = 0;
+  const void* send = nullptr;
+  std::size_t send_bytes = 0;
+  void* receive = nullptr;
+  std::size_t receive_bytes = 0;
+};
+
+class Ranks {
+ public:
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool distributed() const { return size_ > 1; }
+  bool root() const { return rank_ == 0; }
+
+  // Every rank's `mine`, concatenated in rank order, on every rank.
+  std::string gather_all(const std::string& mine);
+  // The same in place, into `all`, whose layout is known: rank r's `counts[r]` bytes at the sum
+  // of those before, this rank's part already there.
+  void gather_all(void* all, const std::vector<std::size_t>& counts);
+  // Sends and receives every message at once (the sizes known on both sides).
+  void exchange(const std::vector<Message>& messages);
+  // Sums each value over the ranks, in place (integers: exact in any order).
+  void sum(std::vector<std::uint16_t>& values);
+  // Whether any rank says so.
+  bool any(bool mine);
+  // Rank 0's string, on every rank.
+  void broadcast(std::string& text);
+
+  const Traffic& traffic() const { return traffic_; }
+  // What each rank sent since `since` (its own earlier traffic()), on every rank, in rank order.
+  std::vector<Traffic> gather_traffic(const Traffic& since);
+
+  // The run failed on this rank with `code`. True when every rank failed at the same point (a
+  // fault found in shared data, a case error): each then exits on its own, rank 0 saying why. False
+  // when the others did not come within `wait_seconds`: this rank alone saw the failure, so it
+  // says why and ends every rank (abort), so that none hangs waiting for it.
+  bool failed_together(double wait_seconds);
+  [[noreturn]] void abort(int code);
+
+ private:
+  friend class Session;
+  int rank_ = 0, size_ = 1;
+  Traffic traffic_;
+};
+
+// The run's process group.
+Ranks& ranks();
+
+// Starts MPI for the program's lifetime when it was started by an MPI launcher (mpirun sets
+// OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK); otherwise one rank. Finalizes at its end.
+class Session {
+ public:
+  Session(int& argc, char**& argv);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+};
+
+// Whether this build can run distributed (GRANITE_MPI).
+bool built_with_mpi();
+
+}  // namespace granite::parallel
