@@ -37,6 +37,7 @@
 #include "granite/engine/simulation.hpp"
 #include "granite/packing/fcc.hpp"
 #include "granite/packing/random.hpp"
+#include "granite/parallel/ranks.hpp"
 
 #ifndef GRANITE_BENCH_DATA_DIR
 #define GRANITE_BENCH_DATA_DIR "."
@@ -362,7 +363,12 @@ int run(const Options& o) {
     const std::filesystem::path file =
         o.packing_file.empty() ? std::filesystem::path(GRANITE_BENCH_DATA_DIR) / fmt::format("b2-{}.particles", o.particles)
                                : std::filesystem::path(o.packing_file);
-    if (!std::filesystem::exists(file)) generate_b2_file(file, o.particles, o.recipe);
+    if (!std::filesystem::exists(file)) {
+      if (parallel::ranks().distributed())  // every rank would write it
+        throw std::runtime_error(fmt::format("{} is missing: generate it first as one process (granite_bench B2 -n {} --steps 1)",
+                                             file.string(), o.particles));
+      generate_b2_file(file, o.particles, o.recipe);
+    }
     packing = read_particles(file);
     source = file.string();
   }
@@ -373,6 +379,7 @@ int run(const Options& o) {
                packing.particles.size(), packing.box.x, packing.box.y, packing.box.z);
   }
   if (!o.write_particles_file.empty() || !o.write_liggghts_file.empty()) return 0;
+  parallel::Ranks& group = parallel::ranks();
 
   const std::size_t n = packing.particles.size();
   const double phi = solid_fraction(packing);
@@ -388,9 +395,14 @@ int run(const Options& o) {
   const std::int64_t rebuilds_before = sim.rebuilds();
 
   // The timed loop.
+  const parallel::Traffic traffic_before = group.traffic(), shares_before = sim.rank_share().whole_share_traffic;
+  const std::int64_t whole_shares_before = sim.rank_share().whole_shares;
   const auto started = std::chrono::steady_clock::now();
   sim.advance(o.steps);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const std::vector<parallel::Traffic> traffic = group.gather(group.traffic() - traffic_before);
+  const std::vector<parallel::Traffic> share_traffic = group.gather(sim.rank_share().whole_share_traffic - shares_before);
+  const std::int64_t whole_shares = sim.rank_share().whole_shares - whole_shares_before;
   const std::int64_t rebuilds = sim.rebuilds() - rebuilds_before;
 
   const long rss_loop = rss_now_kib();
@@ -403,7 +415,22 @@ int run(const Options& o) {
   const double bytes_increase = 1024.0 * static_cast<double>(peak - std::max(peak_start, rss_start)) / static_cast<double>(n);
   bool finite = true;
   for (const engine::Body& b : sim.world().particles.body) finite = finite && std::isfinite(b.x.x) && std::isfinite(b.v.x);
+  if (!group.root()) return finite ? 0 : 3;  // in an MPI run rank 0 reports and writes
   if (!o.final_state_file.empty()) write_final_state(o.final_state_file, sim.world().particles);
+  // The communication of the timed loop, per step and rank: all of it, and the part in the shares
+  // of the whole state (engine/distribution.hpp), bytes sent and received, messages sent.
+  const auto per_step = [&o](const std::vector<parallel::Traffic>& ts) {
+    nlohmann::json j = {{"bytes", nlohmann::json::array()}, {"received", nlohmann::json::array()}, {"messages", nlohmann::json::array()}};
+    for (const parallel::Traffic& t : ts) {
+      j["bytes"].push_back(static_cast<double>(t.bytes) / static_cast<double>(o.steps));
+      j["received"].push_back(static_cast<double>(t.received) / static_cast<double>(o.steps));
+      j["messages"].push_back(static_cast<double>(t.messages) / static_cast<double>(o.steps));
+    }
+    return j;
+  };
+  const nlohmann::json communication = {{"per_step", per_step(traffic)},
+                                        {"whole_state_shares", whole_shares},
+                                        {"in_whole_state_shares_per_step", per_step(share_traffic)}};
 
   if (o.json) {
     nlohmann::json j;
@@ -414,6 +441,8 @@ int run(const Options& o) {
     j["particles"] = n;
     j["steps"] = o.steps;
     j["threads"] = o.threads;
+    j["ranks"] = group.size();
+    j["communication"] = communication;
     j["seconds"] = seconds;
     j["setup_seconds"] = setup_seconds;
     j["particle_steps_per_second"] = rate;
@@ -437,8 +466,8 @@ int run(const Options& o) {
     j["finite"] = finite;
     fmt::print("{}\n", j.dump());
   } else {
-    fmt::print("granite_bench {} ({}): {} spheres, {} steps, {} thread(s), solid fraction {:.4f}\n", o.benchmark, o.law, n,
-               o.steps, o.threads, phi);
+    fmt::print("granite_bench {} ({}): {} spheres, {} steps, {} rank(s) x {} thread(s), solid fraction {:.4f}\n", o.benchmark,
+               o.law, n, o.steps, group.size(), o.threads, phi);
     fmt::print("  start: {} ({})\n", source, note);
     fmt::print("  setup {:.3f} s, stepping loop {:.3f} s, {} neighbour rebuild(s) in the loop\n", setup_seconds, seconds,
                rebuilds);
@@ -451,6 +480,8 @@ int run(const Options& o) {
                contacts_start, contacts_end, sim.listed_pairs(), sim.active_pairs(), sim.blocks(), sim.export_slots());
     fmt::print("  kinetic energy {:.4g} J at the start, {:.4g} J at the end; mean stress {:.4g} Pa at the end\n",
                kinetic_start, end.energy.kinetic(), end.p);
+    if (group.distributed())
+      fmt::print("  communication per step and rank: {}\n", communication.dump());
     if (!finite) fmt::print("  WARNING: the state is not finite at the end\n");
   }
   return finite ? 0 : 3;
@@ -459,6 +490,7 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const parallel::Session mpi(argc, argv);  // MPI only when started by mpirun
   CLI::App app{"granite_bench: the B1 (FCC lattice) and B2 (random dense packing) benchmarks"};
   Options o;
   app.add_option("benchmark", o.benchmark, "B1 or B2")->required()->check(CLI::IsMember({"B1", "B2"}));

@@ -45,6 +45,15 @@ endif()
 add_test(NAME Docs.ReferencesResolveInsideTheProject
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_references.py ${PROJECT_SOURCE_DIR})
 
+# One run on many processes (tests/mpi): mpirun with 1 to 4 ranks, oversubscribed on a machine
+# with fewer cores, against one process. Where the build has MPI (GRANITE_MPI).
+if(GRANITE_MPI)
+  add_test(NAME Mpi.RanksGiveTheBitsOfOneProcess COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+           ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_ranks.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(Mpi.RanksGiveTheBitsOfOneProcess PROPERTIES TIMEOUT 1200
+                       ENVIRONMENT "GRANITE_BINARY=$<TARGET_FILE:granite>;GRANITE_MPIEXEC=${MPIEXEC_EXECUTABLE};PYTHONDONTWRITEBYTECODE=1")
+endif()
+
 # The Python module's tests (tests/python, pytest), one CTest test per file so they run in
 # parallel, with Debian's interpreter (the one the module is built for, not a pyenv or venv
 # python3 first on PATH) and the module from the build tree.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench/peers/compare.sh B1|B2 N THREADS: Granite against LIGGGHTS 3.8 (Debian package) on the
+# bench/peers/compare.sh B1|B2 N THREADS [RANKS]: Granite against LIGGGHTS 3.8 (Debian package) on the
 # same benchmark, the same particle list and the same physics, run one after the other and
 # interleaved (Granite, LIGGGHTS, Granite, LIGGGHTS, ...), so that the load of a shared machine
 # falls on both. Prints each run's particle-steps/s and peak RSS per particle, then the medians,
@@ -9,13 +9,16 @@
 # STEPS (default 2000), REPEATS (pairs of runs, default 3).
 # THREADS > 1: Granite gets OMP_NUM_THREADS=THREADS (and --threads); LIGGGHTS runs under
 # `mpirun -np THREADS` when mpirun exists, else as one process (said in the output).
+# RANKS > 1 (default 1): Granite runs under `mpirun -np RANKS` with THREADS threads in each
+# rank, LIGGGHTS under `mpirun -np RANKS x THREADS`: the same cores for both.
 set -euo pipefail
 
-usage() { echo "usage: $0 B1|B2 N THREADS" >&2; exit 2; }
-[ $# -eq 3 ] || usage
-bench=$1 n=$2 threads=$3
+usage() { echo "usage: $0 B1|B2 N THREADS [RANKS]" >&2; exit 2; }
+[ $# -eq 3 ] || [ $# -eq 4 ] || usage
+bench=$1 n=$2 threads=$3 ranks=${4:-1}
 case $bench in B1|B2) ;; *) usage ;; esac
-[[ $n =~ ^[0-9]+$ && $threads =~ ^[0-9]+$ && $threads -ge 1 ]] || usage
+[[ $n =~ ^[0-9]+$ && $threads =~ ^[0-9]+$ && $threads -ge 1 && $ranks =~ ^[0-9]+$ && $ranks -ge 1 ]] || usage
+procs=$((threads * ranks))
 steps=${STEPS:-2000}
 repeats=${REPEATS:-3}
 
@@ -46,17 +49,27 @@ if [ -z "$lig" ]; then
 fi
 lig_version=$(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo unknown)
 
-# Launcher for LIGGGHTS.
+# `mpirun -np K` with Open MPI's options for this machine (as root, more ranks than cores, unbound).
+mpi_launch() {
+  local -n into=$1
+  into=(mpirun -np "$2")
+  if mpirun --version 2>&1 | grep -qi "open mpi"; then
+    [ "$(id -u)" -eq 0 ] && into+=(--allow-run-as-root)
+    into+=(--oversubscribe --bind-to none)
+  fi
+}
+# Launchers for LIGGGHTS and, with RANKS > 1, Granite.
 launch=()
+granite_launch=()
 mpi_note="1 process"
-if [ "$threads" -gt 1 ]; then
+if [ "$ranks" -gt 1 ]; then
+  command -v mpirun >/dev/null 2>&1 || { echo "compare: RANKS=$ranks needs mpirun (scripts/install-deps.sh installs Open MPI)" >&2; exit 2; }
+  mpi_launch granite_launch "$ranks"
+fi
+if [ "$procs" -gt 1 ]; then
   if command -v mpirun >/dev/null 2>&1; then
-    launch=(mpirun -np "$threads")
-    if mpirun --version 2>&1 | grep -qi "open mpi"; then
-      [ "$(id -u)" -eq 0 ] && launch+=(--allow-run-as-root)
-      launch+=(--oversubscribe --bind-to none)
-    fi
-    mpi_note="mpirun -np $threads"
+    mpi_launch launch "$procs"
+    mpi_note="mpirun -np $procs"
   else
     mpi_note="1 process (no mpirun on this machine, THREADS=$threads applies to Granite only)"
   fi
@@ -72,7 +85,7 @@ deck=$here/$(echo "$bench" | tr 'B' 'b').in
 timer=()
 [ -x /usr/bin/time ] && timer=(/usr/bin/time -v -o "$work/liggghts.time")
 
-echo "compare $bench: $n spheres, $steps steps, THREADS=$threads; Granite: $exe (OMP_NUM_THREADS=$threads);" \
+echo "compare $bench: $n spheres, $steps steps, THREADS=$threads, RANKS=$ranks; Granite: $exe (OMP_NUM_THREADS=$threads, $ranks rank(s));" \
   "LIGGGHTS $lig_version: $lig, $mpi_note; $repeats interleaved pairs; $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)"
 
 # LIGGGHTS' own baseline (binary, libraries, MPI): peak RSS of a 32-sphere B1 run of one step,
@@ -101,7 +114,7 @@ EOF
 }
 for r in $(seq 1 "$repeats"); do
   # A: Granite
-  OMP_NUM_THREADS=$threads "$exe" "$bench" --particles "$n" --steps "$steps" --threads "$threads" --json > "$work/granite.json"
+  OMP_NUM_THREADS=$threads "${granite_launch[@]}" "$exe" "$bench" --particles "$n" --steps "$steps" --threads "$threads" --json > "$work/granite.json"
   python3 - "$work/granite.json" "$r" >> "$results" <<'EOF'
 import json, sys
 g = json.load(open(sys.argv[1]))

@@ -488,6 +488,7 @@ class Simulation final : public engine::RunObserver {
     report.wall_seconds = wall_seconds_;
     nlohmann::json summary = io::run_summary(setup_, *sim_, report, wall_seconds_);
     summary["overrides"] = nlohmann::json::object();
+    summary["ranks"] = io::ranks_summary(sim_->rank_share(), {parallel::Traffic{}}, report.steps);  // one process
     summary_ = summary;
     if (!files_) return;
     const std::filesystem::path& dir = files_->directory();

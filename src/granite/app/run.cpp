@@ -104,6 +104,9 @@ void run_case(const RunOptions& o) {
                                     : o.out.empty() ? std::filesystem::path("results") / setup.name
                                                     : std::filesystem::path(o.out);
   engine::Simulation sim(std::move(setup), warn);  // takes only the particle list: the world holds it from here on
+  if (const std::size_t ranks = static_cast<std::size_t>(parallel::ranks().size()); sim.blocks() < ranks)
+    warn(fmt::format("{} spheres make {} block{} (one per 2,048 spheres): {} of the {} ranks have no work", sim.world().particles.size(),
+                     sim.blocks(), sim.blocks() == 1 ? "" : "s", ranks - sim.blocks(), ranks));
   engine::RunState state;
   io::OutputState outputs;
   if (resuming) {
@@ -158,7 +161,7 @@ void run_case(const RunOptions& o) {
   }
   BinaryWriter final_state;
   engine::write_start_state(sim, final_state);  // every rank: the state is shared for it
-  const std::vector<parallel::Traffic> traffic = parallel::ranks().gather_traffic(traffic_before);
+  const std::vector<parallel::Traffic> traffic = parallel::ranks().gather(parallel::ranks().traffic() - traffic_before);
   if (!root) return;
   io::write_checkpoint(dir / "state.bin", fingerprint, final_state.bytes());
   io::write_cycles_csv(dir / "cycles.csv", report.stages);

@@ -232,6 +232,7 @@ void Engine::share_motion_totals() { share_ranges(motion_totals_, &Engine::rank_
 
 void Engine::share(Shared level) {
   if (!distributed_ || shared_ >= level) return;
+  const parallel::Traffic before = parallel::ranks().traffic();
   ParticleStore& ps = w_.particles;
   if (shared_ < Shared::bodies) share_ranges(ps.body, &Engine::rank_first_particle);
   if (level >= Shared::particles && shared_ < Shared::particles) share_ranges(ps.load, &Engine::rank_first_particle);
@@ -249,6 +250,8 @@ void Engine::share(Shared level) {
     }
   }
   shared_ = level;
+  ++share_.whole_shares;
+  share_.whole_share_traffic += parallel::ranks().traffic() - before;
 }
 
 }  // namespace granite::engine

@@ -23,6 +23,7 @@
 
 #include "granite/engine/contact_pass.hpp"
 #include "granite/engine/particles.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::engine {
 
@@ -44,6 +45,8 @@ struct RankShare {
   double imbalance = 1.0;                // the costliest rank's cost over the mean, at the last cut
   double largest_imbalance = 1.0;        // the largest seen at a cut or a re-sort
   std::int64_t cuts = 0;                 // the first and every rebalance
+  std::int64_t whole_shares = 0;         // of the whole state, or its records (distribution.hpp)
+  parallel::Traffic whole_share_traffic;  // this rank's part of the traffic, in them
 };
 
 // The runs of consecutive blocks, one per rank, that share `cost` (per block) most evenly: rank

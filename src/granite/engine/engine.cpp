@@ -349,12 +349,13 @@ void Engine::activate(bool fresh_list) {
 
 // Blocks of consecutive particles, as many as N allows up to 64 (about 2,000 particles each):
 // enough to share among the threads, few enough that most pairs stay inside one block. From 4 on,
-// a multiple of 4, so that 2 or 4 threads get equal shares.
+// a multiple of 4, so that 2 or 4 threads get equal shares. From 2^21 particles on, one per
+// 32,768 (the same 64 at 2^21): an MPI run's ranks each need a block (distribution.hpp).
 // The list must be in key order; each block's active pairs are then put first.
 void Engine::make_blocks() {
   const std::size_t n = w_.particles.size();
-  const std::size_t about = n / 2048;
-  const std::size_t count = about < 4 ? std::max<std::size_t>(about, 1) : std::min<std::size_t>((about + 2) / 4 * 4, 64);
+  const std::size_t about = n / 2048, most = std::max<std::size_t>(64, n / 32768);
+  const std::size_t count = about < 4 ? std::max<std::size_t>(about, 1) : std::min<std::size_t>((about + 2) / 4 * 4, most / 4 * 4);
   blocks_.assign(count, Block{});
   totals_.assign(count, BlockTotals{});
   motion_totals_.assign(count, MotionTotals{});

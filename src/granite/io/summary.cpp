@@ -110,18 +110,22 @@ nlohmann::json final_json(const engine::World& w, const measure::Measurement& m)
 }  // namespace
 
 nlohmann::json ranks_summary(const engine::RankShare& share, const std::vector<parallel::Traffic>& traffic, std::int64_t steps) {
-  nlohmann::json blocks = nlohmann::json::array(), bytes = nlohmann::json::array(), messages = nlohmann::json::array();
+  nlohmann::json blocks = nlohmann::json::array(), bytes = nlohmann::json::array(), messages = nlohmann::json::array(),
+                 received = nlohmann::json::array();
   for (std::size_t r = 0; r + 1 < share.first_block.size(); ++r) blocks.push_back(share.first_block[r + 1] - share.first_block[r]);
   const double per = 1.0 / static_cast<double>(std::max<std::int64_t>(steps, 1));
   for (const parallel::Traffic& t : traffic)
-    bytes.push_back(static_cast<double>(t.bytes) * per), messages.push_back(static_cast<double>(t.messages) * per);
+    bytes.push_back(static_cast<double>(t.bytes) * per), messages.push_back(static_cast<double>(t.messages) * per),
+        received.push_back(static_cast<double>(t.received) * per);
   return {{"count", traffic.size()},
           {"blocks", blocks},
           {"imbalance", share.imbalance},
           {"largest_imbalance", share.largest_imbalance},
           {"cuts", share.cuts},
           {"rebalance_threshold", engine::rebalance_threshold},
+          {"whole_state_shares", share.whole_shares},
           {"bytes_per_step", bytes},
+          {"received_bytes_per_step", received},
           {"messages_per_step", messages}};
 }
 

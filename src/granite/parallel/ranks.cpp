@@ -69,7 +69,7 @@ std::string Ranks::gather_all(const std::string& mine) {
   std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_));
   const std::uint64_t my_size = mine.size();
   MPI_Allgather(&my_size, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
-  traffic_.bytes += sizeof(my_size), ++traffic_.messages;
+  traffic_.bytes += sizeof(my_size), ++traffic_.messages, traffic_.received += sizeof(my_size) * (sizes.size() - 1);
   std::vector<std::size_t> counts(sizes.begin(), sizes.end());
   std::size_t total = 0;
   for (const std::size_t c : counts) total += c;
@@ -92,7 +92,7 @@ void Ranks::gather_all(void* all, const std::vector<std::size_t>& counts) {
   for (std::size_t r = 0; r < counts.size(); ++r) sizes[r] = as_count(counts[r]), offsets[r] = as_count(at), at += counts[r];
   const std::size_t me = static_cast<std::size_t>(rank_);
   MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_BYTE, all, sizes.data(), offsets.data(), MPI_BYTE, MPI_COMM_WORLD);
-  traffic_.bytes += counts[me], ++traffic_.messages;
+  traffic_.bytes += counts[me], ++traffic_.messages, traffic_.received += static_cast<std::uint64_t>(at - counts[me]);
 #else
   (void)all, (void)counts;
 #endif
@@ -105,7 +105,7 @@ void Ranks::exchange(const std::vector<Message>& messages) {
   requests.reserve(2 * messages.size());
   for (const Message& m : messages)
     if (m.receive_bytes > 0)
-      MPI_Irecv(m.receive, as_count(m.receive_bytes), MPI_BYTE, m.peer, 0, MPI_COMM_WORLD, &requests.emplace_back());
+      traffic_.received += m.receive_bytes, MPI_Irecv(m.receive, as_count(m.receive_bytes), MPI_BYTE, m.peer, 0, MPI_COMM_WORLD, &requests.emplace_back());
   for (const Message& m : messages)
     if (m.send_bytes > 0) {
       MPI_Isend(m.send, as_count(m.send_bytes), MPI_BYTE, m.peer, 0, MPI_COMM_WORLD, &requests.emplace_back());
@@ -121,7 +121,7 @@ void Ranks::sum(std::vector<std::uint16_t>& values) {
   if (!distributed()) return;
 #ifdef GRANITE_MPI
   MPI_Allreduce(MPI_IN_PLACE, values.data(), as_count(values.size()), MPI_UINT16_T, MPI_SUM, MPI_COMM_WORLD);
-  traffic_.bytes += values.size() * sizeof(std::uint16_t), ++traffic_.messages;
+  traffic_.bytes += values.size() * sizeof(std::uint16_t), ++traffic_.messages, traffic_.received += values.size() * sizeof(std::uint16_t);
 #endif
 }
 
@@ -130,7 +130,7 @@ bool Ranks::any(bool mine) {
 #ifdef GRANITE_MPI
   int flag = mine ? 1 : 0;
   MPI_Allreduce(MPI_IN_PLACE, &flag, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD);
-  traffic_.bytes += sizeof(flag), ++traffic_.messages;
+  traffic_.bytes += sizeof(flag), ++traffic_.messages, traffic_.received += sizeof(flag);
   return flag != 0;
 #else
   return mine;
@@ -145,11 +145,11 @@ void Ranks::broadcast(std::string& text) {
   text.resize(size);
   MPI_Bcast(text.data(), as_count(size), MPI_BYTE, 0, MPI_COMM_WORLD);
   if (root()) traffic_.bytes += sizeof(size) + size, traffic_.messages += 2;
+  else traffic_.received += sizeof(size) + size;
 #endif
 }
 
-std::vector<Traffic> Ranks::gather_traffic(const Traffic& since) {
-  const Traffic mine{traffic_.bytes - since.bytes, traffic_.messages - since.messages};
+std::vector<Traffic> Ranks::gather(const Traffic& mine) {
   const std::string all = gather_all(std::string(reinterpret_cast<const char*>(&mine), sizeof(mine)));
   std::vector<Traffic> out(all.size() / sizeof(Traffic));
   std::memcpy(out.data(), all.data(), out.size() * sizeof(Traffic));

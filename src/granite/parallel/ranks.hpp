@@ -11,10 +11,16 @@
 
 namespace granite::parallel {
 
-// What this rank sent since the run's start: bytes and messages, collectives counted as what
-// this rank contributes to them (a gather's part, a reduction's operand).
+// What this rank sent and received since the run's start: bytes and messages sent, collectives
+// counted as what this rank contributes to them (a gather's part, a reduction's operand), and the
+// bytes it received (a gather: every other rank's part).
 struct Traffic {
-  std::uint64_t bytes = 0, messages = 0;
+  std::uint64_t bytes = 0, messages = 0, received = 0;
+  Traffic operator-(const Traffic& before) const { return {bytes - before.bytes, messages - before.messages, received - before.received}; }
+  Traffic& operator+=(const Traffic& t) {
+    bytes += t.bytes, messages += t.messages, received += t.received;
+    return *this;
+  }
 };
 
 // One message of a point-to-point exchange: bytes to or from one peer rank.
@@ -48,8 +54,8 @@ class Ranks {
   void broadcast(std::string& text);
 
   const Traffic& traffic() const { return traffic_; }
-  // What each rank sent since `since` (its own earlier traffic()), on every rank, in rank order.
-  std::vector<Traffic> gather_traffic(const Traffic& since);
+  // Each rank's `mine`, on every rank, in rank order.
+  std::vector<Traffic> gather(const Traffic& mine);
 
   // The run failed on this rank with `code`. True when every rank failed at the same point (a
   // fault found in shared data, a case error): each then exits on its own, rank 0 saying why. False

@@ -1,0 +1,98 @@
+#!/usr/bin/python3
+"""What the ranks of an MPI run send and receive per step (bench/README.md, "Many processes").
+
+Runs granite_bench under `mpirun -n P` (oversubscribed where P exceeds the cores: the traffic does
+not depend on the speed) for each P and N, and prints per rank and step the bytes sent and
+received and the messages sent: in all, and in the shares of the whole state (at list rebuilds and
+inner-list updates, engine/distribution.hpp). Then it fits the step's own exchange (ghosts, export
+slots, block totals) to a n^(2/3) + b, n = N / P spheres per rank (a subdomain's surface), and
+projects both parts to P ranks of n spheres each on a cluster.
+
+usage: bench/mpi_traffic.py [--build build] [--benchmark B1] [--particles 32000,256000]
+                            [--ranks 2,4,8] [--steps 300] [--project 100000000:1024]
+"""
+import argparse
+import json
+import os
+import pathlib
+import shutil
+import statistics
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def run(exe, bench, n, ranks, steps):
+    env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    cmd = ["mpirun", "-n", str(ranks), "--oversubscribe", "--bind-to", "none", str(exe), bench, "-n", str(n),
+           "--steps", str(steps), "--threads", "1", "--json"]
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if done.returncode != 0:
+        sys.exit(f"mpi_traffic: {' '.join(cmd)} failed: {done.stderr[-2000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--benchmark", default="B1", choices=["B1", "B2"])
+    ap.add_argument("--particles", default="32000,256000")
+    ap.add_argument("--ranks", default="2,4,8")
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--project", default="100000000:1024", help="N:P of the projection")
+    ap.add_argument("--rate", type=float, default=3.0e6, help="particle-steps/s of one core (this machine's B1)")
+    ap.add_argument("--bandwidth", type=float, default=12.5e9, help="bytes/s a rank receives at (100 Gb/s)")
+    ap.add_argument("--latency", type=float, default=2e-6, help="s per message")
+    a = ap.parse_args()
+    if not shutil.which("mpirun"):
+        sys.exit("mpi_traffic: no mpirun (scripts/install-deps.sh installs Open MPI)")
+    build = pathlib.Path(a.build)
+    exe = (build if build.is_absolute() else ROOT / build) / "bench" / "granite_bench"
+    rows = []
+    print(f"{a.benchmark}, {a.steps} steps; per rank and step (mean over the ranks, [largest]):")
+    print("    N      P   N/P     exchange sent  exchange received  messages  whole-state shares  share received/step")
+    for n in map(int, a.particles.split(",")):
+        for p in map(int, a.ranks.split(",")):
+            j = run(exe, a.benchmark, n, p, a.steps)
+            c = j["communication"]
+            sent = [t - s for t, s in zip(c["per_step"]["bytes"], c["in_whole_state_shares_per_step"]["bytes"])]
+            got = [t - s for t, s in zip(c["per_step"]["received"], c["in_whole_state_shares_per_step"]["received"])]
+            messages = [t - s for t, s in zip(c["per_step"]["messages"], c["in_whole_state_shares_per_step"]["messages"])]
+            share_got = c["in_whole_state_shares_per_step"]["received"]
+            n_real = j["particles"]
+            row = {"N": n_real, "P": p, "n": n_real / p, "sent": statistics.mean(sent), "sent_max": max(sent),
+                   "received": statistics.mean(got), "messages": statistics.mean(messages), "shares": c["whole_state_shares"],
+                   "share_received": statistics.mean(share_got), "steps": a.steps}
+            rows.append(row)
+            print(f"{n_real:7d} {p:4d} {n_real // p:7d}  {row['sent']:9.0f} [{row['sent_max']:7.0f}]  {row['received']:9.0f}"
+                  f"        {row['messages']:6.2f}   {row['shares']:6d}              {row['share_received']:10.0f}")
+    # The exchange: a (N/P)^(2/3) + b, least squares in the surface term.
+    xs = [r["n"] ** (2.0 / 3.0) for r in rows]
+    ys = [r["received"] for r in rows]
+    mx, my = statistics.mean(xs), statistics.mean(ys)
+    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / max(sum((x - mx) ** 2 for x in xs), 1e-300)
+    intercept = my - slope * mx
+    worst = max(abs(intercept + slope * x - y) / y for x, y in zip(xs, ys))
+    # A share: each rank receives every other rank's records, bytes per sphere of the others.
+    per_sphere = statistics.mean(r["share_received"] * r["steps"] / max(r["shares"], 1) / (r["N"] - r["n"]) for r in rows if r["shares"])
+    share_rate = statistics.mean(r["shares"] / r["steps"] for r in rows)
+    msgs = statistics.mean(r["messages"] for r in rows)
+    print(f"\nexchange received per step and rank = {slope:.1f} (N/P)^(2/3) + {intercept:.0f} bytes "
+          f"(largest misfit {100 * worst:.0f}%), {msgs:.1f} messages")
+    print(f"a whole-state share: {per_sphere:.0f} bytes received per sphere of the other ranks, {share_rate:.4f} shares per step")
+    big_n, big_p = map(int, a.project.split(":"))
+    n_rank = big_n / big_p
+    compute = n_rank / a.rate
+    exchange = (slope * n_rank ** (2.0 / 3.0) + intercept) / a.bandwidth + msgs * a.latency
+    shares = share_rate * per_sphere * (big_n - n_rank) / a.bandwidth
+    print(f"projection, N = {big_n:.3g} on P = {big_p} ({n_rank:.0f} spheres a rank), {a.rate:.3g} particle-steps/s a core, "
+          f"{a.bandwidth:.3g} B/s, {a.latency:.1e} s a message:")
+    print(f"  compute {1e3 * compute:.2f} ms a step; the exchange {1e3 * exchange:.3f} ms "
+          f"(efficiency {compute / (compute + exchange):.3f} from it alone); the whole-state shares {1e3 * shares:.1f} ms "
+          f"a step (efficiency {compute / (compute + exchange + shares):.3f} with them), and every rank holds all "
+          f"{big_n:.3g} spheres")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,265 @@
+"""One run on many processes: `mpirun -n P granite run` gives the bits of one process for any P
+and any thread count, its checkpoints resume on another P, rank 0 writes every file, and a
+failure on any rank ends every rank with the CLI's exit code (docs/architecture.md, "Many
+processes"). CTest runs this file where the build has MPI, with GRANITE_BINARY and GRANITE_MPIEXEC;
+the ranks are oversubscribed on a machine with fewer cores."""
+import filecmp
+import json
+import os
+import pathlib
+import subprocess
+import time
+
+import pytest
+
+BINARY = os.environ.get("GRANITE_BINARY", str(pathlib.Path(__file__).resolve().parents[2] / "build" / "granite"))
+MPIEXEC = os.environ.get("GRANITE_MPIEXEC", "mpirun")
+# Open MPI refuses root without these; a rank per core at most without oversubscription.
+ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
+ENV.pop("GRANITE_TEST_RANK_FAULT", None)
+
+
+def granite(ranks, *args, env=None, timeout=900):
+    """`granite ARGS` as one process (ranks = 0) or under mpirun -n ranks."""
+    launch = [MPIEXEC, "-n", str(ranks), "--oversubscribe", "--bind-to", "none"] if ranks > 0 else []
+    return subprocess.run(launch + [BINARY, *map(str, args)], capture_output=True, text=True, env=env or ENV, timeout=timeout)
+
+
+def run_ok(ranks, *args, threads=1):
+    done = granite(ranks, *args, "--threads", threads)
+    assert done.returncode == 0, f"{ranks} ranks: exit {done.returncode}: {done.stderr[-3000:]}"
+    return done
+
+
+MATERIAL = """
+[[material]]
+name = "rock"
+young = "5e5kgf/cm2"
+poisson = 0.2
+density = "2650kg/m3"
+friction_angle = 25
+"""
+
+SHEAR = """
+[stage.control]
+kind = "lode-shear"
+mean_stress = "5kgf/cm2"
+lode = -0.5
+axial_strain_rate = {rate}
+max_strain_rate = {cap}
+relaxation_steps = 10
+"""
+
+
+@pytest.fixture(scope="module")
+def random_packing(tmp_path_factory):
+    """9,000 polydisperse spheres packed and compressed to 5 kgf/cm2 (on 2 ranks: the packing's
+    own runs are distributed too), saved for the sheared runs to start from. 9,000 spheres make
+    4 blocks, so that 2, 3 and 4 ranks each get some."""
+    work = tmp_path_factory.mktemp("random")
+    (work / "prepare.toml").write_text(f"""name = "prepare"
+{MATERIAL}
+[law]
+name = "hertz-mindlin"
+[packing]
+kind = "random"
+count = 9000
+min_radius = "0.8e-4m"
+max_radius = "1.2e-4m"
+seed = 3
+pressure = "5kgf/cm2"
+packing_friction = 0.1
+[integration]
+local_damping = 0.05
+[[stage]]
+name = "isotropic"
+steps = 400
+control = {{ kind = "isotropic", mean_stress = "5kgf/cm2", max_strain_rate = 50, stress_tolerance = 1e-4 }}
+[output]
+vtk = false
+progress = false
+""")
+    run_ok(2, "run", work / "prepare.toml", "--out", work / "prepared")
+    # Sheared from the saved state: sliding, list rebuilds, inner-list updates and a re-sort
+    # (every 1,000 steps) inside the run; VTK snapshots hold every particle and contact.
+    (work / "shear.toml").write_text(f"""name = "shear"
+{MATERIAL}
+[law]
+name = "hertz-mindlin"
+[packing]
+kind = "file"
+from = "prepared"
+[integration]
+local_damping = 0.05
+skin = "1e-6m"          # a thin skin: the lists are rebuilt during the shear
+[[stage]]
+name = "shear"
+strain = {{ component = "xx", change = 0.0004 }}
+{SHEAR.format(rate=6.8, cap=68)}
+[output]
+interval = 100
+vtk_interval = 700
+progress = false
+""")
+    return work
+
+
+def fcc_case(path, cubes=13, checkpoint=None):
+    """The paper's free FCC array (Mindlin-Deresiewicz, sheared at constant p and Lode parameter),
+    13 x 13 x 13 cubes as listed particles whose radii differ by up to 2e-4 (less than their
+    overlap), so that contacts differ and some slide; every 700th particle tracked."""
+    r, overlap = 1e-4, 9.3e-8
+    a = 2.0 ** 0.5 * (2.0 * r - overlap)
+    basis = [(0, 0, 0), (0.5, 0.5, 0), (0.5, 0, 0.5), (0, 0.5, 0.5)]
+    lines = []
+    k = 0
+    for i in range(cubes):
+        for j in range(cubes):
+            for l in range(cubes):
+                for b in basis:
+                    x = [(i + b[0]) * a, (j + b[1]) * a, (l + b[2]) * a]
+                    radius = r * (1.0 - 2e-4 * ((k * 7919) % 1000) / 1000.0)
+                    lines.append(f"[[particle]]\nposition = [{x[0]!r}, {x[1]!r}, {x[2]!r}]\nradius = {radius!r}\n"
+                                 + ("track = true\n" if k % 700 == 0 else ""))
+                    k += 1
+    size = cubes * a
+    path.write_text(f"""name = "fcc-free"
+{MATERIAL}
+[law]
+name = "mindlin-deresiewicz"
+[cell]
+size = [{size!r}, {size!r}, {size!r}]
+[integration]
+local_damping = 0.05
+allow_initial_overlap = true  # the array is built overlapping, as the FCC packing is
+[[stage]]
+name = "isotropic"
+steps = 300
+control = {{ kind = "isotropic", mean_stress = "5kgf/cm2", max_strain_rate = 50, stress_tolerance = 1e-4 }}
+[[stage]]
+name = "shear"
+strain = {{ component = "xx", value = 0.0012 }}
+{SHEAR.format(rate=68, cap=680)}
+[output]
+interval = 100
+vtk = false
+progress = false
+{f"checkpoint_interval = {checkpoint}" if checkpoint else ""}
+""" + "\n".join(lines))
+
+
+def same_files(a, b, names):
+    for name in names:
+        assert filecmp.cmp(a / name, b / name, shallow=False), f"{name} differs between {a.name} and {b.name}"
+
+
+def vtk_files(d):
+    return sorted(p.relative_to(d) for p in (d / "vtk").rglob("*") if p.is_file())
+
+
+def test_a_sheared_random_packing_has_the_same_bits_on_1_to_4_ranks(random_packing):
+    work = random_packing
+    run_ok(0, "run", work / "shear.toml", "--out", work / "one")
+    one = work / "one"
+    summary = json.loads((one / "summary.json").read_text())
+    assert summary["counts"]["neighbour_rebuilds"] >= 2, "the run must rebuild its lists"
+    assert summary["final"]["sliding_fraction"] > 0, "contacts must slide"
+    assert summary["steps"] - 400 > 1000, "the run must cross a re-sort"
+    snapshots = vtk_files(one)
+    assert len(snapshots) >= 4
+    for ranks, threads in [(1, 1), (2, 1), (3, 1), (4, 1), (2, 2)]:
+        out = work / f"ranks{ranks}x{threads}"
+        run_ok(ranks, "run", work / "shear.toml", "--out", out, threads=threads)
+        same_files(one, out, ["history.csv", "state.bin"])
+        assert vtk_files(out) == snapshots
+        same_files(one, out, [str(p) for p in snapshots])
+        s = json.loads((out / "summary.json").read_text())
+        assert s["ranks"]["count"] == ranks
+        assert sum(s["ranks"]["blocks"]) == 4 and min(s["ranks"]["blocks"]) >= 1
+        if ranks > 1:
+            assert s["ranks"]["imbalance"] < 1.5
+            assert all(b > 0 for b in s["ranks"]["bytes_per_step"])
+        # Every file is rank 0's: no other rank wrote one of its own.
+        assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in one.iterdir())
+
+
+def test_the_free_fcc_array_has_the_same_bits_on_1_to_4_ranks(tmp_path):
+    fcc_case(tmp_path / "fcc.toml")
+    run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")
+    one = tmp_path / "one"
+    assert len((one / "particles.csv").read_text().splitlines()) > 100
+    for ranks in (2, 3, 4):
+        out = tmp_path / f"ranks{ranks}"
+        run_ok(ranks, "run", tmp_path / "fcc.toml", "--out", out)
+        same_files(one, out, ["history.csv", "particles.csv", "state.bin"])
+
+
+def test_a_checkpoint_of_2_ranks_resumes_on_3_with_the_same_bits(tmp_path):
+    fcc_case(tmp_path / "fcc.toml", checkpoint=500)
+    run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")
+    run_ok(2, "run", tmp_path / "fcc.toml", "--out", tmp_path / "two")
+    # The run as it stood at its last checkpoint: its files continue from the checkpoint's extents.
+    resumed = tmp_path / "resumed"
+    subprocess.run(["cp", "-r", str(tmp_path / "two"), str(resumed)], check=True)
+    (resumed / "summary.json").unlink()
+    (resumed / "state.bin").unlink()
+    done = run_ok(3, "run", tmp_path / "fcc.toml", "--resume", resumed)
+    assert "results in" in done.stdout
+    same_files(tmp_path / "one", resumed, ["history.csv", "particles.csv", "state.bin"])
+
+
+def test_a_fault_on_rank_1_alone_ends_every_rank_with_exit_3(tmp_path):
+    fcc_case(tmp_path / "fcc.toml")
+    started = time.monotonic()
+    done = granite(3, "run", tmp_path / "fcc.toml", "--out", tmp_path / "out", "--threads", 1,
+                   env=dict(ENV, GRANITE_TEST_RANK_FAULT="1:120"), timeout=120)
+    assert done.returncode == 3, done.stderr
+    assert "rank 1 of 3 (alone): numerical fault: a fault raised on rank 1 alone at step 120" in done.stderr
+    assert time.monotonic() - started < 100
+
+
+def test_a_fault_every_rank_finds_is_said_once_with_exit_3(tmp_path):
+    """An unstable time step: the runaway overlap is found by the rank whose block holds the pair
+    and shared with the block totals, so that every rank stops at the same step with the same
+    diagnosis, and the state at the fault is written whole."""
+    fcc_case(tmp_path / "fcc.toml")
+    text = (tmp_path / "fcc.toml").read_text().replace("[integration]\n", "[integration]\ntime_step = 5e-7\nallow_unstable_time_step = true\n")
+    (tmp_path / "unstable.toml").write_text(text)
+    one = granite(0, "run", tmp_path / "unstable.toml", "--out", tmp_path / "one")
+    many = granite(3, "run", tmp_path / "unstable.toml", "--out", tmp_path / "three")
+    assert one.returncode == 3 and many.returncode == 3, many.stderr
+    said_once = [l.replace(str(tmp_path / "one"), "OUT") for l in one.stderr.splitlines() if l.startswith("granite:")]
+    assert any(l.startswith("granite: numerical fault: runaway overlap: particles") for l in said_once)
+    said = [l.replace(str(tmp_path / "three"), "OUT") for l in many.stderr.splitlines() if l.startswith("granite:")]
+    assert said == said_once
+    assert filecmp.cmp(tmp_path / "one" / "fault.bin", tmp_path / "three" / "fault.bin", shallow=False)
+
+
+def test_bad_input_is_said_once_with_exit_2(tmp_path):
+    fcc_case(tmp_path / "fcc.toml", cubes=2)
+    (tmp_path / "bad.toml").write_text((tmp_path / "fcc.toml").read_text().replace("poisson = 0.2", "poisson = 0.7"))
+    done = granite(3, "run", tmp_path / "bad.toml", "--out", tmp_path / "out")
+    assert done.returncode == 2
+    said = [l for l in done.stderr.splitlines() if l.startswith("granite:")]
+    assert said == ["granite: " + str(tmp_path / "bad.toml") + ":6: key 'material[0].poisson': expected a number in (-1, 0.5), got 0.7"]
+    assert not (tmp_path / "out").exists()
+
+
+def test_only_the_run_command_runs_under_mpirun(tmp_path):
+    done = granite(2, "study", "paper", "--out", tmp_path / "study")
+    assert done.returncode == 2
+    said = [l for l in done.stderr.splitlines() if l.startswith("granite:")]
+    assert len(said) == 1 and "only `granite run`" in said[0]
+    assert not (tmp_path / "study").exists()
+
+
+def test_the_output_directory_is_refused_once_and_left_alone(tmp_path):
+    fcc_case(tmp_path / "fcc.toml", cubes=2)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "history.csv").write_text("a user's file\n")
+    done = granite(2, "run", tmp_path / "fcc.toml", "--out", out)
+    assert done.returncode == 2
+    said = [l for l in done.stderr.splitlines() if l.startswith("granite:")]
+    assert len(said) == 1 and str(out) in said[0]
+    assert (out / "history.csv").read_text() == "a user's file\n"
