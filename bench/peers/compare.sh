@@ -119,6 +119,11 @@ for r in $(seq 1 "$repeats"); do
 import json, sys
 g = json.load(open(sys.argv[1]))
 g["run"] = int(sys.argv[2])
+ranks = g.get("ranks", 1)
+if ranks > 1:  # rank 0's own peak RSS: the total estimated as ranks x rank 0's, as LIGGGHTS' below
+    for key in ("bytes_per_particle", "bytes_per_particle_increase"):
+        g[key] *= ranks
+    g["rss_estimated_from_rank_0"] = True
 print(json.dumps(g))
 EOF
   # B: LIGGGHTS, in the work directory (it writes log files there)

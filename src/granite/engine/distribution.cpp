@@ -51,11 +51,14 @@ std::int64_t rank_fault_step(int rank) {
 
 namespace {
 
+// A block's totals as bytes: a fixed size but on a full measuring step (its records).
+constexpr std::size_t fixed_totals_bytes = 3 * sizeof(double) + 2 * sizeof(Mat3) + 1 + sizeof(OverlapFault);
+
 void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full) {
   out.put(t.friction), out.put(t.contact_damping), out.put(t.boundary_power);
   out.put(t.force_branch), out.put(t.stiffness);
   out.put<std::uint8_t>(t.fault.has_value());
-  if (t.fault) out.put(*t.fault);
+  out.put(t.fault.value_or(OverlapFault{}));
   if (!full) return;
   const measure::ContactSums& m = t.measured;
   out.put(m.fabric), out.put(m.contacts), out.put(m.sliding), out.put(m.normal_force);
@@ -67,7 +70,9 @@ void unpack_totals(BinaryReader& in, BlockTotals& t, bool full) {
   t.friction = in.get<double>(), t.contact_damping = in.get<double>(), t.boundary_power = in.get<double>();
   t.force_branch = in.get<Mat3>(), t.stiffness = in.get<Mat3>();
   t.fault.reset();
-  if (in.get<std::uint8_t>()) t.fault = in.get<OverlapFault>();
+  const bool fault = in.get<std::uint8_t>() != 0;
+  const OverlapFault f = in.get<OverlapFault>();
+  if (fault) t.fault = f;
   if (!full) return;
   measure::ContactSums& m = t.measured;
   m.fabric = in.get<Mat3>(), m.contacts = in.get<std::int64_t>(), m.sliding = in.get<std::int64_t>();
@@ -179,14 +184,21 @@ void Engine::send_ghosts() {
   ParticleStore& ps = w_.particles;
   std::vector<parallel::Message> messages;
   for (Peer& p : share_.peers) {
-    p.body_buffer.resize(p.send_bodies.size() + p.receive_bodies.size());
-    for (std::size_t k = 0; k < p.send_bodies.size(); ++k) p.body_buffer[k] = ps.body[p.send_bodies[k]];
-    messages.push_back({p.rank, p.body_buffer.data(), p.send_bodies.size() * sizeof(Body), p.body_buffer.data() + p.send_bodies.size(),
-                        p.receive_bodies.size() * sizeof(Body)});
+    p.motion_buffer.resize(p.send_bodies.size() + p.receive_bodies.size());
+    for (std::size_t k = 0; k < p.send_bodies.size(); ++k) {
+      const Body& b = ps.body[p.send_bodies[k]];
+      p.motion_buffer[k] = {b.x, b.v, b.w};
+    }
+    messages.push_back({p.rank, p.motion_buffer.data(), p.send_bodies.size() * sizeof(Motion), p.motion_buffer.data() + p.send_bodies.size(),
+                        p.receive_bodies.size() * sizeof(Motion)});
   }
   parallel::ranks().exchange(messages);
   for (Peer& p : share_.peers)
-    for (std::size_t k = 0; k < p.receive_bodies.size(); ++k) ps.body[p.receive_bodies[k]] = p.body_buffer[p.send_bodies.size() + k];
+    for (std::size_t k = 0; k < p.receive_bodies.size(); ++k) {
+      Body& b = ps.body[p.receive_bodies[k]];
+      const Motion& m = p.motion_buffer[p.send_bodies.size() + k];
+      b.x = m.x, b.v = m.v, b.w = m.w;
+    }
 }
 
 void Engine::send_exports() {
@@ -205,7 +217,17 @@ void Engine::send_exports() {
 void Engine::share_block_totals(bool full) {
   BinaryWriter out;
   for (std::size_t b = first_own_block_; b < end_own_block_; ++b) pack_totals(out, totals_[b], full);
-  const std::string all = parallel::ranks().gather_all(out.bytes());
+  std::string all;
+  if (full) {
+    all = parallel::ranks().gather_all(out.bytes());
+  } else {  // each rank's part known in size: one gather, not two
+    const std::size_t ranks = share_.first_block.size() - 1;
+    std::vector<std::size_t> counts(ranks);
+    for (std::size_t r = 0; r < ranks; ++r) counts[r] = (share_.first_block[r + 1] - share_.first_block[r]) * fixed_totals_bytes;
+    all.assign(blocks_.size() * fixed_totals_bytes, '\0');
+    std::copy(out.bytes().begin(), out.bytes().end(), all.begin() + static_cast<std::ptrdiff_t>(first_own_block_ * fixed_totals_bytes));
+    parallel::ranks().gather_all(all.data(), counts);
+  }
   BinaryReader in(all);
   BlockTotals theirs;
   for (std::size_t b = 0; b < blocks_.size(); ++b) {

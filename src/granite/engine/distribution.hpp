@@ -13,7 +13,7 @@
 //
 // Each rank holds every particle's record; at each step it refreshes only those its pairs read
 // (the ghosts: the second particles of its active pairs that other ranks move, and every particle
-// listed against a wall, whose contacts every rank evaluates), and sends the forces its pairs put
+// listed against a wall, whose contacts every rank evaluates: their motion), and sends the forces its pairs put
 // on other ranks' particles (their export slots). The whole state is shared (each rank's part to
 // every rank) where a step reads all of it: a rebuild or inner-list update (positions), a
 // measuring step (particles and loads), a re-sort or a checkpoint (everything, histories too).
@@ -30,12 +30,18 @@ namespace granite::engine {
 // A re-sort rebalances when the costliest rank's blocks cost more than this times the mean.
 inline constexpr double rebalance_threshold = 1.1;
 
+// What a ghost's record changes by in a step: position, velocity, spin (the radius, mass, material
+// and id change only between steps, on every rank alike, or at a re-sort, which shares them).
+struct Motion {
+  Vec3 x, v, w;
+};
+
 // What one rank exchanges with another at every step, in the order both sides list it.
 struct Peer {
   int rank = 0;
   std::vector<std::uint32_t> send_bodies, receive_bodies;  // particles (store indices), ascending
   std::vector<std::uint32_t> send_slots, receive_slots;    // export slots, ascending
-  std::vector<Body> body_buffer;
+  std::vector<Motion> motion_buffer;
   std::vector<Export> export_buffer;
 };
 
