@@ -8,11 +8,12 @@ inner-list updates, engine/distribution.hpp). Then it fits the step's own exchan
 slots, block totals) to a n^(2/3) + b, n = N / P spheres per rank (a subdomain's surface), and
 projects both parts to P ranks of n spheres each on a cluster.
 
-usage: bench/mpi_traffic.py [--build build] [--benchmark B1] [--particles 32000,256000]
+usage: bench/mpi_traffic.py [--build build] [--benchmark B1] [--particles 32000,256000] [--rebuild-every 50]
                             [--ranks 2,4,8] [--steps 300] [--project 100000000:1024]
 """
 import argparse
 import json
+import math
 import os
 import pathlib
 import shutil
@@ -23,10 +24,10 @@ import sys
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def run(exe, bench, n, ranks, steps):
+def run(exe, bench, n, ranks, steps, rebuild_every):
     env = dict(os.environ, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     cmd = ["mpirun", "-n", str(ranks), "--oversubscribe", "--bind-to", "none", str(exe), bench, "-n", str(n),
-           "--steps", str(steps), "--threads", "1", "--json"]
+           "--steps", str(steps), "--threads", "1", "--rebuild-every", str(rebuild_every), "--json"]
     done = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if done.returncode != 0:
         sys.exit(f"mpi_traffic: {' '.join(cmd)} failed: {done.stderr[-2000:]}")
@@ -40,6 +41,9 @@ def main():
     ap.add_argument("--particles", default="32000,256000")
     ap.add_argument("--ranks", default="2,4,8")
     ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--rebuild-every", type=int, default=50,
+                    help="steps between list rebuilds, each a share of the records (the engine aims at an inner-list "
+                         "update, which shares them too, every 50 steps)")
     ap.add_argument("--project", default="100000000:1024", help="N:P of the projection")
     ap.add_argument("--rate", type=float, default=3.0e6, help="particle-steps/s of one core (this machine's B1)")
     ap.add_argument("--bandwidth", type=float, default=12.5e9, help="bytes/s a rank receives at (100 Gb/s)")
@@ -50,11 +54,11 @@ def main():
     build = pathlib.Path(a.build)
     exe = (build if build.is_absolute() else ROOT / build) / "bench" / "granite_bench"
     rows = []
-    print(f"{a.benchmark}, {a.steps} steps; per rank and step (mean over the ranks, [largest]):")
+    print(f"{a.benchmark}, {a.steps} steps, lists rebuilt every {a.rebuild_every}; per rank and step (mean over the ranks, [largest]):")
     print("    N      P   N/P     exchange sent  exchange received  messages  whole-state shares  share received/step")
     for n in map(int, a.particles.split(",")):
         for p in map(int, a.ranks.split(",")):
-            j = run(exe, a.benchmark, n, p, a.steps)
+            j = run(exe, a.benchmark, n, p, a.steps, a.rebuild_every)
             c = j["communication"]
             sent = [t - s for t, s in zip(c["per_step"]["bytes"], c["in_whole_state_shares_per_step"]["bytes"])]
             got = [t - s for t, s in zip(c["per_step"]["received"], c["in_whole_state_shares_per_step"]["received"])]
@@ -67,31 +71,40 @@ def main():
             rows.append(row)
             print(f"{n_real:7d} {p:4d} {n_real // p:7d}  {row['sent']:9.0f} [{row['sent_max']:7.0f}]  {row['received']:9.0f}"
                   f"        {row['messages']:6.2f}   {row['shares']:6d}              {row['share_received']:10.0f}")
-    # The exchange: a (N/P)^(2/3) + b, least squares in the surface term.
-    xs = [r["n"] ** (2.0 / 3.0) for r in rows]
-    ys = [r["received"] for r in rows]
-    mx, my = statistics.mean(xs), statistics.mean(ys)
-    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / max(sum((x - mx) ** 2 for x in xs), 1e-300)
-    intercept = my - slope * mx
-    worst = max(abs(intercept + slope * x - y) / y for x, y in zip(xs, ys))
-    # A share: each rank receives every other rank's records, bytes per sphere of the others.
-    per_sphere = statistics.mean(r["share_received"] * r["steps"] / max(r["shares"], 1) / (r["N"] - r["n"]) for r in rows if r["shares"])
-    share_rate = statistics.mean(r["shares"] / r["steps"] for r in rows)
-    msgs = statistics.mean(r["messages"] for r in rows)
-    print(f"\nexchange received per step and rank = {slope:.1f} (N/P)^(2/3) + {intercept:.0f} bytes "
-          f"(largest misfit {100 * worst:.0f}%), {msgs:.1f} messages")
-    print(f"a whole-state share: {per_sphere:.0f} bytes received per sphere of the other ranks, {share_rate:.4f} shares per step")
+    # The exchange, per rank: its subdomain's surface. With 2 and 4 ranks the Morton curve's first
+    # cuts make slabs through the whole periodic cell (two full cross-sections each, whatever P);
+    # from 8 on (a power of 8: cubes) a rank's share is a compact piece, whose surface goes as
+    # n^(2/3), n = N / P. The constant is taken there; the gathers of the block totals add
+    # gather_bytes a block on every rank whatever P.
+    gather_bytes = 3 * 8 + 2 * 72 + 1 + 24 + 64  # a block's fixed totals and its motion totals
+    cubes = [r for r in rows if r["P"] in (8, 64, 512)]
+    if not cubes:
+        sys.exit("mpi_traffic: the fit needs a run on 8 ranks (--ranks ...,8)")
+    c = statistics.mean(r["received"] / r["n"] ** (2.0 / 3.0) for r in cubes)
+    spread = max(abs(r["received"] / r["n"] ** (2.0 / 3.0) / c - 1.0) for r in cubes)
+    msgs = max(r["messages"] for r in cubes)
+    print(f"\nexchange received per step and rank, compact subdomains (8 ranks): {c:.0f} (N/P)^(2/3) bytes "
+          f"(within {100 * spread:.0f}% of every such run); {msgs:.1f} messages")
+    shared = [r for r in rows if r["shares"]]
+    per_sphere = statistics.mean(r["share_received"] * r["steps"] / r["shares"] / (r["N"] - r["n"]) for r in shared) if shared else 96.0
+    share_rate = statistics.mean(r["shares"] / r["steps"] for r in shared) if shared else 0.0
+    print(f"a share of the records: {per_sphere:.0f} bytes received per sphere of the other ranks; {share_rate:.4f} shares a step")
     big_n, big_p = map(int, a.project.split(":"))
     n_rank = big_n / big_p
+    blocks = max(64, big_n // 32768) // 4 * 4  # engine.cpp, make_blocks
     compute = n_rank / a.rate
-    exchange = (slope * n_rank ** (2.0 / 3.0) + intercept) / a.bandwidth + msgs * a.latency
+    exchange_bytes = c * n_rank ** (2.0 / 3.0) + gather_bytes * blocks
+    # Messages: up to 26 neighbours of a compact piece, each both ways, and the two gathers, whose
+    # latency grows as log2(P) (a recursive doubling).
+    messages = max(msgs, 2 * 26) + 2 * math.log2(big_p)
+    exchange = exchange_bytes / a.bandwidth + messages * a.latency
     shares = share_rate * per_sphere * (big_n - n_rank) / a.bandwidth
-    print(f"projection, N = {big_n:.3g} on P = {big_p} ({n_rank:.0f} spheres a rank), {a.rate:.3g} particle-steps/s a core, "
-          f"{a.bandwidth:.3g} B/s, {a.latency:.1e} s a message:")
-    print(f"  compute {1e3 * compute:.2f} ms a step; the exchange {1e3 * exchange:.3f} ms "
-          f"(efficiency {compute / (compute + exchange):.3f} from it alone); the whole-state shares {1e3 * shares:.1f} ms "
-          f"a step (efficiency {compute / (compute + exchange + shares):.3f} with them), and every rank holds all "
-          f"{big_n:.3g} spheres")
+    print(f"projection, N = {big_n:.3g} on P = {big_p} ({n_rank:.0f} spheres and {blocks // big_p} blocks a rank), "
+          f"{a.rate:.3g} particle-steps/s a core, {a.bandwidth:.3g} B/s, {a.latency:.1e} s a message, {messages:.0f} messages:")
+    print(f"  compute {1e3 * compute:.2f} ms a step; the exchange {exchange_bytes / 1e6:.2f} MB, {1e3 * exchange:.3f} ms "
+          f"(efficiency {compute / (compute + exchange):.3f} from it alone); the shares of the records "
+          f"{share_rate * per_sphere * (big_n - n_rank) / 1e9:.2f} GB, {1e3 * shares:.1f} ms a step (efficiency "
+          f"{compute / (compute + exchange + shares):.3f} with them); and every rank holds all {big_n:.3g} spheres")
 
 
 if __name__ == "__main__":

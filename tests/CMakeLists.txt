@@ -51,7 +51,7 @@ if(GRANITE_MPI)
   add_test(NAME Mpi.RanksGiveTheBitsOfOneProcess COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
            ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_ranks.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(Mpi.RanksGiveTheBitsOfOneProcess PROPERTIES TIMEOUT 1200
-                       ENVIRONMENT "GRANITE_BINARY=$<TARGET_FILE:granite>;GRANITE_MPIEXEC=${MPIEXEC_EXECUTABLE};PYTHONDONTWRITEBYTECODE=1")
+                       ENVIRONMENT "GRANITE_BINARY=$<TARGET_FILE:granite>;GRANITE_MPIEXEC=${MPIEXEC_EXECUTABLE};PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python")
 endif()
 
 # The Python module's tests (tests/python, pytest), one CTest test per file so they run in

@@ -144,6 +144,17 @@ class History(dict):
         return pandas.DataFrame(dict(self))
 
 
+def _refuse_many_processes():
+    """The module runs a simulation in one process: started as one of several MPI processes, each
+    would run the whole simulation and write the same files. `mpirun -n P granite run` shares one
+    run among P processes (docs/architecture.md, "Many processes")."""
+    for variable in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
+        if int(os.environ.get(variable, "1") or "1") > 1:
+            raise RuntimeError(f"granite: the Python module runs one process, and this is one of {os.environ[variable]} MPI "
+                               "processes (each would run the whole simulation and write the same files); run the case "
+                               "with `mpirun -n P granite run CASE.toml` to share it among processes")
+
+
 class Simulation:
     """A running case. The stages run in order: ``run()`` all that are left, ``run_stage(name or
     index)`` the next one, ``step(n)`` n time steps of the programme (into later stages as they
@@ -170,6 +181,7 @@ class Simulation:
         self._start(case, threads, out, force, on_output, contacts_every_output, None)
 
     def _start(self, case, threads, out, force, on_output, contacts_every_output, checkpoint):
+        _refuse_many_processes()
         self.case = case if isinstance(case, Case) else Case(case)
         self._applied = copy.deepcopy(self.case.data)
         self._core = _core.Simulation(self.case.data, self.case._origin(), threads, None if out is None else os.fspath(out),

@@ -263,3 +263,80 @@ def test_the_output_directory_is_refused_once_and_left_alone(tmp_path):
     said = [l for l in done.stderr.splitlines() if l.startswith("granite:")]
     assert len(said) == 1 and str(out) in said[0]
     assert (out / "history.csv").read_text() == "a user's file\n"
+
+
+def test_the_python_module_refuses_to_run_as_one_of_many_processes(tmp_path):
+    """Each process would run the whole simulation and write the same files."""
+    pytest.importorskip("granite", reason="the Python module is not on PYTHONPATH (a build without GRANITE_PYTHON)")
+    fcc_case(tmp_path / "fcc.toml", cubes=2)
+    script = f"import granite\ngranite.Simulation(granite.Case.from_toml({str(tmp_path / 'fcc.toml')!r}), out={str(tmp_path / 'out')!r})\n"
+    done = subprocess.run([MPIEXEC, "-n", "2", "--oversubscribe", "/usr/bin/python3", "-c", script], capture_output=True, text=True,
+                          env=ENV, timeout=300)
+    assert done.returncode != 0
+    assert "the Python module runs one process, and this is one of 2 MPI processes" in done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_rough_walls_and_their_servo_have_the_same_bits_on_2_ranks(tmp_path):
+    """A layer periodic in x and y between two rough walls (glued spheres), consolidated by the top
+    wall's servo and sheared by its motion: every rank evaluates every wall contact, and every
+    rank's servo reads the glued spheres' loads. 5,450 spheres make 2 blocks."""
+    (tmp_path / "walls.toml").write_text(f"""name = "walls"
+{MATERIAL}
+[law]
+name = "hertz-mindlin"
+[cell]
+size = ["3.2e-3m", "3.2e-3m", "7.2e-3m"]
+periodic_axes = "xy"
+[[wall]]
+name = "bottom"
+point = [0, 0, "-2e-4m"]
+normal = [0, 0, 1]
+glued_radius = "1e-4m"
+[[wall]]
+name = "top"
+point = [0, 0, "7.4e-3m"]
+normal = [0, 0, -1]
+glued_radius = "1e-4m"
+[integration]
+local_damping = 0.1
+mass_scaling = 1e6
+[packing]
+kind = "gas"
+count = 5000
+min_radius = "0.8e-4m"
+max_radius = "1.2e-4m"
+seed = 3
+[[stage]]
+name = "consolidate"
+stress_reached = true
+steps = 200000
+[stage.wall_servo]
+stress = {{ top = "5kgf/cm2" }}
+[[stage]]
+name = "shear"
+steps = 1500
+wall_velocity = {{ top = ["1.2e-3m/s", 0, 0] }}
+[stage.wall_servo]
+stress = {{ top = "5kgf/cm2" }}
+relaxation_steps = 30
+[output]
+interval = 500
+vtk = false
+progress = false
+""")
+    run_ok(0, "run", tmp_path / "walls.toml", "--out", tmp_path / "one")
+    summary = json.loads((tmp_path / "one" / "summary.json").read_text())
+    assert summary["final"]["contacts"] > 5000 and summary["final"]["sliding_fraction"] > 0
+    assert summary["counts"]["neighbour_rebuilds"] > 10
+    run_ok(2, "run", tmp_path / "walls.toml", "--out", tmp_path / "two")
+    same_files(tmp_path / "one", tmp_path / "two", ["history.csv", "walls.csv", "state.bin"])
+
+
+def test_ranks_without_a_block_are_said_and_change_nothing(tmp_path):
+    fcc_case(tmp_path / "fcc.toml", cubes=2)
+    run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")
+    done = run_ok(3, "run", tmp_path / "fcc.toml", "--out", tmp_path / "three")
+    idle = [l for l in done.stderr.splitlines() if "no work" in l]
+    assert idle == ["granite: warning: 32 spheres make 1 block (one per 2,048 spheres): 2 of the 3 ranks have no work"]
+    same_files(tmp_path / "one", tmp_path / "three", ["history.csv", "particles.csv", "state.bin"])

@@ -124,7 +124,11 @@ void Engine::cut_among_ranks() {
 // both sides of every peer.
 void Engine::make_peer_lists() {
   share_.peers.clear();
+  glued_indices_.clear();
   if (!distributed_) return;
+  for (const World::GluedLayer& layer : w_.glued)
+    for (std::uint32_t id = layer.first; id < layer.first + layer.count; ++id) glued_indices_.push_back(w_.particles.index_of(id));
+  std::sort(glued_indices_.begin(), glued_indices_.end());
   const parallel::Ranks& group = parallel::ranks();
   const std::size_t ranks = static_cast<std::size_t>(group.size()), me = static_cast<std::size_t>(group.rank());
   std::vector<std::size_t> owner_of_block(blocks_.size());
@@ -249,6 +253,24 @@ void Engine::share_ranges(std::vector<T>& values, std::size_t (Engine::*first_of
 }
 
 std::size_t Engine::rank_first_block(std::size_t r) const { return share_.first_block[r]; }
+
+// A wall's load is its plane's reaction and its glued spheres' loads (wall_load): every rank's
+// servo and measurement read them, so each rank's glued spheres' loads go to every rank.
+void Engine::share_glued_loads() {
+  ParticleStore& ps = w_.particles;
+  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank()), ranks = share_.first_block.size() - 1;
+  BinaryWriter out;
+  for (const std::uint32_t p : glued_indices_)
+    if (p >= rank_first_particle(me) && p < rank_first_particle(me + 1)) out.put(ps.load[p]);
+  const std::string all = parallel::ranks().gather_all(out.bytes());
+  BinaryReader in(all);
+  for (std::size_t r = 0; r < ranks; ++r)
+    for (const std::uint32_t p : glued_indices_)
+      if (p >= rank_first_particle(r) && p < rank_first_particle(r + 1)) {
+        const Load load = in.get<Load>();
+        if (r != me) ps.load[p] = load;
+      }
+}
 
 void Engine::share_motion_totals() { share_ranges(motion_totals_, &Engine::rank_first_block); }
 

@@ -192,7 +192,10 @@ void Engine::integrate() {
   const std::ptrdiff_t b0 = static_cast<std::ptrdiff_t>(first_own_block_), b1 = static_cast<std::ptrdiff_t>(end_own_block_);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 1)
   for (std::ptrdiff_t b = b0; b < b1; ++b) integrate_block(static_cast<std::size_t>(b));
-  if (distributed_) share_motion_totals();
+  if (distributed_) {
+    share_motion_totals();
+    if (!glued_indices_.empty()) share_glued_loads();
+  }
   double largest = 0.0;
   largest_radius_ = 0.0;
   for (const MotionTotals& t : motion_totals_) {

@@ -18,7 +18,8 @@
 // every block is done, each block adds its imports in slot order. So every particle sums the same
 // terms in the same order whatever the number of threads, and energies, stress sums and a measuring
 // step's measurements are summed per block, then over the blocks in order: 1 and 2 threads give the
-// same bits.
+// same bits. The ranks of an MPI run share the blocks the same way (distribution.hpp): each
+// evaluates and moves a run of them, and every rank sums over all blocks in order.
 //
 // Inner list. Of the listed pairs (surfaces closer than the skin at the last rebuild), only the
 // active ones are evaluated at each step: those closer than the inner skin (a tenth of the skin,
@@ -128,6 +129,7 @@ class Engine {
   bool distributed_ = false;
   RankShare share_;
   std::size_t first_own_block_ = 0, end_own_block_ = 0;
+  std::vector<std::uint32_t> glued_indices_;  // the rough walls' glued spheres, ascending store indices
   // What every rank holds current: everything (after construction, a load, a synchronize), the
   // particles' records and loads, their records, or only what its own blocks read (after a step).
   enum class Shared { none, bodies, particles, all };
@@ -158,6 +160,7 @@ class Engine {
   void send_exports();
   void share_block_totals(bool full);
   void share_motion_totals();
+  void share_glued_loads();
   void share(Shared level);
   template <class T>
   void share_ranges(std::vector<T>& values, std::size_t (Engine::*first_of)(std::size_t) const);
