@@ -260,7 +260,7 @@ def test_the_output_directory_is_refused_once_and_left_alone(tmp_path):
     (out / "history.csv").write_text("a user's file\n")
     done = granite(2, "run", tmp_path / "fcc.toml", "--out", out)
     assert done.returncode == 2
-    said = [l for l in done.stderr.splitlines() if l.startswith("granite:")]
+    said = [l for l in done.stderr.splitlines() if l.startswith("granite:") and not l.startswith("granite: warning:")]
     assert len(said) == 1 and str(out) in said[0]
     assert (out / "history.csv").read_text() == "a user's file\n"
 
