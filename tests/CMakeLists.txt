@@ -52,6 +52,13 @@ if(GRANITE_MPI)
            ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_ranks.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(Mpi.RanksGiveTheBitsOfOneProcess PROPERTIES TIMEOUT 1200
                        ENVIRONMENT "GRANITE_BINARY=$<TARGET_FILE:granite>;GRANITE_MPIEXEC=${MPIEXEC_EXECUTABLE};PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  # A Python script under mpirun (mpi4py): the module's runs shared among the processes.
+  if(GRANITE_PYTHON)
+    add_test(NAME Mpi.PythonScriptsShareTheirRuns COMMAND ${GRANITE_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+             ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_python_ranks.py WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(Mpi.PythonScriptsShareTheirRuns PROPERTIES TIMEOUT 900
+                         ENVIRONMENT "GRANITE_BINARY=$<TARGET_FILE:granite>;GRANITE_MPIEXEC=${MPIEXEC_EXECUTABLE};PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  endif()
 endif()
 
 # The Python module's tests (tests/python, pytest), one CTest test per file so they run in

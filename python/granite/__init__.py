@@ -14,12 +14,13 @@ checked by the one case reader: every key, unit string and message is the case f
 import copy
 import math
 import os
+import sys
 
 from . import _core
 from ._core import CaseError, CheckpointError, InputError, NumericalFault
 from . import study
 
-__all__ = ["Case", "Simulation", "History", "calibrate", "law_histories", "study", "CaseError", "CheckpointError", "InputError",
+__all__ = ["Case", "Simulation", "History", "calibrate", "law_histories", "rank", "ranks", "study", "CaseError", "CheckpointError", "InputError",
            "NumericalFault", "version"]
 version = _core.version
 
@@ -144,15 +145,42 @@ class History(dict):
         return pandas.DataFrame(dict(self))
 
 
-def _refuse_many_processes():
-    """The module runs a simulation in one process: started as one of several MPI processes, each
-    would run the whole simulation and write the same files. `mpirun -n P granite run` shares one
-    run among P processes (docs/architecture.md, "Many processes")."""
+def _launched_processes():
+    """How many processes the MPI launcher that started this one started (1 without one)."""
     for variable in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE"):
         if int(os.environ.get(variable, "1") or "1") > 1:
-            raise RuntimeError(f"granite: the Python module runs one process, and this is one of {os.environ[variable]} MPI "
-                               "processes (each would run the whole simulation and write the same files); run the case "
-                               "with `mpirun -n P granite run CASE.toml` to share it among processes")
+            return int(os.environ[variable])
+    return 1
+
+
+def _join_processes():
+    """Under mpirun each Simulation's run is shared among the processes, as ``mpirun -n P granite
+    run`` shares it (docs/python.md, "Many processes"): mpi4py starts MPI (or the script already
+    did), and the module joins it. Every process must run the same script."""
+    processes = _launched_processes()
+    if processes == 1 and "mpi4py.MPI" not in sys.modules:
+        return
+    if not _core.built_with_mpi:
+        raise RuntimeError(f"granite: this is one of {processes} MPI processes, and this build of the module has no MPI "
+                           "(GRANITE_MPI off, or Open MPI missing when it was built): run one process, or build it with Open MPI")
+    try:
+        from mpi4py import MPI  # noqa: F401  (importing it starts MPI)
+    except ImportError as e:
+        raise RuntimeError(f"granite: this is one of {processes} MPI processes: the module shares a run among them through "
+                           "mpi4py, which this Python lacks (Debian: python3-mpi4py; scripts/install-deps.sh installs it)") from e
+    _core.join_mpi()
+
+
+def rank():
+    """This process's rank in an MPI run (0 in one process): rank 0 writes every file."""
+    _join_processes()
+    return _core.rank()
+
+
+def ranks():
+    """The processes that share each Simulation's run (1 without mpirun)."""
+    _join_processes()
+    return _core.ranks()
 
 
 class Simulation:
@@ -181,7 +209,7 @@ class Simulation:
         self._start(case, threads, out, force, on_output, contacts_every_output, None)
 
     def _start(self, case, threads, out, force, on_output, contacts_every_output, checkpoint):
-        _refuse_many_processes()
+        _join_processes()
         self.case = case if isinstance(case, Case) else Case(case)
         self._applied = copy.deepcopy(self.case.data)
         self._core = _core.Simulation(self.case.data, self.case._origin(), threads, None if out is None else os.fspath(out),
@@ -201,13 +229,11 @@ class Simulation:
         return sim
 
     def save(self, path):
-        """Writes a checkpoint (the format of checkpoint.bin) to path and the case to path + ".toml"."""
+        """Writes a checkpoint (the format of checkpoint.bin) to path and the case to path + ".toml"
+        (in an MPI run: rank 0, every rank taking part)."""
         path = os.fspath(path)
         self._apply()
-        text = self.case.to_toml()
-        self._core.save(path, text)
-        with open(path + ".toml", "w", encoding="utf-8") as out:
-            out.write(text)
+        self._core.save(path, self.case.to_toml())
 
     def _apply(self):
         if self.case.data != self._applied:

@@ -12,6 +12,7 @@
 #include "granite/io/case_document.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/files.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::python {
 
@@ -114,6 +115,13 @@ PYBIND11_MODULE(_core, m) {
     }
     return laws;
   });
+
+  // A script under mpirun shares each Simulation's run among the processes (docs/python.md, "Many
+  // processes"): mpi4py starts MPI, and the module joins it.
+  m.attr("built_with_mpi") = parallel::built_with_mpi();
+  m.def("join_mpi", [] { return parallel::join_running_mpi(); });
+  m.def("rank", [] { return parallel::ranks().rank(); });
+  m.def("ranks", [] { return parallel::ranks().size(); });
 
   define_simulation(m);
 }

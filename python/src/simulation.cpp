@@ -23,16 +23,15 @@
 
 #include "bindings.hpp"
 #include "granite/engine/runner.hpp"
-#include "granite/engine/start_state.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/case_overrides.hpp"
 #include "granite/io/checkpoint.hpp"
-#include "granite/io/cycles_csv.hpp"
 #include "granite/io/files.hpp"
 #include "granite/io/history_csv.hpp"
 #include "granite/io/output_directory.hpp"
 #include "granite/io/run_files.hpp"
 #include "granite/io/summary.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::python {
 
@@ -126,7 +125,9 @@ class InterruptHandler {
   bool installed_ = false;
 };
 
+// Said once in an MPI run, by rank 0: every rank reads the same case.
 void warn(const std::string& message) {
+  if (!parallel::ranks().root()) return;
   py::gil_scoped_acquire gil;
   py::module_::import("warnings").attr("warn")(message, py::module_::import("builtins").attr("UserWarning"), 2);
 }
@@ -136,6 +137,15 @@ class Simulation final : public engine::RunObserver {
   Simulation(py::object data, CaseOrigin origin, std::optional<int> threads, std::optional<std::string> out, bool force,
              bool contacts_every_output, std::optional<std::string> checkpoint)
       : origin_(std::move(origin)), threads_(threads), contacts_every_output_(contacts_every_output) {
+    try {
+      start(data, out, force, checkpoint);
+    } catch (const std::exception& e) {
+      end_every_rank_if_alone(e);
+      throw;
+    }
+  }
+
+  void start(py::object data, const std::optional<std::string>& out, bool force, const std::optional<std::string>& checkpoint) {
     set_threads();
     engine::Setup setup = read_setup(data, origin_, true);
     for (const std::string& w : setup.warnings) warn(w);
@@ -154,13 +164,20 @@ class Simulation final : public engine::RunObserver {
                               *out, setup_.start->source.parent_path().empty() ? "." : setup_.start->source.parent_path(), ec))
         throw std::invalid_argument(
             fmt::format("{}: the output directory is the one the case starts from (packing.from): give another out", *out));
-      const std::vector<std::string> kept = io::prepare_output_directory(*out, io::OutputKind::run, force, protect);
-      if (!kept.empty())
-        warn(fmt::format("{}: kept {} entr{} that an earlier run did not write", *out, kept.size(),
-                         kept.size() == 1 ? "y" : "ies"));
+      root_or_throw([&] {
+        const std::vector<std::string> kept = io::prepare_output_directory(*out, io::OutputKind::run, force, protect);
+        if (!kept.empty())
+          warn(fmt::format("{}: kept {} entr{} that an earlier run did not write", *out, kept.size(),
+                           kept.size() == 1 ? "y" : "ies"));
+      });
     }
-    if (out)
+    first_step_ = world().step;
+    traffic_before_ = parallel::ranks().traffic();
+    if (!out) return;
+    out_ = *out;
+    root_or_throw([&] {
       files_ = std::make_unique<io::RunFiles>(*out, world(), setup_.output.vtk, fingerprint_, checkpoint ? &outputs : nullptr);
+    });
   }
 
   const engine::World& world() const { return sim_->world(); }
@@ -264,11 +281,18 @@ class Simulation final : public engine::RunObserver {
     if (files_) files_->rebind(world());
   }
 
-  // A checkpoint tied to the case text `case_text` (Case.to_toml(), which save() writes beside it).
+  // A checkpoint tied to the case text `case_text` (Case.to_toml()), and the text beside it in
+  // FILE.toml. In an MPI run every rank takes part (the state is shared) and rank 0 writes both
+  // before any rank goes on, so that every rank may load them next.
   void save(const std::string& file, const std::string& case_text) const {
     check_idle("save");
-    io::write_run_checkpoint(file, fnv1a(case_text + io::fingerprint_text({})), *sim_, state_,
-                             files_ ? files_->written() : io::OutputState{});
+    root_or_throw(
+        [&] {
+          io::write_run_checkpoint(file, fnv1a(case_text + io::fingerprint_text({})), *sim_, state_,
+                                   files_ ? files_->written() : io::OutputState{});
+          io::write_file_atomically(file + ".toml", case_text, "write the case");
+        },
+        [&] { follower_.checkpoint(*sim_, state_); });
   }
 
   // ---- read access ----------------------------------------------------------------------------
@@ -424,22 +448,29 @@ class Simulation final : public engine::RunObserver {
     last_stage_ = stage.name;
     if (sums.keep_records) contacts_.take(world(), m, sums);
     if (files_) files_->measured(stage, m, sums, snapshot);
-    if (on_output_.is_none()) return;
-    py::gil_scoped_acquire gil;
-    in_callback_ = true;
-    struct Leave {
-      bool& flag;
-      ~Leave() { flag = false; }
-    } leave{in_callback_};
-    const py::object result = on_output_(row_of(stage.name, m));
-    end_stage_ = !result.is_none() && py::bool_(result);
+    bool end = false;
+    if (!on_output_.is_none()) {
+      py::gil_scoped_acquire gil;
+      in_callback_ = true;
+      struct Leave {
+        bool& flag;
+        ~Leave() { flag = false; }
+      } leave{in_callback_};
+      const py::object result = on_output_(row_of(stage.name, m));
+      end = !result.is_none() && py::bool_(result);
+    }
+    // Every rank ends the stage at the same step, when any rank's on_output asks (a script may
+    // give one to rank 0 alone).
+    end_stage_ = parallel::ranks().distributed() ? parallel::ranks().any(end) : end;
   }
   void progress(const engine::StageSetup&, double, std::int64_t) override {}
   void checkpoint(const engine::Simulation& sim, const engine::RunState& state) override {
     if (files_) files_->checkpoint(sim, state);
+    else if (out_) follower_.checkpoint(sim, state);
   }
   void fault(const engine::Simulation& sim, const engine::RunState& state) override {
     if (files_) files_->fault(sim, state);
+    else if (out_) follower_.fault(sim, state);
   }
   bool end_stage() override { return std::exchange(end_stage_, false); }
   bool keep_contacts(bool closing) const override { return closing || contacts_every_output_; }
@@ -454,6 +485,28 @@ class Simulation final : public engine::RunObserver {
 
   void set_threads() const {
     if (threads_) omp_set_num_threads(*threads_);
+  }
+
+  // In an MPI run the ranks step together: one that fails alone (its own fault, not one found in
+  // what they share) would leave the others waiting at the next exchange. It says why and ends
+  // every rank (exit 3 for a numerical fault, else 1, Python's code for an uncaught exception). A
+  // failure every rank met raises on each.
+  static void end_every_rank_if_alone(const std::exception& e) {
+    parallel::Ranks& group = parallel::ranks();
+    if (!group.distributed() || group.failed_together(parallel::failure_wait_seconds)) return;
+    const bool numerical = dynamic_cast<const engine::NumericalFault*>(&e) != nullptr;
+    group.abort_alone(numerical ? 3 : 1, numerical ? fmt::format("numerical fault: {}", e.what()) : std::string(e.what()));
+  }
+
+  // `work` (which writes a file) on rank 0, `others` on the other ranks; every rank raises what
+  // rank 0's threw.
+  template <class Work, class Others>
+  static void root_or_throw(Work&& work, Others&& others) {
+    if (const std::string failure = parallel::on_root(work, others); !failure.empty()) throw io::OutputError(failure);
+  }
+  template <class Work>
+  static void root_or_throw(Work&& work) {
+    root_or_throw(work, [] {});
   }
 
   void run_until(const engine::RunPause& pause) {
@@ -471,10 +524,14 @@ class Simulation final : public engine::RunObserver {
       const Running running(running_);
       py::gil_scoped_release released;
       report = engine::run_stages(*sim_, setup_.stages, setup_.output, *this, state_, pause);
-    } catch (const engine::Interrupted& e) {
+      sim_->share_particles();  // read between runs on every rank
+    } catch (const engine::Interrupted& e) {  // agreed by every rank
       wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
       throw py::error_already_set();
+    } catch (const std::exception& e) {
+      end_every_rank_if_alone(e);
+      throw;
     }
     wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (state_.stage == setup_.stages.size() && !state_.stage_started) finish(report);
@@ -486,17 +543,9 @@ class Simulation final : public engine::RunObserver {
     if (last_) report.final = *last_;
     report.steps = world().step;
     report.wall_seconds = wall_seconds_;
-    nlohmann::json summary = io::run_summary(setup_, *sim_, report, wall_seconds_);
-    summary["overrides"] = nlohmann::json::object();
-    summary["ranks"] = io::ranks_summary(sim_->rank_share(), {parallel::Traffic{}}, report.steps);  // one process
-    summary_ = summary;
-    if (!files_) return;
-    const std::filesystem::path& dir = files_->directory();
-    BinaryWriter final_state;
-    engine::write_start_state(*sim_, final_state);
-    io::write_checkpoint(dir / "state.bin", fingerprint_, final_state.bytes());
-    io::write_cycles_csv(dir / "cycles.csv", report.stages);
-    io::write_json(dir / "summary.json", summary);
+    const std::filesystem::path dir = out_.value_or("");
+    summary_ = io::close_run(setup_, *sim_, report, wall_seconds_, nlohmann::json::object(), traffic_before_, report.steps - first_step_,
+                             out_ ? &dir : nullptr, fingerprint_);
   }
 
   CaseOrigin origin_;
@@ -506,7 +555,11 @@ class Simulation final : public engine::RunObserver {
   std::shared_ptr<engine::Simulation> sim_;
   engine::RunState state_;
   std::uint64_t fingerprint_ = 0;
-  std::unique_ptr<io::RunFiles> files_;
+  std::optional<std::string> out_;       // the output directory, on every rank
+  std::unique_ptr<io::RunFiles> files_;  // rank 0's (every file of an MPI run is rank 0's)
+  mutable io::RankFollower follower_;    // the other ranks' part in a checkpoint
+  std::int64_t first_step_ = 0;          // where this process took the run up
+  parallel::Traffic traffic_before_;
   py::object on_output_ = py::none();
   bool end_stage_ = false;
   std::atomic<bool> running_{false};  // run_until is stepping (the GIL released); read by other threads

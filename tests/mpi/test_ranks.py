@@ -265,18 +265,6 @@ def test_the_output_directory_is_refused_once_and_left_alone(tmp_path):
     assert (out / "history.csv").read_text() == "a user's file\n"
 
 
-def test_the_python_module_refuses_to_run_as_one_of_many_processes(tmp_path):
-    """Each process would run the whole simulation and write the same files."""
-    pytest.importorskip("granite", reason="the Python module is not on PYTHONPATH (a build without GRANITE_PYTHON)")
-    fcc_case(tmp_path / "fcc.toml", cubes=2)
-    script = f"import granite\ngranite.Simulation(granite.Case.from_toml({str(tmp_path / 'fcc.toml')!r}), out={str(tmp_path / 'out')!r})\n"
-    done = subprocess.run([MPIEXEC, "-n", "2", "--oversubscribe", "/usr/bin/python3", "-c", script], capture_output=True, text=True,
-                          env=ENV, timeout=300)
-    assert done.returncode != 0
-    assert "the Python module runs one process, and this is one of 2 MPI processes" in done.stderr
-    assert not (tmp_path / "out").exists()
-
-
 def test_rough_walls_and_their_servo_have_the_same_bits_on_2_ranks(tmp_path):
     """A layer periodic in x and y between two rough walls (glued spheres), consolidated by the top
     wall's servo and sheared by its motion: every rank evaluates every wall contact, and every

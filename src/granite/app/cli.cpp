@@ -19,10 +19,6 @@ namespace {
 // The longest message printed: values quoted in it are clipped already; this bounds the rest.
 constexpr std::size_t max_message = 2000;
 
-// How long the ranks of an MPI run wait for each other at a failure before one that failed alone
-// ends them all.
-constexpr double failure_wait_seconds = 10.0;
-
 // Reports a failure (`text` starts "granite: ") and gives the exit code. In an MPI run, a
 // failure every rank met at once (a case error, a fault found in data they share) is said once,
 // by rank 0; one that a rank met alone is said by it, and it ends every rank with the same code.
@@ -32,13 +28,13 @@ int fail(int code, const std::string& text) {
     fmt::print(stderr, "{}", text);
     return code;
   }
-  if (group.failed_together(failure_wait_seconds)) {
+  if (group.failed_together(parallel::failure_wait_seconds)) {
     if (group.root()) fmt::print(stderr, "{}", text);
     return code;
   }
-  fmt::print(stderr, "granite: rank {} of {} (alone): {}", group.rank(), group.size(), text.substr(std::string("granite: ").size()));
-  std::fflush(stderr);
-  group.abort(code);
+  std::string what = text.substr(std::string("granite: ").size());
+  if (!what.empty() && what.back() == '\n') what.pop_back();
+  group.abort_alone(code, what);
 }
 }  // namespace
 

@@ -22,14 +22,11 @@
 #include "granite/app/commands.hpp"
 #include "granite/app/progress_line.hpp"
 #include "granite/engine/runner.hpp"
-#include "granite/engine/start_state.hpp"
 #include "granite/io/case_file.hpp"
 #include "granite/io/checkpoint.hpp"
-#include "granite/io/cycles_csv.hpp"
 #include "granite/io/files.hpp"
 #include "granite/io/output_directory.hpp"
 #include "granite/io/run_files.hpp"
-#include "granite/io/summary.hpp"
 #include "granite/parallel/ranks.hpp"
 
 namespace granite::app {
@@ -41,21 +38,11 @@ void warn(const std::string& message) {
   if (parallel::ranks().root()) fmt::print(stderr, "granite: warning: {}\n", message);
 }
 
-// Runs `work` on rank 0 only (it touches the output directory): in an MPI run every rank then
-// fails with what it threw, so that no rank goes on alone.
+// Runs `work` on rank 0 only (it touches the output directory); in an MPI run every rank then
+// fails with what it threw.
 template <class Work>
 void on_root(Work&& work) {
-  parallel::Ranks& group = parallel::ranks();
-  if (!group.distributed()) return work();
-  std::string failure;
-  if (group.root()) try {
-      work();
-    } catch (const std::exception& e) {
-      failure = e.what();
-      if (failure.empty()) failure = "the output directory could not be prepared";
-    }
-  group.broadcast(failure);
-  if (!failure.empty()) throw InputError(failure);
+  if (const std::string failure = parallel::on_root(work); !failure.empty()) throw InputError(failure);
 }
 
 extern "C" void request_interrupt(int) { engine::interrupt_requested = 1; }
@@ -159,18 +146,11 @@ void run_case(const RunOptions& o) {
                                                  ? fmt::format("the state at the fault is in {}", state_at_fault.string())
                                                  : std::string("the state at the fault could not be written")));
   }
-  BinaryWriter final_state;
-  engine::write_start_state(sim, final_state);  // every rank: the state is shared for it
-  const std::vector<parallel::Traffic> traffic = parallel::ranks().gather(parallel::ranks().traffic() - traffic_before);
-  if (!root) return;
-  io::write_checkpoint(dir / "state.bin", fingerprint, final_state.bytes());
-  io::write_cycles_csv(dir / "cycles.csv", report.stages);
+  nlohmann::json overrides_given = nlohmann::json::object();  // each key as given -> its value as given
+  for (const io::CaseOverride& v : overrides) overrides_given[v.key] = v.value;
   const double wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  nlohmann::json summary = io::run_summary(setup, sim, report, wall_seconds);
-  summary["overrides"] = nlohmann::json::object();  // each key as given -> its value as given
-  for (const io::CaseOverride& v : overrides) summary["overrides"][v.key] = v.value;
-  summary["ranks"] = io::ranks_summary(sim.rank_share(), traffic, report.steps - first_step);
-  io::write_json(dir / "summary.json", summary);
+  io::close_run(setup, sim, report, wall_seconds, overrides_given, traffic_before, report.steps - first_step, &dir, fingerprint);
+  if (!root) return;
   progress.end_line();
   fmt::print("{}: {} particles, {} steps in {:.3g} s (packing {:.3g} s, stages {:.3g} s at {:.3g} particle-steps/s); "
              "results in {}\n",

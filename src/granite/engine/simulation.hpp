@@ -37,6 +37,9 @@ class Simulation {
   std::size_t export_slots() const;  // pairs whose second particle lies in another block
   // An MPI run's cut of the blocks among its ranks (engine/distribution.hpp).
   const RankShare& rank_share() const;
+  // In an MPI run, makes every rank's copy of the particles and their loads current (each rank
+  // moves its own); every rank calls it at the same step. Nothing in one process.
+  void share_particles() { engine_->share_particles(); }
 
   void advance(std::int64_t steps);
   // One step that also measures the state (at the step's force evaluation).

@@ -4,7 +4,9 @@
 
 #include "granite/engine/start_state.hpp"
 #include "granite/io/checkpoint.hpp"
+#include "granite/io/cycles_csv.hpp"
 #include "granite/io/snapshots.hpp"
+#include "granite/io/summary.hpp"
 #include "granite/io/walls_csv.hpp"
 
 namespace granite::io {
@@ -206,6 +208,24 @@ void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs
         throw CheckpointError(
             fmt::format("{}: missing; vtk/snapshots.pvd lists its snapshot (restore it, or start the run afresh)",
                         (dir / "vtk" / file).string()));
+}
+
+nlohmann::json close_run(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report, double wall_seconds,
+                         const nlohmann::json& overrides, const parallel::Traffic& traffic_before, std::int64_t steps,
+                         const std::filesystem::path* dir, std::uint64_t fingerprint) {
+  parallel::Ranks& group = parallel::ranks();
+  BinaryWriter final_state;
+  if (dir) engine::write_start_state(sim, final_state);
+  const std::vector<parallel::Traffic> traffic = group.gather(group.traffic() - traffic_before);
+  nlohmann::json summary = run_summary(setup, sim, report, wall_seconds);
+  summary["overrides"] = overrides;
+  summary["ranks"] = ranks_summary(sim.rank_share(), traffic, steps);
+  if (dir && group.root()) {
+    write_checkpoint(*dir / "state.bin", fingerprint, final_state.bytes());
+    write_cycles_csv(*dir / "cycles.csv", report.stages);
+    write_json(*dir / "summary.json", summary);
+  }
+  return summary;
 }
 
 }  // namespace granite::io

@@ -14,9 +14,13 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "granite/engine/runner.hpp"
+#include "granite/engine/setup.hpp"
 #include "granite/io/history_csv.hpp"
 #include "granite/io/row_file.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::io {
 
@@ -86,6 +90,14 @@ void write_run_checkpoint(const std::filesystem::path& file, std::uint64_t finge
 // Reads a checkpoint's run and output state; the simulation's part (the section a case may also
 // start from, engine/start_state.hpp) is loaded into `sim`. Throws CheckpointError.
 std::pair<engine::RunState, OutputState> load_run_checkpoint(const std::string& payload, engine::Simulation& sim);
+
+// The run's end, after its last stage, called by every rank of an MPI run (the final state and
+// the traffic are shared): the summary (run_summary, `overrides` and the ranks' traffic since
+// `traffic_before`, over the `steps` this process ran); with `dir`, rank 0 writes state.bin,
+// cycles.csv and summary.json there.
+nlohmann::json close_run(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report, double wall_seconds,
+                         const nlohmann::json& overrides, const parallel::Traffic& traffic_before, std::int64_t steps,
+                         const std::filesystem::path* dir, std::uint64_t fingerprint);
 
 // A resumed run appends to history.csv, particles.csv and walls.csv and lists the VTK snapshots:
 // each must be the file the checkpoint was written beside, and every file of a listed snapshot

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -17,7 +18,8 @@ namespace granite::parallel {
 namespace {
 Ranks the_ranks;
 #ifdef GRANITE_MPI
-bool mpi_started = false;
+bool mpi_started = false;  // by this program's Session, which finalizes it
+bool mpi_in_use = false;   // started, or joined (join_running_mpi)
 // A second communicator for the failure handshake: a rank waiting there never matches a
 // collective another rank is blocked in on the first.
 MPI_Comm failure_comm = MPI_COMM_NULL;
@@ -46,12 +48,29 @@ Session::Session(int& argc, char**& argv) {
   if (!launched) return;
   int provided = 0;
   MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);  // OpenMP threads never call MPI
-  mpi_started = true;
+  mpi_started = mpi_in_use = true;
   MPI_Comm_rank(MPI_COMM_WORLD, &the_ranks.rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &the_ranks.size_);
   MPI_Comm_dup(MPI_COMM_WORLD, &failure_comm);
 #else
   (void)argc, (void)argv;
+#endif
+}
+
+bool join_running_mpi() {
+#ifdef GRANITE_MPI
+  if (mpi_in_use) return the_ranks.distributed();
+  int initialized = 0, finalized = 0;
+  MPI_Initialized(&initialized);
+  MPI_Finalized(&finalized);
+  if (!initialized || finalized) return false;
+  mpi_in_use = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &the_ranks.rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &the_ranks.size_);
+  MPI_Comm_dup(MPI_COMM_WORLD, &failure_comm);
+  return the_ranks.distributed();
+#else
+  return false;
 #endif
 }
 
@@ -175,9 +194,15 @@ bool Ranks::failed_together(double wait_seconds) {
 #endif
 }
 
+void Ranks::abort_alone(int code, const std::string& what) {
+  std::fprintf(stderr, "granite: rank %d of %d (alone): %s\n", rank_, size_, what.c_str());
+  std::fflush(stderr);
+  abort(code);
+}
+
 void Ranks::abort(int code) {
 #ifdef GRANITE_MPI
-  if (mpi_started) MPI_Abort(MPI_COMM_WORLD, code);
+  if (mpi_in_use) MPI_Abort(MPI_COMM_WORLD, code);
 #endif
   std::exit(code);
 }

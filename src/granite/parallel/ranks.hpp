@@ -6,6 +6,7 @@
 // one rank and none of these calls communicates.
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -63,15 +64,23 @@ class Ranks {
   // says why and ends every rank (abort), so that none hangs waiting for it.
   bool failed_together(double wait_seconds);
   [[noreturn]] void abort(int code);
+  // Says `what` (a failure this rank met alone) as "granite: rank r of P (alone): what" and ends
+  // every rank with `code`.
+  [[noreturn]] void abort_alone(int code, const std::string& what);
 
  private:
   friend class Session;
+  friend bool join_running_mpi();
   int rank_ = 0, size_ = 1;
   Traffic traffic_;
 };
 
 // The run's process group.
 Ranks& ranks();
+
+// How long the ranks of an MPI run wait for each other at a failure (failed_together) before one
+// that failed alone ends them all.
+inline constexpr double failure_wait_seconds = 10.0;
 
 // Starts MPI for the program's lifetime when it was started by an MPI launcher (mpirun sets
 // OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK); otherwise one rank. Finalizes at its end.
@@ -83,7 +92,40 @@ class Session {
   Session& operator=(const Session&) = delete;
 };
 
+// Joins the MPI job a host program started and will finalize (the Python module under mpi4py,
+// whose `from mpi4py import MPI` initializes MPI): this process becomes its rank of
+// MPI_COMM_WORLD. False where MPI is not running or this build has none: one rank.
+bool join_running_mpi();
+
 // Whether this build can run distributed (GRANITE_MPI).
 bool built_with_mpi();
+
+// Runs `work` (which touches files) on rank 0 only, and `others` on the other ranks (their part
+// in what `work` shares, e.g. a checkpoint's state); every rank then gets rank 0's outcome: empty,
+// or what `work` threw, so that they all fail together and no rank goes on alone. In one process
+// it runs `work` and lets what it throws through.
+template <class Work, class Others>
+std::string on_root(Work&& work, Others&& others) {
+  Ranks& group = ranks();
+  if (!group.distributed()) {
+    work();
+    return {};
+  }
+  std::string failure;
+  if (group.root()) try {
+      work();
+    } catch (const std::exception& e) {
+      failure = e.what();
+      if (failure.empty()) failure = "rank 0 failed to write the run's files";
+    }
+  else
+    others();
+  group.broadcast(failure);
+  return failure;
+}
+template <class Work>
+std::string on_root(Work&& work) {
+  return on_root(work, [] {});
+}
 
 }  // namespace granite::parallel

@@ -1,0 +1,108 @@
+"""The Python module under mpirun: a script every process runs shares each Simulation's run among
+them through mpi4py, with the bits of one process, rank 0 writing every file; save and load take
+every rank; on_output may end a stage from one rank; a fault on one rank alone ends every rank
+(docs/python.md, "Many processes"). CTest runs this file where the build has MPI and the module,
+with GRANITE_BINARY, GRANITE_MPIEXEC and PYTHONPATH."""
+import json
+import subprocess
+import time
+
+import pytest
+
+from test_ranks import ENV, MPIEXEC, fcc_case, same_files
+
+pytest.importorskip("granite", reason="the Python module is not on PYTHONPATH (a build without GRANITE_PYTHON)")
+pytest.importorskip("mpi4py", reason="mpi4py is not installed (Debian: python3-mpi4py)")
+
+# Every process runs it: it stops the stage where on_output says (on rank STOP_RANK alone), saves
+# and loads a checkpoint half way, and writes what it read on each rank to rank<r>.json.
+SCRIPT = """
+import hashlib, json, sys
+import granite
+
+case_file, out, stop_rank = sys.argv[1], sys.argv[2], int(sys.argv[3])
+rank = granite.rank()
+
+def stop_late_in_shear(row):
+    return row["stage"] == "shear" and row["step"] >= 800
+
+sim = granite.Simulation(granite.Case.from_toml(case_file), out=out,
+                         on_output=stop_late_in_shear if stop_rank in (-1, rank) else None)
+sim.run_stage("isotropic")
+sim.step(37)  # a pause between two outputs: every rank reads every particle there too
+digest = lambda a: hashlib.sha256(a.tobytes()).hexdigest()
+paused = {"positions": digest(sim.positions), "velocities": digest(sim.velocities), "forces": digest(sim.forces)}
+sim.save(out + "/../paused-" + str(granite.ranks()) + ".bin")
+sim.run()
+seen = {"paused": paused, "ranks": granite.ranks(), "positions": digest(sim.positions), "forces": digest(sim.forces),
+        "contact_forces": digest(sim.contacts["force"]), "p": float(sim.history["p"][-1]), "stages": sim.stages,
+        "summary_ranks": sim.summary["ranks"]["count"]}
+resumed = granite.Simulation.load(out + "/../paused-" + str(granite.ranks()) + ".bin",
+                                  on_output=stop_late_in_shear if stop_rank in (-1, rank) else None)
+resumed.run()
+seen["resumed_positions"] = digest(resumed.positions)
+with open(out + "/../rank" + str(rank) + "-of-" + str(granite.ranks()) + ".json", "w") as f:
+    json.dump(seen, f)
+"""
+
+
+def python(ranks, *args, env=None, timeout=900):
+    launch = [MPIEXEC, "-n", str(ranks), "--oversubscribe", "--bind-to", "none"] if ranks > 0 else []
+    return subprocess.run(launch + ["/usr/bin/python3", *map(str, args)], capture_output=True, text=True, env=env or ENV,
+                          timeout=timeout)
+
+
+def test_a_script_under_mpirun_has_the_bits_of_one_process(tmp_path):
+    """11 x 11 x 11 cubes (5,324 spheres, 2 blocks). The stage ends where rank 1's on_output says
+    (the other ranks have none) and every rank ends it at the same step."""
+    fcc_case(tmp_path / "fcc.toml", cubes=11)
+    (tmp_path / "script.py").write_text(SCRIPT)
+    one = python(0, tmp_path / "script.py", tmp_path / "fcc.toml", tmp_path / "one", -1)
+    assert one.returncode == 0, one.stderr[-3000:]
+    alone = json.loads((tmp_path / "rank0-of-1.json").read_text())
+    assert alone["stages"][-1]["ended_by"] == "observer"
+    assert alone["resumed_positions"] == alone["positions"]
+    for ranks in (2, 3):
+        many = python(ranks, tmp_path / "script.py", tmp_path / "fcc.toml", tmp_path / f"ranks{ranks}", 1, timeout=300)
+        assert many.returncode == 0, many.stderr[-3000:]
+        same_files(tmp_path / "one", tmp_path / f"ranks{ranks}", ["history.csv", "particles.csv", "state.bin"])
+        assert sorted(p.name for p in (tmp_path / f"ranks{ranks}").iterdir()) == sorted(p.name for p in (tmp_path / "one").iterdir())
+        for r in range(ranks):
+            seen = json.loads((tmp_path / f"rank{r}-of-{ranks}.json").read_text())
+            assert seen["ranks"] == ranks and seen["summary_ranks"] == ranks
+            for key in ("paused", "positions", "forces", "contact_forces", "p", "stages", "resumed_positions"):
+                assert seen[key] == alone[key], f"rank {r} of {ranks}: {key}"
+        summary = json.loads((tmp_path / f"ranks{ranks}" / "summary.json").read_text())
+        assert summary["ranks"]["count"] == ranks and all(b > 0 for b in summary["ranks"]["bytes_per_step"])
+
+
+def test_a_fault_on_rank_1_alone_ends_every_rank_with_exit_3(tmp_path):
+    fcc_case(tmp_path / "fcc.toml", cubes=11)
+    script = f"import granite\ngranite.Simulation(granite.Case.from_toml({str(tmp_path / 'fcc.toml')!r})).run()\n"
+    started = time.monotonic()
+    done = python(2, "-c", script, env=dict(ENV, GRANITE_TEST_RANK_FAULT="1:120"), timeout=120)
+    assert done.returncode == 3, done.stderr[-3000:]
+    assert "granite: rank 1 of 2 (alone): numerical fault: a fault raised on rank 1 alone at step 120" in done.stderr
+    assert time.monotonic() - started < 100
+
+
+def test_a_refused_output_directory_is_left_alone(tmp_path):
+    fcc_case(tmp_path / "fcc.toml", cubes=2)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "history.csv").write_text("a user's file\n")
+    script = (f"import granite\ntry:\n    granite.Simulation(granite.Case.from_toml({str(tmp_path / 'fcc.toml')!r}), out={str(out)!r})\n"
+              "except granite.InputError as e:\n    print('refused:', e)\n")
+    done = python(2, "-c", script)
+    assert done.returncode == 0, done.stderr[-3000:]
+    refused = [line for line in done.stdout.splitlines() if line.startswith("refused:")]
+    assert len(refused) == 2 and all(str(out) in line for line in refused)  # raised on every rank
+    assert (out / "history.csv").read_text() == "a user's file\n"
+
+
+def test_a_study_is_refused_under_mpirun(tmp_path):
+    """A study is many small runs: each process would run them all and write the same files."""
+    done = python(2, "-c", f"import granite\ngranite.study.paper(out={str(tmp_path / 'study')!r})\n", timeout=300)
+    assert done.returncode != 0
+    assert "a study runs in one process, and this is one of 2 MPI processes" in done.stderr
+    assert not (tmp_path / "study").exists()
