@@ -47,7 +47,7 @@ def reference():
         if inspect.ismodule(obj):
             out.append(f"### granite.{name}\n\n{doc(obj)}\n")
             for fname, f in inspect.getmembers(obj, inspect.isfunction):
-                if f.__module__ == obj.__name__:
+                if f.__module__ == obj.__name__ and not fname.startswith("_"):
                     out.append(f"#### `granite.{name}.{signature(fname, f)}`\n\n{doc(f)}\n")
         elif inspect.isclass(obj) and issubclass(obj, BaseException):
             bases = ", ".join(b.__name__ for b in obj.__bases__)

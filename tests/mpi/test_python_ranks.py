@@ -3,6 +3,7 @@ them through mpi4py, with the bits of one process, rank 0 writing every file; sa
 every rank; on_output may end a stage from one rank; a fault on one rank alone ends every rank
 (docs/python.md, "Many processes"). CTest runs this file where the build has MPI and the module,
 with GRANITE_BINARY, GRANITE_MPIEXEC and PYTHONPATH."""
+import filecmp
 import json
 import subprocess
 import time
@@ -84,6 +85,24 @@ def test_a_fault_on_rank_1_alone_ends_every_rank_with_exit_3(tmp_path):
     assert done.returncode == 3, done.stderr[-3000:]
     assert "granite: rank 1 of 2 (alone): numerical fault: a fault raised on rank 1 alone at step 120" in done.stderr
     assert time.monotonic() - started < 100
+
+
+def test_a_fault_every_rank_finds_raises_on_every_rank(tmp_path):
+    """An unstable time step: the runaway overlap, found by one rank and shared with the block
+    totals, raises NumericalFault on every rank at the same step, and fault.bin is one process's."""
+    fcc_case(tmp_path / "fcc.toml", cubes=11)
+    text = (tmp_path / "fcc.toml").read_text().replace("[integration]\n", "[integration]\ntime_step = 5e-7\nallow_unstable_time_step = true\n")
+    (tmp_path / "unstable.toml").write_text(text)
+    script = ("import sys, granite\ntry:\n    granite.Simulation(granite.Case.from_toml(sys.argv[1]), out=sys.argv[2]).run()\n"
+              "except granite.NumericalFault as e:\n    print('fault at rank', granite.rank(), str(e).split(' overlap by')[0])\n")
+    (tmp_path / "script.py").write_text(script)
+    one = python(0, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / "one")
+    many = python(3, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / "three", timeout=300)
+    assert one.returncode == 0 and many.returncode == 0, many.stderr[-3000:]
+    said = one.stdout.splitlines()
+    assert len(said) == 1 and "runaway overlap: particles" in said[0]
+    assert sorted(many.stdout.splitlines()) == sorted(said[0].replace("rank 0", f"rank {r}") for r in range(3))
+    assert filecmp.cmp(tmp_path / "one" / "fault.bin", tmp_path / "three" / "fault.bin", shallow=False)
 
 
 def test_a_refused_output_directory_is_left_alone(tmp_path):

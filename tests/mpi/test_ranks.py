@@ -194,6 +194,37 @@ def test_the_free_fcc_array_has_the_same_bits_on_1_to_4_ranks(tmp_path):
         same_files(one, out, ["history.csv", "particles.csv", "state.bin"])
 
 
+CYCLES = """[[stage]]
+name = "cycles"
+[stage.control]
+kind = "cyclic"
+amplitude = "0.01%"
+cycles = 2
+strain_rate = "68/s"
+relaxation_steps = 10
+yy = { stress = "5kgf/cm2" }
+zz = { stress = "5kgf/cm2" }
+"""
+
+
+def test_the_affine_mode_and_a_cyclic_stage_have_the_same_bits_on_2_and_3_ranks(tmp_path):
+    """The affine FCC array (particles carried by the cell) and a free one under two strain cycles
+    (cycles.csv's moduli and damping ratios come from every step's shared stress)."""
+    fcc_case(tmp_path / "fcc.toml", cubes=11)
+    text = (tmp_path / "fcc.toml").read_text()
+    (tmp_path / "affine.toml").write_text(text.replace("[integration]\n", "[integration]\naffine = true\n"))
+    shear = text[text.index('[[stage]]\nname = "shear"'):text.index("[output]")]
+    (tmp_path / "cyclic.toml").write_text(text.replace(shear, CYCLES))
+    for case, files in (("affine", ["history.csv", "particles.csv", "state.bin"]),
+                        ("cyclic", ["history.csv", "particles.csv", "state.bin", "cycles.csv"])):
+        run_ok(0, "run", tmp_path / f"{case}.toml", "--out", tmp_path / f"{case}-one")
+        if case == "cyclic":
+            assert len((tmp_path / "cyclic-one" / "cycles.csv").read_text().splitlines()) == 3  # a header and 2 cycles
+        for ranks in (2, 3):
+            run_ok(ranks, "run", tmp_path / f"{case}.toml", "--out", tmp_path / f"{case}-{ranks}")
+            same_files(tmp_path / f"{case}-one", tmp_path / f"{case}-{ranks}", files)
+
+
 def test_a_checkpoint_of_2_ranks_resumes_on_3_with_the_same_bits(tmp_path):
     fcc_case(tmp_path / "fcc.toml", checkpoint=500)
     run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")
