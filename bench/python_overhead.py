@@ -9,6 +9,10 @@ every 100 steps, no VTK. The script's callback reads each row (q/p) and the sphe
 (a view, no copy). Prints each run's times, the medians and their ratios (Python / CLI), the whole process's last.
 
     PYTHONPATH=build/python /usr/bin/python3 bench/python_overhead.py [--cubes 20] [--steps 2000] [--threads 1] [--repeats 3]
+        [--ranks P]
+
+With --ranks P both run under `mpirun -n P` (the script through mpi4py, docs/python.md, "Many
+processes"), each rank with --threads threads.
 
 With --callgrind DIR, it counts instead the instructions both spend inside the runner
 (engine::run_stages, the stepping and every output, the callback included) under valgrind's
@@ -64,7 +68,8 @@ def on_output(row):
 sim = granite.Simulation(granite.Case.from_toml(sys.argv[1]), threads=int(sys.argv[2]), on_output=on_output)
 sim.run()
 assert len(rows) == {rows}, len(rows)
-print(sim.summary["wall_time_stages"])
+if granite.rank() == 0:
+    print(sim.summary["wall_time_stages"])
 """
 
 
@@ -81,6 +86,7 @@ def main():
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--ranks", type=int, default=0, help="run both under mpirun -n RANKS (0: one process)")
     parser.add_argument("--granite", default=str(pathlib.Path(__file__).resolve().parents[1] / "build" / "granite"))
     parser.add_argument("--callgrind", metavar="DIR", help="count instructions with this build's granite and module instead")
     o = parser.parse_args()
@@ -91,11 +97,15 @@ def main():
         case.write_text(CASE.format(n=o.cubes, steps=o.steps))
         script = SCRIPT.format(rows=o.steps // 100 + 1)
         cli, python, cli_stages, python_stages = [], [], [], []
+        # Open MPI refuses root without these; more ranks than cores need --oversubscribe.
+        env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+        launch = ["mpirun", "-n", str(o.ranks), "--oversubscribe", "--bind-to", "none"] if o.ranks > 0 else []
         for k in range(o.repeats):
-            seconds, _ = timed([o.granite, "run", str(case), "--out", f"{work}/cli", "--force", "--threads", str(o.threads)])
+            seconds, _ = timed(launch + [o.granite, "run", str(case), "--out", f"{work}/cli", "--force", "--threads", str(o.threads)],
+                               env=env)
             cli.append(seconds)
             cli_stages.append(json.loads((pathlib.Path(work) / "cli" / "summary.json").read_text())["wall_time_stages"])
-            seconds, out = timed([sys.executable, "-c", script, str(case), str(o.threads)], env=dict(os.environ))
+            seconds, out = timed(launch + [sys.executable, "-c", script, str(case), str(o.threads)], env=env)
             python.append(seconds)
             python_stages.append(float(out.split()[-1]))
             print(f"round {k + 1}: granite run {cli[-1]:.3f} s (stages {cli_stages[-1]:.3f} s), "
@@ -103,7 +113,7 @@ def main():
     n = 4 * o.cubes ** 3
     c, p = statistics.median(cli), statistics.median(python)
     cs, ps = statistics.median(cli_stages), statistics.median(python_stages)
-    print(f"{n} spheres, {o.steps} steps, {o.threads} thread(s): median granite run {c:.3f} s, Python {p:.3f} s; "
+    print(f"{n} spheres, {o.steps} steps, {max(o.ranks, 1)} rank(s) x {o.threads} thread(s): median granite run {c:.3f} s, Python {p:.3f} s; "
           f"stages {cs:.3f} s and {ps:.3f} s ({n * o.steps / cs:.3g} and {n * o.steps / ps:.3g} particle-steps/s)")
     # The machine's speed drifts over minutes: each round's own ratio, then their median, and the
     # ratio of the best times, say more than the ratio of the medians.

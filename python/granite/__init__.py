@@ -164,6 +164,11 @@ def _join_processes():
         raise RuntimeError(f"granite: this is one of {processes} MPI processes, and this build of the module has no MPI "
                            "(GRANITE_MPI off, or Open MPI missing when it was built): run one process, or build it with Open MPI")
     try:
+        import mpi4py
+        if "mpi4py.MPI" not in sys.modules:
+            # The level the module needs: one thread at a time calls MPI (the one stepping), not
+            # mpi4py's default MPI_THREAD_MULTIPLE, whose locks it has no use for.
+            mpi4py.rc.thread_level = "serialized"
         from mpi4py import MPI  # noqa: F401  (importing it starts MPI)
     except ImportError as e:
         raise RuntimeError(f"granite: this is one of {processes} MPI processes: the module shares a run among them through "
