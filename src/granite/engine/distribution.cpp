@@ -11,6 +11,7 @@
 
 #include "granite/core/binary.hpp"
 #include "granite/engine/engine.hpp"
+#include "granite/engine/neighbors.hpp"
 #include "granite/parallel/ranks.hpp"
 
 namespace granite::engine {
@@ -96,6 +97,41 @@ std::size_t Engine::rank_first_pair(std::size_t r) const {
   return b < blocks_.size() ? blocks_[b].first_pair : pairs_.size();
 }
 
+// Whether the blocks are cut among the ranks (from the first make_blocks on).
+bool Engine::has_cut() const {
+  return share_.first_block.size() == static_cast<std::size_t>(parallel::ranks().size()) + 1 && !blocks_.empty() &&
+         share_.first_block.back() == blocks_.size();
+}
+
+// The Verlet list (find_pairs). In an MPI run with a cut, each rank searches the rows of its own
+// blocks, and every rank gets the rows' lists one after the other in rank order: the list one
+// process finds, for a gather of 12 bytes a pair.
+std::vector<Pair> Engine::find_listed_pairs() const {
+  const ParticleStore& ps = w_.particles;
+  const boundary::PeriodicCell* cell = w_.cell ? &*w_.cell : nullptr;
+  if (!distributed_ || !has_cut()) return find_pairs(ps, cell, w_.skin);
+  parallel::Ranks& group = parallel::ranks();
+  const std::size_t me = static_cast<std::size_t>(group.rank()), ranks = share_.first_block.size() - 1;
+  std::vector<Pair> mine = find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1));
+  BinaryWriter count;
+  count.put<std::uint64_t>(mine.size());
+  const std::string counts_bytes = group.gather_all(count.bytes());
+  BinaryReader in(counts_bytes);
+  std::vector<std::size_t> counts(ranks);
+  std::size_t total = 0, offset = 0;
+  for (std::size_t r = 0; r < ranks; ++r) {
+    counts[r] = in.get<std::uint64_t>();
+    if (r < me) offset += counts[r];
+    total += counts[r];
+    counts[r] *= sizeof(Pair);
+  }
+  std::vector<Pair> pairs(total);
+  std::copy(mine.begin(), mine.end(), pairs.begin() + static_cast<std::ptrdiff_t>(offset));
+  std::vector<Pair>().swap(mine);
+  group.gather_all(pairs.data(), counts);
+  return pairs;
+}
+
 void Engine::cut_among_ranks() {
   parallel::Ranks& group = parallel::ranks();
   if (!distributed_) {
@@ -106,8 +142,7 @@ void Engine::cut_among_ranks() {
   std::vector<double> cost(blocks_.size());
   for (std::size_t b = 0; b < blocks_.size(); ++b)
     cost[b] = static_cast<double>(blocks_[b].end_active - blocks_[b].first_pair) + static_cast<double>(blocks_[b].end - blocks_[b].first);
-  const std::size_t ranks = static_cast<std::size_t>(group.size());
-  const bool first_cut = share_.first_block.size() != ranks + 1 || share_.first_block.back() != blocks_.size();
+  const bool first_cut = !has_cut();
   if (!first_cut) share_.imbalance = cut_imbalance(cost, share_.first_block);
   // A new cut moves contacts to other ranks: only where every rank holds every history.
   if (first_cut || (shared_ == Shared::all && share_.imbalance > rebalance_threshold)) {

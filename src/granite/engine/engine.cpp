@@ -306,7 +306,7 @@ void Engine::rebuild() {
   step_at_rebuild_ = w_.step;
   const ParticleStore& ps = w_.particles;
   list_order();
-  pairs_.replace(find_pairs(ps, w_.cell ? &*w_.cell : nullptr, w_.skin));
+  pairs_.replace(find_listed_pairs());
   std::vector<WallPair> fresh_walls;
   for (std::uint32_t p = 0; p < ps.size(); ++p)
     for (std::uint32_t k = 0; k < w_.walls.size(); ++k)

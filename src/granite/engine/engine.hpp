@@ -154,6 +154,8 @@ class Engine {
   void list_order();
   void arrange(bool active_first);
   void sort_particles();
+  std::vector<Pair> find_listed_pairs() const;
+  bool has_cut() const;
   void cut_among_ranks();
   void make_peer_lists();
   void send_ghosts();

@@ -147,9 +147,11 @@ std::vector<std::uint32_t> spatial_order(const ParticleStore& ps, const boundary
   return order;
 }
 
-std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin) {
+std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin, std::size_t first_row,
+                             std::size_t end_row) {
   const std::size_t n = ps.size();
-  if (n == 0) return {};
+  end_row = std::min(end_row, n);
+  if (first_row >= end_row) return {};
   Binned binned = scale_to_grid(ps, cell, contact_range(ps, skin));
   const Grid& g = binned.g;
   const Mat3& H = binned.H;
@@ -208,13 +210,14 @@ std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCe
     std::uint32_t j;
     std::array<int, 3> image;
   };
-  const std::size_t ranges = std::clamp<std::size_t>(n / 4096, 1, 256);
+  const std::size_t rows = end_row - first_row, ranges = std::clamp<std::size_t>(rows / 4096, 1, 256);
+  const auto row_of = [first_row, rows, ranges](std::size_t r) { return first_row + r * rows / ranges; };
   std::vector<std::size_t> offset(ranges + 1, 0);
   std::vector<std::optional<Overflow>> overflow(ranges);
 #pragma omp parallel for schedule(dynamic, 1) if (ranges > 1)
   for (std::size_t r = 0; r < ranges; ++r) {
     std::size_t count = 0;
-    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i)
+    for (std::size_t i = row_of(r); i < row_of(r + 1); ++i)
       search_row(i, [&](std::uint32_t j, const std::array<int, 3>& image) {
         ++count;
         for (const int k : image)
@@ -229,7 +232,7 @@ std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCe
 #pragma omp parallel for schedule(dynamic, 1) if (ranges > 1)
   for (std::size_t r = 0; r < ranges; ++r) {
     std::size_t at = offset[r];
-    for (std::size_t i = r * n / ranges; i < (r + 1) * n / ranges; ++i)
+    for (std::size_t i = row_of(r); i < row_of(r + 1); ++i)
       search_row(i, [&](std::uint32_t j, const std::array<int, 3>& image) {
         Pair& p = pairs[at++];
         p.i = static_cast<std::uint32_t>(i), p.j = j;
