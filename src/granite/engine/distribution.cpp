@@ -132,6 +132,29 @@ std::vector<Pair> Engine::find_listed_pairs() const {
   return pairs;
 }
 
+// Each pair's active flag (within the inner skin `inner`), on every rank: each rank measures the
+// gaps of its own pairs, a contiguous range of the list (a fresh list, in key order: the pairs of
+// its own particles), and the flags are gathered, a byte a pair. A gap is a function of the
+// particles' records, which every rank holds current here: the flags one process finds.
+std::vector<std::uint8_t> Engine::share_active_flags(bool fresh_list, const Mat3& H, double inner) const {
+  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank()), ranks = share_.first_block.size() - 1;
+  const std::vector<Pair>& keys = pairs_.keys();
+  std::vector<std::size_t> first(ranks + 1);
+  for (std::size_t r = 0; r <= ranks; ++r)
+    first[r] = fresh_list ? static_cast<std::size_t>(std::lower_bound(keys.begin(), keys.end(), rank_first_particle(r),
+                                                                      [](const Pair& p, std::size_t i) { return p.i < i; }) -
+                                                     keys.begin())
+                          : rank_first_pair(r);
+  std::vector<std::uint8_t> active(keys.size());
+  const std::ptrdiff_t c0 = static_cast<std::ptrdiff_t>(first[me]), c1 = static_cast<std::ptrdiff_t>(first[me + 1]);
+#pragma omp parallel for schedule(static) if (c1 - c0 > 65536)
+  for (std::ptrdiff_t c = c0; c < c1; ++c) active[static_cast<std::size_t>(c)] = within(keys[static_cast<std::size_t>(c)], H, inner);
+  std::vector<std::size_t> counts(ranks);
+  for (std::size_t r = 0; r < ranks; ++r) counts[r] = first[r + 1] - first[r];
+  parallel::ranks().gather_all(active.data(), counts);
+  return active;
+}
+
 void Engine::cut_among_ranks() {
   parallel::Ranks& group = parallel::ranks();
   if (!distributed_) {

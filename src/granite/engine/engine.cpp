@@ -320,6 +320,12 @@ void Engine::rebuild() {
   activate(true);
 }
 
+bool Engine::within(const Pair& p, const Mat3& H, double inner) const {
+  const Body& bi = w_.particles.body[p.i];
+  const Body& bj = w_.particles.body[p.j];
+  return norm(branch(bi, bj, p, H)) - bi.radius - bj.radius < inner;
+}
+
 // Marks the pairs whose surfaces are now closer than the inner skin active; an inactive pair is not
 // touching, so its history is cleared as the law would clear it. Then the blocks (made afresh for a
 // fresh list, which is in key order).
@@ -329,14 +335,21 @@ void Engine::activate(bool fresh_list) {
   const Mat3 H = w_.cell ? w_.cell->edges : Mat3{};
   const double inner = inner_skin();
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pairs_.size());
+  if (distributed_ && has_cut()) {  // each rank measures its own pairs' gaps (distribution.cpp)
+    const std::vector<std::uint8_t> active = share_active_flags(fresh_list, H, inner);
 #pragma omp parallel for schedule(static) if (n > 65536)
-  for (std::ptrdiff_t c = 0; c < n; ++c) {
-    Pair& p = pairs_[static_cast<std::size_t>(c)];
-    const Body& bi = ps.body[p.i];
-    const Body& bj = ps.body[p.j];
-    const double gap = norm(branch(bi, bj, p, H)) - bi.radius - bj.radius;
-    p.active = gap < inner;
-    if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
+    for (std::ptrdiff_t c = 0; c < n; ++c) {
+      Pair& p = pairs_[static_cast<std::size_t>(c)];
+      p.active = active[static_cast<std::size_t>(c)];
+      if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
+    }
+  } else {
+#pragma omp parallel for schedule(static) if (n > 65536)
+    for (std::ptrdiff_t c = 0; c < n; ++c) {
+      Pair& p = pairs_[static_cast<std::size_t>(c)];
+      p.active = within(p, H, inner);
+      if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
+    }
   }
   if (fresh_list) {
     make_blocks();

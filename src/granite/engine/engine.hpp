@@ -146,6 +146,8 @@ class Engine {
   bool needs_rebuild() const;
   bool needs_activation() const;
   double inner_skin() const;
+  // Whether pair p's surfaces are closer than `inner`, in the cell of edges H.
+  bool within(const Pair& p, const Mat3& H, double inner) const;
   void rebuild();
   void activate(bool fresh_list);
   void make_blocks();
@@ -155,6 +157,7 @@ class Engine {
   void arrange(bool active_first);
   void sort_particles();
   std::vector<Pair> find_listed_pairs() const;
+  std::vector<std::uint8_t> share_active_flags(bool fresh_list, const Mat3& H, double inner) const;
   bool has_cut() const;
   void cut_among_ranks();
   void make_peer_lists();
