@@ -15,8 +15,9 @@ from test_ranks import ENV, MPIEXEC, fcc_case, same_files
 pytest.importorskip("granite", reason="the Python module is not on PYTHONPATH (a build without GRANITE_PYTHON)")
 pytest.importorskip("mpi4py", reason="mpi4py is not installed (Debian: python3-mpi4py)")
 
-# Every process runs it: it stops the stage where on_output says (on rank STOP_RANK alone), saves
-# and loads a checkpoint half way, and writes what it read on each rank to rank<r>.json.
+# Every process runs it: it stops the stage where on_output says (on rank STOP_RANK alone), changes
+# the case, saves and loads a checkpoint half way, and writes what it read on each rank to
+# rank<r>.json.
 SCRIPT = """
 import hashlib, json, sys
 import granite
@@ -33,7 +34,8 @@ sim.run_stage("isotropic")
 sim.step(37)  # a pause between two outputs: every rank reads every particle there too
 digest = lambda a: hashlib.sha256(a.tobytes()).hexdigest()
 paused = {"positions": digest(sim.positions), "velocities": digest(sim.velocities), "forces": digest(sim.forces)}
-sim.save(out + "/../paused-" + str(granite.ranks()) + ".bin")
+sim.case["integration"]["local_damping"] = 0.04  # a change of the case: the simulation made anew on every rank
+sim.save(out + "/../paused-" + str(granite.ranks()) + ".bin")  # with the changed case
 sim.run()
 seen = {"paused": paused, "ranks": granite.ranks(), "positions": digest(sim.positions), "forces": digest(sim.forces),
         "contact_forces": digest(sim.contacts["force"]), "p": float(sim.history["p"][-1]), "stages": sim.stages,
@@ -93,15 +95,17 @@ def test_a_fault_every_rank_finds_raises_on_every_rank(tmp_path):
     fcc_case(tmp_path / "fcc.toml", cubes=11)
     text = (tmp_path / "fcc.toml").read_text().replace("[integration]\n", "[integration]\ntime_step = 5e-7\nallow_unstable_time_step = true\n")
     (tmp_path / "unstable.toml").write_text(text)
+    # Each rank says what it caught in a file of its own (the ranks' standard outputs interleave).
     script = ("import sys, granite\ntry:\n    granite.Simulation(granite.Case.from_toml(sys.argv[1]), out=sys.argv[2]).run()\n"
-              "except granite.NumericalFault as e:\n    print('fault at rank', granite.rank(), str(e).split(' overlap by')[0])\n")
+              "except granite.NumericalFault as e:\n"
+              "    open(sys.argv[2] + '-caught-' + str(granite.rank()), 'w').write(str(e).split(' overlap by')[0])\n")
     (tmp_path / "script.py").write_text(script)
     one = python(0, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / "one")
     many = python(3, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / "three", timeout=300)
     assert one.returncode == 0 and many.returncode == 0, many.stderr[-3000:]
-    said = one.stdout.splitlines()
-    assert len(said) == 1 and "runaway overlap: particles" in said[0]
-    assert sorted(many.stdout.splitlines()) == sorted(said[0].replace("rank 0", f"rank {r}") for r in range(3))
+    said = (tmp_path / "one-caught-0").read_text()
+    assert said.startswith("runaway overlap: particles")
+    assert all((tmp_path / f"three-caught-{r}").read_text() == said for r in range(3))
     assert filecmp.cmp(tmp_path / "one" / "fault.bin", tmp_path / "three" / "fault.bin", shallow=False)
 
 
