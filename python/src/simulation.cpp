@@ -466,11 +466,13 @@ class Simulation final : public engine::RunObserver {
   void progress(const engine::StageSetup&, double, std::int64_t) override {}
   void checkpoint(const engine::Simulation& sim, const engine::RunState& state) override {
     if (files_) files_->checkpoint(sim, state);
-    else if (out_) follower_.checkpoint(sim, state);
+    else if (out_)
+      follower_.checkpoint(sim, state);
   }
   void fault(const engine::Simulation& sim, const engine::RunState& state) override {
     if (files_) files_->fault(sim, state);
-    else if (out_) follower_.fault(sim, state);
+    else if (out_)
+      follower_.fault(sim, state);
   }
   bool end_stage() override { return std::exchange(end_stage_, false); }
   bool keep_contacts(bool closing) const override { return closing || contacts_every_output_; }
@@ -524,7 +526,7 @@ class Simulation final : public engine::RunObserver {
       const Running running(running_);
       py::gil_scoped_release released;
       report = engine::run_stages(*sim_, setup_.stages, setup_.output, *this, state_, pause);
-      sim_->share_particles();  // read between runs on every rank
+      sim_->share_particles();                // read between runs on every rank
     } catch (const engine::Interrupted& e) {  // agreed by every rank
       wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
@@ -544,8 +546,8 @@ class Simulation final : public engine::RunObserver {
     report.steps = world().step;
     report.wall_seconds = wall_seconds_;
     const std::filesystem::path dir = out_.value_or("");
-    summary_ = io::close_run(setup_, *sim_, report, wall_seconds_, nlohmann::json::object(), traffic_before_, report.steps - first_step_,
-                             out_ ? &dir : nullptr, fingerprint_);
+    summary_ = io::close_run(setup_, *sim_, report, wall_seconds_, nlohmann::json::object(), traffic_before_,
+                             report.steps - first_step_, out_ ? &dir : nullptr, fingerprint_);
   }
 
   CaseOrigin origin_;

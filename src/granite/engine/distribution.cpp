@@ -148,7 +148,8 @@ std::vector<std::uint8_t> Engine::share_active_flags(bool fresh_list, const Mat3
   std::vector<std::uint8_t> active(keys.size());
   const std::ptrdiff_t c0 = static_cast<std::ptrdiff_t>(first[me]), c1 = static_cast<std::ptrdiff_t>(first[me + 1]);
 #pragma omp parallel for schedule(static) if (c1 - c0 > 65536)
-  for (std::ptrdiff_t c = c0; c < c1; ++c) active[static_cast<std::size_t>(c)] = within(keys[static_cast<std::size_t>(c)], H, inner);
+  for (std::ptrdiff_t c = c0; c < c1; ++c)
+    active[static_cast<std::size_t>(c)] = within(keys[static_cast<std::size_t>(c)], H, inner);
   std::vector<std::size_t> counts(ranks);
   for (std::size_t r = 0; r < ranks; ++r) counts[r] = first[r + 1] - first[r];
   parallel::ranks().gather_all(active.data(), counts);

@@ -44,8 +44,8 @@ static_assert(sizeof(Pair) == 12);
 // does not depend on the number of threads, and the lists of consecutive row ranges, put one
 // after the other, are the list of their union. Throws NumericalFault for a pair more than
 // Pair::image_limit periodic images apart.
-std::vector<Pair> find_pairs(const ParticleStore& particles, const boundary::PeriodicCell* cell, double skin, std::size_t first_row = 0,
-                             std::size_t end_row = SIZE_MAX);
+std::vector<Pair> find_pairs(const ParticleStore& particles, const boundary::PeriodicCell* cell, double skin,
+                             std::size_t first_row = 0, std::size_t end_row = SIZE_MAX);
 
 // A spatially coherent order of the particles: new position k holds particle order[k]. Bins of
 // about one contact range, visited along a Morton (Z-order) curve; ties keep the present order.

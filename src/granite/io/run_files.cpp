@@ -210,9 +210,9 @@ void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs
                         (dir / "vtk" / file).string()));
 }
 
-nlohmann::json close_run(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report, double wall_seconds,
-                         const nlohmann::json& overrides, const parallel::Traffic& traffic_before, std::int64_t steps,
-                         const std::filesystem::path* dir, std::uint64_t fingerprint) {
+nlohmann::json close_run(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report,
+                         double wall_seconds, const nlohmann::json& overrides, const parallel::Traffic& traffic_before,
+                         std::int64_t steps, const std::filesystem::path* dir, std::uint64_t fingerprint) {
   parallel::Ranks& group = parallel::ranks();
   BinaryWriter final_state;
   if (dir) engine::write_start_state(sim, final_state);

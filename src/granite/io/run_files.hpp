@@ -95,9 +95,9 @@ std::pair<engine::RunState, OutputState> load_run_checkpoint(const std::string& 
 // the traffic are shared): the summary (run_summary, `overrides` and the ranks' traffic since
 // `traffic_before`, over the `steps` this process ran); with `dir`, rank 0 writes state.bin,
 // cycles.csv and summary.json there.
-nlohmann::json close_run(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report, double wall_seconds,
-                         const nlohmann::json& overrides, const parallel::Traffic& traffic_before, std::int64_t steps,
-                         const std::filesystem::path* dir, std::uint64_t fingerprint);
+nlohmann::json close_run(const engine::Setup& setup, const engine::Simulation& sim, const engine::RunReport& report,
+                         double wall_seconds, const nlohmann::json& overrides, const parallel::Traffic& traffic_before,
+                         std::int64_t steps, const std::filesystem::path* dir, std::uint64_t fingerprint);
 
 // A resumed run appends to history.csv, particles.csv and walls.csv and lists the VTK snapshots:
 // each must be the file the checkpoint was written beside, and every file of a listed snapshot
