@@ -114,12 +114,14 @@ def test_a_refused_output_directory_is_left_alone(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "history.csv").write_text("a user's file\n")
+    # Each rank says what it caught in a file of its own: the ranks' standard outputs interleave.
     script = (f"import granite\ntry:\n    granite.Simulation(granite.Case.from_toml({str(tmp_path / 'fcc.toml')!r}), out={str(out)!r})\n"
-              "except granite.InputError as e:\n    print('refused:', e)\n")
+              f"except granite.InputError as e:\n    open({str(tmp_path)!r} + '/refused-' + str(granite.rank()), 'w').write(str(e))\n")
     done = python(2, "-c", script)
     assert done.returncode == 0, done.stderr[-3000:]
-    refused = [line for line in done.stdout.splitlines() if line.startswith("refused:")]
-    assert len(refused) == 2 and all(str(out) in line for line in refused)  # raised on every rank
+    for rank in range(2):  # raised on every rank
+        said = (tmp_path / f"refused-{rank}").read_text()
+        assert said.startswith(f"--out {out}: exists and is not empty"), said
     assert (out / "history.csv").read_text() == "a user's file\n"
 
 
