@@ -320,7 +320,7 @@ class Simulation final : public engine::RunObserver {
     if (!last_) return py::none();
     py::dict d = from_json(io::measurement_json(*last_));
     d["stage"] = last_stage_;
-    return std::move(d);
+    return d;
   }
 
   // A read-only view of a field of every particle record, in store order (no copy).
@@ -413,7 +413,7 @@ class Simulation final : public engine::RunObserver {
       offset += width;
     }
     d["state"] = state;
-    return std::move(d);
+    return d;
   }
 
   py::array_t<double> matrix(const Mat3& m) const {
@@ -494,10 +494,9 @@ class Simulation final : public engine::RunObserver {
   // every rank (exit 3 for a numerical fault, else 1, Python's code for an uncaught exception). A
   // failure every rank met raises on each.
   static void end_every_rank_if_alone(const std::exception& e) {
-    parallel::Ranks& group = parallel::ranks();
-    if (!group.distributed() || group.failed_together(parallel::failure_wait_seconds)) return;
     const bool numerical = dynamic_cast<const engine::NumericalFault*>(&e) != nullptr;
-    group.abort_alone(numerical ? 3 : 1, numerical ? fmt::format("numerical fault: {}", e.what()) : std::string(e.what()));
+    parallel::ranks().end_all_if_alone(numerical ? 3 : 1,
+                                       numerical ? fmt::format("numerical fault: {}", e.what()) : std::string(e.what()));
   }
 
   // `work` (which writes a file) on rank 0, `others` on the other ranks; every rank raises what

@@ -24,17 +24,13 @@ constexpr std::size_t max_message = 2000;
 // by rank 0; one that a rank met alone is said by it, and it ends every rank with the same code.
 int fail(int code, const std::string& text) {
   parallel::Ranks& group = parallel::ranks();
-  if (!group.distributed()) {
-    fmt::print(stderr, "{}", text);
-    return code;
+  if (group.distributed()) {
+    std::string what = text.substr(std::string("granite: ").size());
+    if (!what.empty() && what.back() == '\n') what.pop_back();
+    group.end_all_if_alone(code, what);
   }
-  if (group.failed_together(parallel::failure_wait_seconds)) {
-    if (group.root()) fmt::print(stderr, "{}", text);
-    return code;
-  }
-  std::string what = text.substr(std::string("granite: ").size());
-  if (!what.empty() && what.back() == '\n') what.pop_back();
-  group.abort_alone(code, what);
+  if (group.root()) fmt::print(stderr, "{}", text);
+  return code;
 }
 }  // namespace
 

@@ -110,49 +110,38 @@ std::vector<Pair> Engine::find_listed_pairs() const {
   const ParticleStore& ps = w_.particles;
   const boundary::PeriodicCell* cell = w_.cell ? &*w_.cell : nullptr;
   if (!distributed_ || !has_cut()) return find_pairs(ps, cell, w_.skin);
-  parallel::Ranks& group = parallel::ranks();
-  const std::size_t me = static_cast<std::size_t>(group.rank()), ranks = share_.first_block.size() - 1;
-  std::vector<Pair> mine = find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1));
-  BinaryWriter count;
-  count.put<std::uint64_t>(mine.size());
-  const std::string counts_bytes = group.gather_all(count.bytes());
-  BinaryReader in(counts_bytes);
-  std::vector<std::size_t> counts(ranks);
-  std::size_t total = 0, offset = 0;
-  for (std::size_t r = 0; r < ranks; ++r) {
-    counts[r] = in.get<std::uint64_t>();
-    if (r < me) offset += counts[r];
-    total += counts[r];
-    counts[r] *= sizeof(Pair);
-  }
-  std::vector<Pair> pairs(total);
-  std::copy(mine.begin(), mine.end(), pairs.begin() + static_cast<std::ptrdiff_t>(offset));
-  std::vector<Pair>().swap(mine);
-  group.gather_all(pairs.data(), counts);
-  return pairs;
+  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
+  return parallel::ranks().gather_all(find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1)));
 }
 
-// Each pair's active flag (within the inner skin `inner`), on every rank: each rank measures the
-// gaps of its own pairs, a contiguous range of the list (a fresh list, in key order: the pairs of
-// its own particles), and the flags are gathered, a byte a pair. A gap is a function of the
-// particles' records, which every rank holds current here: the flags one process finds.
-std::vector<std::uint8_t> Engine::share_active_flags(bool fresh_list, const Mat3& H, double inner) const {
-  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank()), ranks = share_.first_block.size() - 1;
+// Each pair's active flag (within the inner skin `inner`). In an MPI run with a cut, each rank
+// measures the gaps of its own pairs, a contiguous range of the list (a fresh list, in key order:
+// the pairs of its own particles), and the flags are gathered, a byte a pair. A gap is a function
+// of the particles' records, which every rank holds current here: the flags one process finds.
+std::vector<std::uint8_t> Engine::active_flags(bool fresh_list, const Mat3& H, double inner) const {
   const std::vector<Pair>& keys = pairs_.keys();
-  std::vector<std::size_t> first(ranks + 1);
-  for (std::size_t r = 0; r <= ranks; ++r)
-    first[r] = fresh_list ? static_cast<std::size_t>(std::lower_bound(keys.begin(), keys.end(), rank_first_particle(r),
-                                                                      [](const Pair& p, std::size_t i) { return p.i < i; }) -
-                                                     keys.begin())
-                          : rank_first_pair(r);
+  const bool cut = distributed_ && has_cut();
+  const std::size_t me = cut ? static_cast<std::size_t>(parallel::ranks().rank()) : 0,
+                    ranks = cut ? share_.first_block.size() - 1 : 1;
+  std::vector<std::size_t> first{0, keys.size()};
+  if (cut) {
+    first.resize(ranks + 1);
+    for (std::size_t r = 0; r <= ranks; ++r)
+      first[r] = fresh_list ? static_cast<std::size_t>(std::lower_bound(keys.begin(), keys.end(), rank_first_particle(r),
+                                                                        [](const Pair& p, std::size_t i) { return p.i < i; }) -
+                                                       keys.begin())
+                            : rank_first_pair(r);
+  }
   std::vector<std::uint8_t> active(keys.size());
   const std::ptrdiff_t c0 = static_cast<std::ptrdiff_t>(first[me]), c1 = static_cast<std::ptrdiff_t>(first[me + 1]);
 #pragma omp parallel for schedule(static) if (c1 - c0 > 65536)
   for (std::ptrdiff_t c = c0; c < c1; ++c)
     active[static_cast<std::size_t>(c)] = within(keys[static_cast<std::size_t>(c)], H, inner);
-  std::vector<std::size_t> counts(ranks);
-  for (std::size_t r = 0; r < ranks; ++r) counts[r] = first[r + 1] - first[r];
-  parallel::ranks().gather_all(active.data(), counts);
+  if (cut) {
+    std::vector<std::size_t> counts(ranks);
+    for (std::size_t r = 0; r < ranks; ++r) counts[r] = first[r + 1] - first[r];
+    parallel::ranks().gather_all(active.data(), counts);
+  }
   return active;
 }
 
@@ -318,16 +307,16 @@ std::size_t Engine::rank_first_block(std::size_t r) const { return share_.first_
 void Engine::share_glued_loads() {
   ParticleStore& ps = w_.particles;
   const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank()), ranks = share_.first_block.size() - 1;
-  BinaryWriter out;
+  std::vector<Load> mine;
   for (const std::uint32_t p : glued_indices_)
-    if (p >= rank_first_particle(me) && p < rank_first_particle(me + 1)) out.put(ps.load[p]);
-  const std::string all = parallel::ranks().gather_all(out.bytes());
-  BinaryReader in(all);
+    if (p >= rank_first_particle(me) && p < rank_first_particle(me + 1)) mine.push_back(ps.load[p]);
+  const std::vector<Load> all = parallel::ranks().gather_all(mine);
+  std::size_t next = 0;
   for (std::size_t r = 0; r < ranks; ++r)
     for (const std::uint32_t p : glued_indices_)
       if (p >= rank_first_particle(r) && p < rank_first_particle(r + 1)) {
-        const Load load = in.get<Load>();
-        if (r != me) ps.load[p] = load;
+        if (r != me) ps.load[p] = all[next];
+        ++next;
       }
 }
 

@@ -335,21 +335,12 @@ void Engine::activate(bool fresh_list) {
   const Mat3 H = w_.cell ? w_.cell->edges : Mat3{};
   const double inner = inner_skin();
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pairs_.size());
-  if (distributed_ && has_cut()) {  // each rank measures its own pairs' gaps (distribution.cpp)
-    const std::vector<std::uint8_t> active = share_active_flags(fresh_list, H, inner);
+  const std::vector<std::uint8_t> active = active_flags(fresh_list, H, inner);
 #pragma omp parallel for schedule(static) if (n > 65536)
-    for (std::ptrdiff_t c = 0; c < n; ++c) {
-      Pair& p = pairs_[static_cast<std::size_t>(c)];
-      p.active = active[static_cast<std::size_t>(c)];
-      if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
-    }
-  } else {
-#pragma omp parallel for schedule(static) if (n > 65536)
-    for (std::ptrdiff_t c = 0; c < n; ++c) {
-      Pair& p = pairs_[static_cast<std::size_t>(c)];
-      p.active = within(p, H, inner);
-      if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
-    }
+  for (std::ptrdiff_t c = 0; c < n; ++c) {
+    Pair& p = pairs_[static_cast<std::size_t>(c)];
+    p.active = active[static_cast<std::size_t>(c)];
+    if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
   }
   if (fresh_list) {
     make_blocks();

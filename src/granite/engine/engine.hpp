@@ -157,7 +157,7 @@ class Engine {
   void arrange(bool active_first);
   void sort_particles();
   std::vector<Pair> find_listed_pairs() const;
-  std::vector<std::uint8_t> share_active_flags(bool fresh_list, const Mat3& H, double inner) const;
+  std::vector<std::uint8_t> active_flags(bool fresh_list, const Mat3& H, double inner) const;
   bool has_cut() const;
   void cut_among_ranks();
   void make_peer_lists();

@@ -18,6 +18,8 @@ namespace granite::parallel {
 namespace {
 Ranks the_ranks;
 #ifdef GRANITE_MPI
+// How long the ranks wait for each other at a failure before one that failed alone ends them all.
+constexpr double failure_wait_seconds = 10.0;
 bool mpi_started = false;  // by this program's Session, which finalizes it
 bool mpi_in_use = false;   // started, or joined (join_running_mpi)
 // A second communicator for the failure handshake: a rank waiting there never matches a
@@ -28,6 +30,14 @@ int as_count(std::size_t bytes) {
   if (bytes > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw std::length_error("an MPI message over 2 GiB: run on more ranks");
   return static_cast<int>(bytes);
+}
+
+// This process's place in MPI_COMM_WORLD, which it uses from now on.
+void join_world(int& rank, int& size) {
+  mpi_in_use = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  MPI_Comm_dup(MPI_COMM_WORLD, &failure_comm);
 }
 #endif
 }  // namespace
@@ -48,10 +58,8 @@ Session::Session(int& argc, char**& argv) {
   if (!launched) return;
   int provided = 0;
   MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);  // OpenMP threads never call MPI
-  mpi_started = mpi_in_use = true;
-  MPI_Comm_rank(MPI_COMM_WORLD, &the_ranks.rank_);
-  MPI_Comm_size(MPI_COMM_WORLD, &the_ranks.size_);
-  MPI_Comm_dup(MPI_COMM_WORLD, &failure_comm);
+  mpi_started = true;
+  join_world(the_ranks.rank_, the_ranks.size_);
 #else
   (void)argc, (void)argv;
 #endif
@@ -64,10 +72,7 @@ bool join_running_mpi() {
   MPI_Initialized(&initialized);
   MPI_Finalized(&finalized);
   if (!initialized || finalized) return false;
-  mpi_in_use = true;
-  MPI_Comm_rank(MPI_COMM_WORLD, &the_ranks.rank_);
-  MPI_Comm_size(MPI_COMM_WORLD, &the_ranks.size_);
-  MPI_Comm_dup(MPI_COMM_WORLD, &failure_comm);
+  join_world(the_ranks.rank_, the_ranks.size_);
   return the_ranks.distributed();
 #else
   return false;
@@ -82,25 +87,22 @@ Session::~Session() {
 #endif
 }
 
-std::string Ranks::gather_all(const std::string& mine) {
-  if (!distributed()) return mine;
+std::vector<std::size_t> Ranks::gather_sizes(std::size_t my_bytes) {
+  if (!distributed()) return {my_bytes};
 #ifdef GRANITE_MPI
   std::vector<std::uint64_t> sizes(static_cast<std::size_t>(size_));
-  const std::uint64_t my_size = mine.size();
+  const std::uint64_t my_size = my_bytes;
   MPI_Allgather(&my_size, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
   traffic_.bytes += sizeof(my_size), ++traffic_.messages, traffic_.received += sizeof(my_size) * (sizes.size() - 1);
-  std::vector<std::size_t> counts(sizes.begin(), sizes.end());
-  std::size_t total = 0;
-  for (const std::size_t c : counts) total += c;
-  std::string all(total, '\0');
-  std::size_t offset = 0;
-  for (int r = 0; r < rank_; ++r) offset += counts[static_cast<std::size_t>(r)];
-  std::copy(mine.begin(), mine.end(), all.begin() + static_cast<std::ptrdiff_t>(offset));
-  gather_all(all.data(), counts);
-  return all;
+  return {sizes.begin(), sizes.end()};
 #else
-  return mine;
+  return {my_bytes};
 #endif
+}
+
+std::string Ranks::gather_all(const std::string& mine) {
+  const std::vector<char> all = gather_all(std::vector<char>(mine.begin(), mine.end()));
+  return {all.begin(), all.end()};
 }
 
 void Ranks::gather_all(void* all, const std::vector<std::size_t>& counts) {
@@ -141,6 +143,8 @@ void Ranks::sum(std::vector<std::uint16_t>& values) {
 #ifdef GRANITE_MPI
   MPI_Allreduce(MPI_IN_PLACE, values.data(), as_count(values.size()), MPI_UINT16_T, MPI_SUM, MPI_COMM_WORLD);
   traffic_.bytes += values.size() * sizeof(std::uint16_t), ++traffic_.messages, traffic_.received += values.size() * sizeof(std::uint16_t);
+#else
+  (void)values;
 #endif
 }
 
@@ -165,6 +169,8 @@ void Ranks::broadcast(std::string& text) {
   MPI_Bcast(text.data(), as_count(size), MPI_BYTE, 0, MPI_COMM_WORLD);
   if (root()) traffic_.bytes += sizeof(size) + size, traffic_.messages += 2;
   else traffic_.received += sizeof(size) + size;
+#else
+  (void)text;
 #endif
 }
 
@@ -175,12 +181,12 @@ std::vector<Traffic> Ranks::gather(const Traffic& mine) {
   return out;
 }
 
-bool Ranks::failed_together(double wait_seconds) {
+bool Ranks::failed_together() {
   if (!distributed()) return true;
 #ifdef GRANITE_MPI
   MPI_Request request;
   MPI_Ibarrier(failure_comm, &request);
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_seconds);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(failure_wait_seconds);
   for (;;) {
     int done = 0;
     MPI_Test(&request, &done, MPI_STATUS_IGNORE);
@@ -189,18 +195,14 @@ bool Ranks::failed_together(double wait_seconds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
 #else
-  (void)wait_seconds;
   return true;
 #endif
 }
 
-void Ranks::abort_alone(int code, const std::string& what) {
+void Ranks::end_all_if_alone(int code, const std::string& what) {
+  if (failed_together()) return;
   std::fprintf(stderr, "granite: rank %d of %d (alone): %s\n", rank_, size_, what.c_str());
   std::fflush(stderr);
-  abort(code);
-}
-
-void Ranks::abort(int code) {
 #ifdef GRANITE_MPI
   if (mpi_in_use) MPI_Abort(MPI_COMM_WORLD, code);
 #endif

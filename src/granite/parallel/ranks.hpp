@@ -4,6 +4,7 @@
 // the same on every rank, from the same data, so that every rank takes the same decisions.
 // Built without MPI (GRANITE_MPI off, or Open MPI missing), or started without mpirun, there is
 // one rank and none of these calls communicates.
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <exception>
@@ -42,6 +43,17 @@ class Ranks {
 
   // Every rank's `mine`, concatenated in rank order, on every rank.
   std::string gather_all(const std::string& mine);
+  template <class T>  // T trivially copyable
+  std::vector<T> gather_all(const std::vector<T>& mine) {
+    if (!distributed()) return mine;
+    std::vector<std::size_t> counts = gather_sizes(mine.size() * sizeof(T));
+    std::size_t total = 0, offset = 0;
+    for (std::size_t r = 0; r < counts.size(); ++r) (r < static_cast<std::size_t>(rank_) ? offset : total) += counts[r];
+    std::vector<T> all((offset + total) / sizeof(T));
+    std::copy(mine.begin(), mine.end(), all.begin() + static_cast<std::ptrdiff_t>(offset / sizeof(T)));
+    gather_all(all.data(), counts);
+    return all;
+  }
   // The same in place, into `all`, whose layout is known: rank r's `counts[r]` bytes at the sum
   // of those before, this rank's part already there.
   void gather_all(void* all, const std::vector<std::size_t>& counts);
@@ -58,29 +70,26 @@ class Ranks {
   // Each rank's `mine`, on every rank, in rank order.
   std::vector<Traffic> gather(const Traffic& mine);
 
-  // The run failed on this rank with `code`. True when every rank failed at the same point (a
-  // fault found in shared data, a case error): each then exits on its own, rank 0 saying why. False
-  // when the others did not come within `wait_seconds`: this rank alone saw the failure, so it
-  // says why and ends every rank (abort), so that none hangs waiting for it.
-  bool failed_together(double wait_seconds);
-  [[noreturn]] void abort(int code);
-  // Says `what` (a failure this rank met alone) as "granite: rank r of P (alone): what" and ends
-  // every rank with `code`.
-  [[noreturn]] void abort_alone(int code, const std::string& what);
+  // The run failed on this rank with `code`, for `what`. Returns when every rank failed at the
+  // same point (a fault found in shared data, a case error), or in one process: each rank then
+  // reports it its own way (rank 0 says why). When the others do not come within
+  // 10 s, this rank alone met the failure, and the others would wait for it at
+  // their next exchange: it says "granite: rank r of P (alone): what" and ends every rank with
+  // `code`.
+  void end_all_if_alone(int code, const std::string& what);
 
  private:
   friend class Session;
   friend bool join_running_mpi();
+  // Each rank's `my_bytes`, in rank order.
+  std::vector<std::size_t> gather_sizes(std::size_t my_bytes);
+  bool failed_together();
   int rank_ = 0, size_ = 1;
   Traffic traffic_;
 };
 
 // The run's process group.
 Ranks& ranks();
-
-// How long the ranks of an MPI run wait for each other at a failure (failed_together) before one
-// that failed alone ends them all.
-inline constexpr double failure_wait_seconds = 10.0;
 
 // Starts MPI for the program's lifetime when it was started by an MPI launcher (mpirun sets
 // OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_RANK); otherwise one rank. Finalizes at its end.
