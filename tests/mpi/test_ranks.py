@@ -16,7 +16,7 @@ BINARY = os.environ.get("GRANITE_BINARY", str(pathlib.Path(__file__).resolve().p
 MPIEXEC = os.environ.get("GRANITE_MPIEXEC", "mpirun")
 # Open MPI refuses root without these; a rank per core at most without oversubscription.
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
-ENV.pop("GRANITE_TEST_RANK_FAULT", None)
+ENV.pop("GRANITE_TEST_RANK_FAULT", None), ENV.pop("GRANITE_TEST_CUT", None)
 
 
 def granite(ranks, *args, env=None, timeout=900):
@@ -181,6 +181,25 @@ def test_a_sheared_random_packing_has_the_same_bits_on_1_to_4_ranks(random_packi
             assert all(b > 0 for b in s["ranks"]["bytes_per_step"])
         # Every file is rank 0's: no other rank wrote one of its own.
         assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in one.iterdir())
+
+
+def test_a_rebalance_moves_blocks_between_ranks_and_keeps_the_bits(random_packing):
+    """GRANITE_TEST_CUT gives the ranks a poor cut of the 4 blocks until the first re-sort: 1 and 3
+    on 2 ranks (cost imbalance about 1.5), 2, 1 and 1 on 3. The re-sort at step 1,000 then
+    rebalances: blocks change rank with their particles and contacts in the middle of the shear,
+    and the run keeps one process's bits."""
+    work = random_packing
+    run_ok(0, "run", work / "shear.toml", "--out", work / "rebalance-one")
+    for ranks, first_cut, blocks in [(2, "1", [2, 2]), (3, "2,3", [1, 2, 1])]:
+        out = work / f"rebalance-{ranks}"
+        done = granite(ranks, "run", work / "shear.toml", "--out", out, env=dict(ENV, GRANITE_TEST_CUT=first_cut))
+        assert done.returncode == 0, done.stderr[-3000:]
+        same_files(work / "rebalance-one", out, ["history.csv", "state.bin"])
+        share = json.loads((out / "summary.json").read_text())["ranks"]
+        assert share["cuts"] == 2 and share["blocks"] == blocks, share  # the first cut, and one that moved blocks
+        assert share["largest_imbalance"] > 1.3, share
+        if ranks == 2:
+            assert share["imbalance"] < 1.1, share  # 4 blocks on 3 ranks cannot do better than 1.5
 
 
 def test_the_free_fcc_array_has_the_same_bits_on_1_to_4_ranks(tmp_path):

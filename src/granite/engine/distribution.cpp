@@ -42,6 +42,22 @@ double cut_imbalance(const std::vector<double>& cost, const std::vector<std::siz
   return total > 0.0 ? largest * static_cast<double>(ranks) / total : 1.0;
 }
 
+std::vector<std::size_t> test_cut(std::size_t blocks, int ranks) {
+  const char* asked = std::getenv("GRANITE_TEST_CUT");
+  if (!asked) return {};
+  std::vector<std::size_t> first_block{0};
+  for (const char* at = asked; *at;) {
+    char* end = nullptr;
+    const unsigned long long b = std::strtoull(at, &end, 10);
+    if (end == at || b <= first_block.back() || b >= blocks) return {};
+    first_block.push_back(static_cast<std::size_t>(b));
+    at = *end == ',' ? end + 1 : end;
+    if (*end != ',' && *end != '\0') return {};
+  }
+  first_block.push_back(blocks);
+  return first_block.size() == static_cast<std::size_t>(ranks) + 1 ? first_block : std::vector<std::size_t>{};
+}
+
 std::int64_t rank_fault_step(int rank) {
   const char* asked = std::getenv("GRANITE_TEST_RANK_FAULT");
   int on_rank = -1;
@@ -159,9 +175,13 @@ void Engine::cut_among_ranks() {
   if (!first_cut) share_.imbalance = cut_imbalance(cost, share_.first_block);
   // A new cut moves contacts to other ranks: only where every rank holds every history.
   if (first_cut || (shared_ == Shared::all && share_.imbalance > rebalance_threshold)) {
-    share_.first_block = cut_blocks(cost, group.size());
+    std::vector<std::size_t> first_block = cut_blocks(cost, group.size());
+    const bool at_resort = sort_interval_ > 0 && w_.step > 0 && w_.step % sort_interval_ == 0;
+    if (std::vector<std::size_t> asked = test_cut(blocks_.size(), group.size()); !at_resort && !asked.empty())
+      first_block = std::move(asked);
+    if (first_cut || first_block != share_.first_block) ++share_.cuts;
+    share_.first_block = std::move(first_block);
     share_.imbalance = cut_imbalance(cost, share_.first_block);
-    ++share_.cuts;
   }
   share_.largest_imbalance = std::max(share_.largest_imbalance, share_.imbalance);
   const std::size_t me = static_cast<std::size_t>(group.rank());

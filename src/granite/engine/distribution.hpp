@@ -29,6 +29,10 @@ namespace granite::engine {
 
 // A re-sort rebalances when the costliest rank's blocks cost more than this times the mean.
 inline constexpr double rebalance_threshold = 1.1;
+// The cut GRANITE_TEST_CUT="B1,B2,...", the first block of ranks 1 to P - 1, asks in place of
+// the cut by cost at every cut but a re-sort's (for the test that the rebalance at a re-sort keeps
+// the bits); empty when it is not set or does not fit `blocks` and `ranks`.
+std::vector<std::size_t> test_cut(std::size_t blocks, int ranks);
 
 // What a ghost's record changes by in a step: position, velocity, spin (the radius, mass, material
 // and id change only between steps, on every rank alike, or at a re-sort, which shares them).
@@ -50,7 +54,7 @@ struct RankShare {
   std::vector<Peer> peers;               // this rank's, those it exchanges anything with
   double imbalance = 1.0;                // the costliest rank's cost over the mean, at the last cut
   double largest_imbalance = 1.0;        // the largest seen at a cut or a re-sort
-  std::int64_t cuts = 0;                 // the first and every rebalance
+  std::int64_t cuts = 0;                 // the first, and every rebalance that moved blocks to another rank
   std::int64_t whole_shares = 0;         // of the whole state, or its records (distribution.hpp)
   parallel::Traffic whole_share_traffic;  // this rank's part of the traffic, in them
 };
