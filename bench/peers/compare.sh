@@ -6,7 +6,8 @@
 # and as its last line `ratio: X`, the median over the pairs of Granite / LIGGGHTS throughput.
 #
 # Environment: BUILD_DIR (default build; granite_bench is built there when missing),
-# STEPS (default 2000), REPEATS (pairs of runs, default 3).
+# STEPS (default 2000), REPEATS (pairs of runs, default 3), BIND (Open MPI's --bind-to for both
+# codes' processes: none by default, core for one process a core).
 # THREADS > 1: Granite gets OMP_NUM_THREADS=THREADS (and --threads); LIGGGHTS runs under
 # `mpirun -np THREADS` when mpirun exists, else as one process (said in the output).
 # RANKS > 1 (default 1): Granite runs under `mpirun -np RANKS` with THREADS threads in each
@@ -49,13 +50,14 @@ if [ -z "$lig" ]; then
 fi
 lig_version=$(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo unknown)
 
-# `mpirun -np K` with Open MPI's options for this machine (as root, more ranks than cores, unbound).
+# `mpirun -np K` with Open MPI's options for this machine (as root, more ranks than cores; unbound,
+# or BIND=core: a process to a core, for both codes, where one thread runs in each).
 mpi_launch() {
   local -n into=$1
   into=(mpirun -np "$2")
   if mpirun --version 2>&1 | grep -qi "open mpi"; then
     [ "$(id -u)" -eq 0 ] && into+=(--allow-run-as-root)
-    into+=(--oversubscribe --bind-to none)
+    into+=(--oversubscribe --bind-to "${BIND:-none}")
   fi
 }
 # Launchers for LIGGGHTS and, with RANKS > 1, Granite.
@@ -86,7 +88,7 @@ timer=()
 [ -x /usr/bin/time ] && timer=(/usr/bin/time -v -o "$work/liggghts.time")
 
 echo "compare $bench: $n spheres, $steps steps, THREADS=$threads, RANKS=$ranks; Granite: $exe (OMP_NUM_THREADS=$threads, $ranks rank(s));" \
-  "LIGGGHTS $lig_version: $lig, $mpi_note; $repeats interleaved pairs; $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)"
+  "LIGGGHTS $lig_version: $lig, $mpi_note; MPI processes --bind-to ${BIND:-none}; $repeats interleaved pairs; $(nproc) cores, $(date -u +%Y-%m-%dT%H:%MZ)"
 
 # LIGGGHTS' own baseline (binary, libraries, MPI): peak RSS of a 32-sphere B1 run of one step,
 # so that its increase per particle can be set beside Granite's.
