@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <thread>
@@ -100,11 +99,6 @@ std::vector<std::size_t> Ranks::gather_sizes(std::size_t my_bytes) {
 #endif
 }
 
-std::string Ranks::gather_all(const std::string& mine) {
-  const std::vector<char> all = gather_all(std::vector<char>(mine.begin(), mine.end()));
-  return {all.begin(), all.end()};
-}
-
 void Ranks::gather_all(void* all, const std::vector<std::size_t>& counts) {
   if (!distributed()) return;
 #ifdef GRANITE_MPI
@@ -174,12 +168,7 @@ void Ranks::broadcast(std::string& text) {
 #endif
 }
 
-std::vector<Traffic> Ranks::gather(const Traffic& mine) {
-  const std::string all = gather_all(std::string(reinterpret_cast<const char*>(&mine), sizeof(mine)));
-  std::vector<Traffic> out(all.size() / sizeof(Traffic));
-  std::memcpy(out.data(), all.data(), out.size() * sizeof(Traffic));
-  return out;
-}
+std::vector<Traffic> Ranks::gather(const Traffic& mine) { return gather_all(std::vector<Traffic>{mine}); }
 
 bool Ranks::failed_together() {
   if (!distributed()) return true;

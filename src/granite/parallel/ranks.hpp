@@ -41,17 +41,20 @@ class Ranks {
   bool distributed() const { return size_ > 1; }
   bool root() const { return rank_ == 0; }
 
-  // Every rank's `mine`, concatenated in rank order, on every rank.
-  std::string gather_all(const std::string& mine);
-  template <class T>  // T trivially copyable
-  std::vector<T> gather_all(const std::vector<T>& mine) {
+  // Every rank's `mine` (a std::string, or a std::vector of a trivially copyable type),
+  // concatenated in rank order, on every rank.
+  template <class Items>
+  Items gather_all(const Items& mine) {
+    using Item = typename Items::value_type;
     if (!distributed()) return mine;
-    std::vector<std::size_t> counts = gather_sizes(mine.size() * sizeof(T));
-    std::size_t total = 0, offset = 0;
-    for (std::size_t r = 0; r < counts.size(); ++r) (r < static_cast<std::size_t>(rank_) ? offset : total) += counts[r];
-    std::vector<T> all((offset + total) / sizeof(T));
-    std::copy(mine.begin(), mine.end(), all.begin() + static_cast<std::ptrdiff_t>(offset / sizeof(T)));
-    gather_all(all.data(), counts);
+    const std::vector<std::size_t> counts = gather_sizes(mine.size() * sizeof(Item));
+    std::size_t before = 0, total = 0;
+    for (std::size_t r = 0; r < counts.size(); ++r)
+      total += counts[r], before += r < static_cast<std::size_t>(rank_) ? counts[r] : 0;
+    Items all;
+    all.resize(total / sizeof(Item));
+    std::copy(mine.begin(), mine.end(), all.begin() + static_cast<std::ptrdiff_t>(before / sizeof(Item)));
+    gather_all(static_cast<void*>(all.data()), counts);
     return all;
   }
   // The same in place, into `all`, whose layout is known: rank r's `counts[r]` bytes at the sum
@@ -72,10 +75,9 @@ class Ranks {
 
   // The run failed on this rank with `code`, for `what`. Returns when every rank failed at the
   // same point (a fault found in shared data, a case error), or in one process: each rank then
-  // reports it its own way (rank 0 says why). When the others do not come within
-  // 10 s, this rank alone met the failure, and the others would wait for it at
-  // their next exchange: it says "granite: rank r of P (alone): what" and ends every rank with
-  // `code`.
+  // reports it its own way (rank 0 says why). When the others do not come within 10 s, this
+  // rank alone met the failure, and they would wait for it at their next exchange: it says
+  // "granite: rank r of P (alone): what" and ends every rank with `code`.
   void end_all_if_alone(int code, const std::string& what);
 
  private:
