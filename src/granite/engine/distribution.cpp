@@ -46,13 +46,14 @@ std::vector<std::size_t> test_cut(std::size_t blocks, int ranks) {
   const char* asked = std::getenv("GRANITE_TEST_CUT");
   if (!asked) return {};
   std::vector<std::size_t> first_block{0};
-  for (const char* at = asked; *at;) {
+  for (const char* at = asked;; ++at) {  // at the first digit of an item, then at the comma after it
     char* end = nullptr;
     const unsigned long long b = std::strtoull(at, &end, 10);
     if (end == at || b <= first_block.back() || b >= blocks) return {};
     first_block.push_back(static_cast<std::size_t>(b));
-    at = *end == ',' ? end + 1 : end;
-    if (*end != ',' && *end != '\0') return {};
+    if (*end == '\0') break;
+    if (*end != ',') return {};
+    at = end;
   }
   first_block.push_back(blocks);
   return first_block.size() == static_cast<std::size_t>(ranks) + 1 ? first_block : std::vector<std::size_t>{};
@@ -176,7 +177,7 @@ void Engine::cut_among_ranks() {
   // A new cut moves contacts to other ranks: only where every rank holds every history.
   if (first_cut || (shared_ == Shared::all && share_.imbalance > rebalance_threshold)) {
     std::vector<std::size_t> first_block = cut_blocks(cost, group.size());
-    const bool at_resort = sort_interval_ > 0 && w_.step > 0 && w_.step % sort_interval_ == 0;
+    const bool at_resort = w_.step > 0 && resort_due();  // not the constructor's sort
     if (std::vector<std::size_t> asked = test_cut(blocks_.size(), group.size()); !at_resort && !asked.empty())
       first_block = std::move(asked);
     if (first_cut || first_block != share_.first_block) ++share_.cuts;
@@ -326,18 +327,16 @@ std::size_t Engine::rank_first_block(std::size_t r) const { return share_.first_
 // servo and measurement read them, so each rank's glued spheres' loads go to every rank.
 void Engine::share_glued_loads() {
   ParticleStore& ps = w_.particles;
-  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank()), ranks = share_.first_block.size() - 1;
-  std::vector<Load> mine;
+  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
+  const auto mine = [&](std::uint32_t p) { return p >= rank_first_particle(me) && p < rank_first_particle(me + 1); };
+  std::vector<Load> my_loads;
   for (const std::uint32_t p : glued_indices_)
-    if (p >= rank_first_particle(me) && p < rank_first_particle(me + 1)) mine.push_back(ps.load[p]);
-  const std::vector<Load> all = parallel::ranks().gather_all(mine);
-  std::size_t next = 0;
-  for (std::size_t r = 0; r < ranks; ++r)
-    for (const std::uint32_t p : glued_indices_)
-      if (p >= rank_first_particle(r) && p < rank_first_particle(r + 1)) {
-        if (r != me) ps.load[p] = all[next];
-        ++next;
-      }
+    if (mine(p)) my_loads.push_back(ps.load[p]);
+  // The ranks' particles are consecutive ranges in rank order and glued_indices_ ascends: the
+  // gathered loads are in glued_indices_' order.
+  const std::vector<Load> all = parallel::ranks().gather_all(my_loads);
+  for (std::size_t k = 0; k < glued_indices_.size(); ++k)
+    if (!mine(glued_indices_[k])) ps.load[glued_indices_[k]] = all[k];
 }
 
 void Engine::share_motion_totals() { share_ranges(motion_totals_, &Engine::rank_first_block); }

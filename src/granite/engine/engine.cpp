@@ -94,7 +94,7 @@ void Engine::step(measure::ContactSums* sums) {
   if (distributed_) shared_ = Shared::none;
   ++w_.step;
   w_.time += w_.time_step;
-  if (sort_interval_ > 0 && w_.step % sort_interval_ == 0) share(Shared::all), sort_particles();
+  if (resort_due()) share(Shared::all), sort_particles();
   if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild())
     share(Shared::bodies), rebuild();
   else if (inactive_pairs_ > 0 && needs_activation())

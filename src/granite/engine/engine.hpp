@@ -156,6 +156,7 @@ class Engine {
   void list_order();
   void arrange(bool active_first);
   void sort_particles();
+  bool resort_due() const { return sort_interval_ > 0 && w_.step % sort_interval_ == 0; }  // at the end of a step
   std::vector<Pair> find_listed_pairs() const;
   std::vector<std::uint8_t> active_flags(bool fresh_list, const Mat3& H, double inner) const;
   bool has_cut() const;
