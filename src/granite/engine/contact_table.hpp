@@ -92,6 +92,10 @@ class HistoryStore {
   virtual std::size_t row_bytes() const = 0;
   virtual std::string pack(std::size_t first, std::size_t end) const = 0;
   virtual void unpack(std::string_view bytes, std::size_t first) = 0;
+  // `rows` rows, the new ones without a history; and rows [first, end) alone, moved to the front,
+  // in a table of their size (the memory of the others given back).
+  virtual void resize(std::size_t rows) = 0;
+  virtual void keep(std::size_t first, std::size_t end) = 0;
 };
 
 template <HistoryDescription D>
@@ -136,6 +140,13 @@ class LawHistories final : public HistoryStore {
       std::memcpy(&h, bytes.data() + k * sizeof(History), sizeof(History));
       table.set(first + k, h);
     }
+  }
+  void resize(std::size_t rows) override { table.resize(rows); }
+  void keep(std::size_t first, std::size_t end) override {
+    HistoryTable<D> kept;
+    kept.resize(end - first);
+    for (std::size_t c = first; c < end; ++c) kept.set(c - first, table.get(c));
+    table = std::move(kept);
   }
 };
 
@@ -210,6 +221,29 @@ class ContactTable {
     const std::size_t law_bytes = histories_->row_bytes() * (end - first);
     histories_->unpack(bytes.substr(0, law_bytes), first);
     if (resistance_) resistance_->unpack(bytes.substr(law_bytes), first);
+  }
+
+  // Rows [first, end) alone (an MPI rank's own contacts, engine/distribution.hpp), their memory
+  // only.
+  void keep(std::size_t first, std::size_t end) {
+    std::vector<Key>(keys_.begin() + static_cast<std::ptrdiff_t>(first), keys_.begin() + static_cast<std::ptrdiff_t>(end))
+        .swap(keys_);
+    histories_->keep(first, end);
+    if (resistance_) resistance_->keep(first, end);
+  }
+  // The list made of parts, one after the other (the ranks' own contacts): `keys`, their
+  // `histories` as the parts' pack_histories one after the other, and each part's size.
+  void assign(std::vector<Key>&& keys, std::string_view histories, const std::vector<std::uint64_t>& part_sizes) {
+    std::vector<Key>().swap(keys_);
+    keys_ = std::move(keys);
+    histories_->resize(keys_.size());
+    if (resistance_) resistance_->resize(keys_.size());
+    std::size_t first = 0, at = 0;
+    for (const std::uint64_t rows : part_sizes) {
+      const std::size_t bytes = rows * history_row_bytes();
+      unpack_histories(histories.substr(at, bytes), first, first + rows);
+      first += rows, at += bytes;
+    }
   }
 
   // In key order (the engine keeps its list in blocks' active-first order): every key, then the

@@ -109,9 +109,24 @@ std::size_t Engine::rank_first_particle(std::size_t r) const {
   return b < blocks_.size() ? blocks_[b].first : w_.particles.size();
 }
 
-std::size_t Engine::rank_first_pair(std::size_t r) const {
-  const std::size_t b = share_.first_block[r];
-  return b < blocks_.size() ? blocks_[b].first_pair : pairs_.size();
+// This rank's pairs in its list: its blocks' (none for a rank without a block).
+std::size_t Engine::own_first_pair() const {
+  return first_own_block_ < end_own_block_ ? blocks_[first_own_block_].first_pair : 0;
+}
+std::size_t Engine::own_end_pair() const { return first_own_block_ < end_own_block_ ? blocks_[end_own_block_ - 1].end_pair : 0; }
+
+// The rank that moves particle p: the last whose first particle is not past p (a rank without a
+// block starts where the next one does).
+std::size_t Engine::owner_of_particle(std::uint32_t p) const {
+  std::size_t low = 0, high = share_.first_block.size() - 1;  // the owner is in [low, high)
+  while (high - low > 1) {
+    const std::size_t middle = (low + high) / 2;
+    if (rank_first_particle(middle) <= p)
+      low = middle;
+    else
+      high = middle;
+  }
+  return low;
 }
 
 // Whether the blocks are cut among the ranks (from the first make_blocks on).
@@ -120,46 +135,15 @@ bool Engine::has_cut() const {
          share_.first_block.back() == blocks_.size();
 }
 
-// The Verlet list (find_pairs). In an MPI run with a cut, each rank searches the rows of its own
-// blocks, and every rank gets the rows' lists one after the other in rank order: the list one
-// process finds, for a gather of 12 bytes a pair.
-std::vector<Pair> Engine::find_listed_pairs() const {
+// The Verlet list (find_pairs): `everything`, or the rows of this rank's blocks, which are the
+// pairs it evaluates (and each row's list is sorted: the rows' lists one after the other, in rank
+// order, are the list one process finds).
+std::vector<Pair> Engine::find_listed_pairs(bool everything) const {
   const ParticleStore& ps = w_.particles;
   const boundary::PeriodicCell* cell = w_.cell ? &*w_.cell : nullptr;
-  if (!distributed_ || !has_cut()) return find_pairs(ps, cell, w_.skin);
+  if (everything) return find_pairs(ps, cell, w_.skin);
   const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
-  return parallel::ranks().gather_all(find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1)));
-}
-
-// Each pair's active flag (within the inner skin `inner`). In an MPI run with a cut, each rank
-// measures the gaps of its own pairs, a contiguous range of the list (a fresh list, in key order:
-// the pairs of its own particles), and the flags are gathered, a byte a pair. A gap is a function
-// of the particles' records, which every rank holds current here: the flags one process finds.
-std::vector<std::uint8_t> Engine::active_flags(bool fresh_list, const Mat3& H, double inner) const {
-  const std::vector<Pair>& keys = pairs_.keys();
-  const bool cut = distributed_ && has_cut();
-  const std::size_t me = cut ? static_cast<std::size_t>(parallel::ranks().rank()) : 0,
-                    ranks = cut ? share_.first_block.size() - 1 : 1;
-  std::vector<std::size_t> first{0, keys.size()};
-  if (cut) {
-    first.resize(ranks + 1);
-    for (std::size_t r = 0; r <= ranks; ++r)
-      first[r] = fresh_list ? static_cast<std::size_t>(std::lower_bound(keys.begin(), keys.end(), rank_first_particle(r),
-                                                                        [](const Pair& p, std::size_t i) { return p.i < i; }) -
-                                                       keys.begin())
-                            : rank_first_pair(r);
-  }
-  std::vector<std::uint8_t> active(keys.size());
-  const std::ptrdiff_t c0 = static_cast<std::ptrdiff_t>(first[me]), c1 = static_cast<std::ptrdiff_t>(first[me + 1]);
-#pragma omp parallel for schedule(static) if (c1 - c0 > 65536)
-  for (std::ptrdiff_t c = c0; c < c1; ++c)
-    active[static_cast<std::size_t>(c)] = within(keys[static_cast<std::size_t>(c)], H, inner);
-  if (cut) {
-    std::vector<std::size_t> counts(ranks);
-    for (std::size_t r = 0; r < ranks; ++r) counts[r] = first[r + 1] - first[r];
-    parallel::ranks().gather_all(active.data(), counts);
-  }
-  return active;
+  return find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1));
 }
 
 void Engine::cut_among_ranks() {
@@ -173,9 +157,11 @@ void Engine::cut_among_ranks() {
   for (std::size_t b = 0; b < blocks_.size(); ++b)
     cost[b] = static_cast<double>(blocks_[b].end_active - blocks_[b].first_pair) + static_cast<double>(blocks_[b].end - blocks_[b].first);
   const bool first_cut = !has_cut();
+  if (!first_cut && !whole_list_) share_ranges(cost, &Engine::rank_first_block);  // a rank knows its own blocks' pairs
   if (!first_cut) share_.imbalance = cut_imbalance(cost, share_.first_block);
-  // A new cut moves contacts to other ranks: only where every rank holds every history.
-  if (first_cut || (shared_ == Shared::all && share_.imbalance > rebalance_threshold)) {
+  // A new cut gives contacts to other ranks: only where every rank holds every pair, current, with
+  // its history (the first cut follows a search of everything).
+  if (first_cut || (whole_list_ && shared_ == Shared::all && share_.imbalance > rebalance_threshold)) {
     std::vector<std::size_t> first_block = cut_blocks(cost, group.size());
     const bool at_resort = w_.step > 0 && resort_due();  // not the constructor's sort
     if (std::vector<std::size_t> asked = test_cut(blocks_.size(), group.size()); !at_resort && !asked.empty())
@@ -189,39 +175,93 @@ void Engine::cut_among_ranks() {
   first_own_block_ = share_.first_block[me], end_own_block_ = share_.first_block[me + 1];
 }
 
-// Every rank lists the same pairs and slots; each keeps what it exchanges, in ascending order on
-// both sides of every peer.
-void Engine::make_peer_lists() {
+// A list of every rank's pairs down to this rank's own (its blocks'), the others' ranges emptied
+// (an empty list is every rank's, and stays so).
+void Engine::keep_own_pairs() {
+  if (!distributed_ || !whole_list_ || !has_cut() || pairs_.size() == 0) return;
+  if (shared_ == Shared::all) shared_ = Shared::particles;  // the records stay shared, the lists do not
+  const std::size_t first = own_first_pair(), end = own_end_pair();
+  pairs_.keep(first, end);
+  inactive_pairs_ = 0;
+  for (std::size_t b = 0; b < blocks_.size(); ++b) {
+    Block& block = blocks_[b];
+    if (b >= first_own_block_ && b < end_own_block_) {
+      block.first_pair -= first, block.end_active -= first, block.end_pair -= first;
+      inactive_pairs_ += block.end_pair - block.end_active;
+    } else {
+      block.first_pair = block.end_active = block.end_pair = 0;
+    }
+  }
+  whole_list_ = false;
+}
+
+// The peers' lists, from this rank's own pairs and slots (`slot_targets`, each own slot's target)
+// and what the other ranks ask of it. Each rank sends every rank it needs anything from the second
+// particles of its pairs that rank moves (the ghosts it asks for) and the targets of its slots
+// there, in slot order. The slots a rank receives from rank r keep r's order and go before its own
+// where r is lower, after them where r is higher: the rank's slots are then in one process's order
+// (block by block, each block's pairs in evaluation order), and so is every particle's sum of its
+// imports. Returns how many slots come before its own; `received_targets` gets the received
+// slots' targets, in that order. Every list is ascending, the same on both sides of a peer.
+std::size_t Engine::make_peer_lists(const std::vector<std::uint32_t>& slot_targets,
+                                    std::vector<std::uint32_t>& received_targets) {
   share_.peers.clear();
   glued_indices_.clear();
-  if (!distributed_) return;
   for (const World::GluedLayer& layer : w_.glued)
     for (std::uint32_t id = layer.first; id < layer.first + layer.count; ++id) glued_indices_.push_back(w_.particles.index_of(id));
   std::sort(glued_indices_.begin(), glued_indices_.end());
-  const parallel::Ranks& group = parallel::ranks();
+  parallel::Ranks& group = parallel::ranks();
   const std::size_t ranks = static_cast<std::size_t>(group.size()), me = static_cast<std::size_t>(group.rank());
-  std::vector<std::size_t> owner_of_block(blocks_.size());
-  for (std::size_t r = 0; r < ranks; ++r)
-    for (std::size_t b = share_.first_block[r]; b < share_.first_block[r + 1]; ++b) owner_of_block[b] = r;
-  std::vector<std::uint32_t> firsts(blocks_.size());
-  std::vector<std::size_t> first_exports(blocks_.size());
-  for (std::size_t b = 0; b < blocks_.size(); ++b) firsts[b] = blocks_[b].first, first_exports[b] = blocks_[b].first_export;
-  const auto owner_of = [&](std::uint32_t p) {
-    return owner_of_block[static_cast<std::size_t>(std::upper_bound(firsts.begin(), firsts.end(), p) - firsts.begin()) - 1];
+  const auto ascending = [](std::vector<std::uint32_t>& v) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
   };
   std::vector<Peer> by_rank(ranks);
-  for (std::size_t b = 0; b < blocks_.size(); ++b) {
-    const std::size_t r = owner_of_block[b];
-    for (std::size_t k = blocks_[b].first_pair; k < blocks_[b].end_active; ++k) {
-      const std::uint32_t j = pairs_[k].j;
-      const std::size_t o = owner_of(j);
-      if (o == r) continue;
-      if (r == me) by_rank[o].receive_bodies.push_back(j);
-      else if (o == me) by_rank[r].send_bodies.push_back(j);
-    }
+  std::vector<std::vector<std::uint32_t>> targets(ranks);
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b)
+    for (std::size_t k = blocks_[b].first_pair; k < blocks_[b].end_active; ++k)
+      if (const std::uint32_t j = pairs_[k].j; owner_of_particle(j) != me)
+        by_rank[owner_of_particle(j)].receive_bodies.push_back(j);
+  for (std::size_t s = 0; s < slot_targets.size(); ++s)
+    if (const std::size_t o = owner_of_particle(slot_targets[s]); o != me)
+      by_rank[o].send_slots.push_back(static_cast<std::uint32_t>(s)), targets[o].push_back(slot_targets[s]);
+  // To each rank: [the count of the ghosts asked, the ghosts, the slots' targets].
+  std::vector<std::vector<std::uint32_t>> out(ranks), in(ranks);
+  std::vector<std::size_t> words(ranks, 0);
+  for (std::size_t r = 0; r < ranks; ++r) {
+    std::vector<std::uint32_t>& asked = by_rank[r].receive_bodies;
+    ascending(asked);
+    if (asked.empty() && targets[r].empty()) continue;
+    out[r].push_back(static_cast<std::uint32_t>(asked.size()));
+    out[r].insert(out[r].end(), asked.begin(), asked.end());
+    out[r].insert(out[r].end(), targets[r].begin(), targets[r].end());
+    words[r] = out[r].size();
   }
-  for (const WallPair& p : wall_pairs_.keys()) {  // every rank evaluates every wall contact
-    const std::size_t o = owner_of(p.particle);
+  const std::vector<std::size_t> incoming = group.exchange_sizes(words);
+  std::vector<parallel::Message> messages;
+  for (std::size_t r = 0; r < ranks; ++r) {
+    if (words[r] == 0 && incoming[r] == 0) continue;
+    in[r].resize(incoming[r]);
+    messages.push_back({static_cast<int>(r), out[r].data(), words[r] * sizeof(std::uint32_t), in[r].data(),
+                        incoming[r] * sizeof(std::uint32_t)});
+  }
+  group.exchange(messages);
+  received_targets.clear();
+  std::size_t lower = 0;
+  for (std::size_t r = 0; r < ranks; ++r) {
+    if (r == me) lower = received_targets.size();
+    if (in[r].empty()) continue;
+    const std::size_t ghosts = in[r][0];
+    by_rank[r].send_bodies.assign(in[r].begin() + 1, in[r].begin() + 1 + static_cast<std::ptrdiff_t>(ghosts));
+    const std::size_t first = received_targets.size() + (r < me ? 0 : slot_targets.size());
+    for (std::size_t k = 1 + ghosts; k < in[r].size(); ++k)
+      by_rank[r].receive_slots.push_back(static_cast<std::uint32_t>(first + k - 1 - ghosts)),
+          received_targets.push_back(in[r][k]);
+  }
+  for (Peer& p : by_rank)
+    for (std::uint32_t& s : p.send_slots) s += static_cast<std::uint32_t>(lower);
+  for (const WallPair& p : wall_pairs_.keys()) {  // every rank holds and evaluates every wall contact
+    const std::size_t o = owner_of_particle(p.particle);
     if (o != me) {
       by_rank[o].receive_bodies.push_back(p.particle);
       continue;
@@ -229,26 +269,24 @@ void Engine::make_peer_lists() {
     for (std::size_t r = 0; r < ranks; ++r)
       if (r != me) by_rank[r].send_bodies.push_back(p.particle);
   }
-  for (std::size_t k = 0; k < import_slot_.size(); ++k) {
-    const std::uint32_t slot = import_slot_[k];
-    const std::size_t from = owner_of_block[static_cast<std::size_t>(std::upper_bound(first_exports.begin(), first_exports.end(), slot) -
-                                                                     first_exports.begin()) - 1];
-    const std::size_t to = owner_of(import_target_[k]);
-    if (from == to) continue;
-    if (from == me) by_rank[to].send_slots.push_back(slot);
-    else if (to == me) by_rank[from].receive_slots.push_back(slot);
-  }
-  const auto ascending = [](std::vector<std::uint32_t>& v) {
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
-  };
   for (std::size_t r = 0; r < ranks; ++r) {
     Peer& p = by_rank[r];
-    ascending(p.send_bodies), ascending(p.receive_bodies), ascending(p.send_slots), ascending(p.receive_slots);
+    ascending(p.send_bodies), ascending(p.receive_bodies);
     if (p.send_bodies.empty() && p.receive_bodies.empty() && p.send_slots.empty() && p.receive_slots.empty()) continue;
     p.rank = static_cast<int>(r);
     share_.peers.push_back(std::move(p));
   }
+  return lower;
+}
+
+// The lists' sizes over the ranks, for the run's statistics and the activation decision, which
+// every rank takes alike.
+void Engine::count_totals(std::size_t own_slots) {
+  const std::vector<std::uint64_t> mine{pairs_.size(), inactive_pairs_, own_slots};
+  const std::vector<std::uint64_t> all = distributed_ ? parallel::ranks().gather_all(mine) : mine;
+  listed_total_ = inactive_total_ = export_total_ = 0;
+  for (std::size_t k = 0; k < all.size(); k += 3)
+    listed_total_ += all[k], inactive_total_ += all[k + 1], export_total_ += all[k + 2];
 }
 
 // ---- a step's exchanges -----------------------------------------------------------------------
@@ -341,6 +379,28 @@ void Engine::share_glued_loads() {
 
 void Engine::share_motion_totals() { share_ranges(motion_totals_, &Engine::rank_first_block); }
 
+// Every rank's own pairs, with their histories, to every rank: the whole list, each block's pairs
+// still active first, as its ranks held them.
+void Engine::share_lists() {
+  parallel::Ranks& group = parallel::ranks();
+  const std::size_t first = own_first_pair(), end = own_end_pair();
+  const std::vector<Pair>& keys = pairs_.keys();
+  const std::vector<std::uint64_t> sizes = group.gather_all(std::vector<std::uint64_t>{end - first});
+  std::vector<Pair> all = group.gather_all(
+      std::vector<Pair>(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.begin() + static_cast<std::ptrdiff_t>(end)));
+  pairs_.assign(std::move(all), group.gather_all(pairs_.pack_histories(first, end)), sizes);
+  whole_list_ = true;
+  std::size_t c = 0;
+  inactive_pairs_ = 0;
+  for (Block& block : blocks_) {  // the pairs are grouped by block
+    std::size_t active = 0;
+    block.first_pair = c;
+    for (; c < pairs_.size() && pairs_[c].i < block.end; ++c) active += pairs_[c].active;
+    block.end_pair = c, block.end_active = block.first_pair + active;
+    inactive_pairs_ += block.end_pair - block.end_active;
+  }
+}
+
 void Engine::share(Shared level) {
   if (!distributed_ || shared_ >= level) return;
   const parallel::Traffic before = parallel::ranks().traffic();
@@ -349,16 +409,7 @@ void Engine::share(Shared level) {
   if (level >= Shared::particles && shared_ < Shared::particles) share_ranges(ps.load, &Engine::rank_first_particle);
   if (level == Shared::all) {
     share_ranges(displacement_, &Engine::rank_first_particle);
-    share_ranges(pairs_.keys(), &Engine::rank_first_pair);
-    const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank()), ranks = share_.first_block.size() - 1;
-    const std::string all = parallel::ranks().gather_all(pairs_.pack_histories(rank_first_pair(me), rank_first_pair(me + 1)));
-    std::size_t at = 0;
-    const std::size_t row = pairs_.history_row_bytes();
-    for (std::size_t r = 0; r < ranks; ++r) {
-      const std::size_t first = rank_first_pair(r), end = rank_first_pair(r + 1), bytes = (end - first) * row;
-      if (r != me) pairs_.unpack_histories(std::string_view(all).substr(at, bytes), first, end);
-      at += bytes;
-    }
+    share_lists();
   }
   shared_ = level;
   ++share_.whole_shares;

@@ -67,7 +67,8 @@ void Engine::restart_lists() {
   shared_ = Shared::all;  // every rank has just been given the same particles
   pairs_.replace({});
   wall_pairs_.replace({});
-  inactive_pairs_ = 0;  // the blocks are the old list's until the rebuild makes them
+  whole_list_ = true;
+  inactive_pairs_ = inactive_total_ = 0;  // the blocks are the old list's until the rebuild makes them
   rebuilds_ = activations_ = 0;
   inner_fraction_ = smallest_inner_skin_fraction;
   if (sort_interval_ > 0) sort_particles();
@@ -76,7 +77,7 @@ void Engine::restart_lists() {
 
 void Engine::set_rebuild_every(std::int64_t steps) {
   rebuild_every_ = steps;
-  if (steps > 0 && inactive_pairs_ > 0) share(Shared::bodies), activate(false);
+  if (steps > 0 && inactive_total_ > 0) share(Shared::bodies), activate(false);
 }
 
 // In an MPI run each rank first refreshes the records its pairs read, and sends the forces its
@@ -97,7 +98,7 @@ void Engine::step(measure::ContactSums* sums) {
   if (resort_due()) share(Shared::all), sort_particles();
   if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild())
     share(Shared::bodies), rebuild();
-  else if (inactive_pairs_ > 0 && needs_activation())
+  else if (inactive_total_ > 0 && needs_activation())
     share(Shared::bodies), activate(false);
 }
 
@@ -112,6 +113,7 @@ void Engine::save(BinaryWriter& out) const {
 
 void Engine::load(BinaryReader& in) {
   shared_ = Shared::all;  // every rank reads the same checkpoint
+  whole_list_ = true;
   const std::size_t n = w_.particles.size(), walls = w_.walls.size();
   pairs_.load(in, [n](const Pair& p) { return p.i < n && p.j < n; });
   wall_pairs_.load(in, [n, walls](const WallPair& p) { return p.particle < n && p.wall < walls; });
@@ -306,7 +308,10 @@ void Engine::rebuild() {
   step_at_rebuild_ = w_.step;
   const ParticleStore& ps = w_.particles;
   list_order();
-  pairs_.replace(find_listed_pairs());
+  // A search of the rows of this rank's blocks alone needs a cut that stays (distribution.cpp).
+  const bool everything = !distributed_ || !has_cut() || whole_list_;
+  pairs_.replace(find_listed_pairs(everything));
+  whole_list_ = everything;
   std::vector<WallPair> fresh_walls;
   for (std::uint32_t p = 0; p < ps.size(); ++p)
     for (std::uint32_t k = 0; k < w_.walls.size(); ++k)
@@ -328,18 +333,19 @@ bool Engine::within(const Pair& p, const Mat3& H, double inner) const {
 
 // Marks the pairs whose surfaces are now closer than the inner skin active; an inactive pair is not
 // touching, so its history is cleared as the law would clear it. Then the blocks (made afresh for a
-// fresh list, which is in key order).
+// fresh list, which is in key order). An MPI rank measures the gaps of the pairs it holds (its own,
+// but after a search or share of everything), from records every rank holds current here.
 void Engine::activate(bool fresh_list) {
   ++activations_;
+  if (!fresh_list) keep_own_pairs();
   const ParticleStore& ps = w_.particles;
   const Mat3 H = w_.cell ? w_.cell->edges : Mat3{};
   const double inner = inner_skin();
   const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(pairs_.size());
-  const std::vector<std::uint8_t> active = active_flags(fresh_list, H, inner);
 #pragma omp parallel for schedule(static) if (n > 65536)
   for (std::ptrdiff_t c = 0; c < n; ++c) {
     Pair& p = pairs_[static_cast<std::size_t>(c)];
-    p.active = active[static_cast<std::size_t>(c)];
+    p.active = within(p, H, inner);
     if (!p.active) pairs_.clear_history(static_cast<std::size_t>(c)), p.touching = 0;
   }
   if (fresh_list) {
@@ -379,10 +385,14 @@ void Engine::make_blocks() {
   }
   put_active_first();
   cut_among_ranks();
+  keep_own_pairs();
   make_exports();
 }
 
-// Export slots in the evaluation order (the active pairs), and each block's imports.
+// Export slots in the evaluation order (the active pairs of this rank's blocks: every block in one
+// process), and each block's imports. An MPI rank also holds the slots other ranks' pairs write for
+// its particles, those of lower ranks before its own and those of higher ranks after, so that the
+// order of its slots is one process's (make_peer_lists).
 void Engine::make_exports() {
   const std::size_t count = blocks_.size();
   std::vector<std::uint32_t> firsts(count);
@@ -390,32 +400,43 @@ void Engine::make_exports() {
   auto block_of = [&firsts](std::uint32_t p) {
     return static_cast<std::size_t>(std::upper_bound(firsts.begin(), firsts.end(), p) - firsts.begin()) - 1;
   };
-  std::vector<std::size_t> imports(count + 1, 0);
-  std::size_t slots = 0;
-  for (Block& block : blocks_) {
-    block.first_export = slots;
+  std::vector<std::uint32_t> slot_targets;  // this rank's slots' targets, in slot order
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) {
+    Block& block = blocks_[b];
+    block.first_export = slot_targets.size();
     for (std::size_t k = block.first_pair; k < block.end_active; ++k)
-      if (!block.holds(pairs_[k].j)) ++slots, ++imports[block_of(pairs_[k].j) + 1];
+      if (!block.holds(pairs_[k].j)) slot_targets.push_back(pairs_[k].j);
   }
+  const std::size_t own_slots = slot_targets.size();
+  std::vector<std::uint32_t> received_targets;  // the lower ranks' slots, then the higher ranks'
+  const std::size_t lower = distributed_ ? make_peer_lists(slot_targets, received_targets) : 0;
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) blocks_[b].first_export += lower;
+  exports_.assign(own_slots + received_targets.size(), Export{});
+  // Every slot whose target this rank moves, as (slot, target).
+  const std::uint32_t own_first =
+                          static_cast<std::uint32_t>(rank_first_particle(static_cast<std::size_t>(parallel::ranks().rank()))),
+                      own_end =
+                          static_cast<std::uint32_t>(rank_first_particle(static_cast<std::size_t>(parallel::ranks().rank()) + 1));
+  const auto each_import = [&](auto&& add) {
+    for (std::size_t k = 0; k < lower; ++k) add(k, received_targets[k]);
+    for (std::size_t s = 0; s < own_slots; ++s)
+      if (slot_targets[s] >= own_first && slot_targets[s] < own_end) add(lower + s, slot_targets[s]);
+    for (std::size_t k = lower; k < received_targets.size(); ++k) add(own_slots + k, received_targets[k]);
+  };
+  std::vector<std::size_t> imports(count + 1, 0);
+  each_import([&](std::size_t, std::uint32_t target) { ++imports[block_of(target) + 1]; });
   for (std::size_t b = 0; b < count; ++b) imports[b + 1] += imports[b];
-  exports_.assign(slots, Export{});
-  import_slot_.resize(slots);
-  import_target_.resize(slots);
+  import_slot_.resize(imports[count]);
+  import_target_.resize(imports[count]);
   std::vector<std::size_t> fill(imports.begin(), imports.end() - 1);
-  slots = 0;
-  for (std::size_t b = 0; b < count; ++b) {
-    const Block& block = blocks_[b];
-    for (std::size_t k = block.first_pair; k < block.end_active; ++k) {
-      const std::uint32_t j = pairs_[k].j;
-      if (block.holds(j)) continue;
-      const std::size_t at = fill[block_of(j)]++;
-      import_slot_[at] = static_cast<std::uint32_t>(slots++);
-      import_target_[at] = j;
-    }
-  }
-  // Within a block, by target (stable: a particle still adds its imports in slot order). Two
-  // arrays sorted through a scratch vector of pairs, not one array of (target, slot): the latter
-  // raised the peak memory (bench/README.md, "The engine's constants").
+  each_import([&](std::size_t slot, std::uint32_t target) {
+    const std::size_t at = fill[block_of(target)]++;
+    import_slot_[at] = static_cast<std::uint32_t>(slot);
+    import_target_[at] = target;
+  });
+  // Within a block, by target (a particle adds its imports in slot order). Two arrays sorted
+  // through a scratch vector of pairs, not one array of (target, slot): the latter raised the peak
+  // memory (bench/README.md, "The engine's constants").
   std::vector<std::pair<std::uint32_t, std::uint32_t>> by_target;
   for (std::size_t b = 0; b < count; ++b) {
     by_target.clear();
@@ -424,7 +445,7 @@ void Engine::make_exports() {
     for (std::size_t k = imports[b]; k < imports[b + 1]; ++k) std::tie(import_target_[k], import_slot_[k]) = by_target[k - imports[b]];
   }
   for (std::size_t b = 0; b < count; ++b) blocks_[b].first_import = imports[b], blocks_[b].end_import = imports[b + 1];
-  make_peer_lists();
+  count_totals(own_slots);
 }
 
 // Back to list (key) order.

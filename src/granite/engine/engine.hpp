@@ -63,10 +63,11 @@ class Engine {
   std::string_view law_name() const { return pass_->law_name(); }
   std::int64_t rebuilds() const { return rebuilds_; }
   std::int64_t activations() const { return activations_; }
-  std::size_t listed_pairs() const { return pairs_.size(); }
-  std::size_t active_pairs() const { return pairs_.size() - inactive_pairs_; }
+  // Over the whole run (an MPI run's ranks each hold their own pairs and slots).
+  std::size_t listed_pairs() const { return listed_total_; }
+  std::size_t active_pairs() const { return listed_total_ - inactive_total_; }
   std::size_t blocks() const { return blocks_.size(); }
-  std::size_t export_slots() const { return exports_.size(); }
+  std::size_t export_slots() const { return export_total_; }
   // A forced rebuild interval is for runs that change the radii between steps (a packing that
   // grows its spheres): the activation criterion does not see that, so every listed pair is then
   // active.
@@ -119,6 +120,7 @@ class Engine {
   double moved_before_activation_ = 0.0;  // the largest displacements of the activations since the rebuild, summed
   std::vector<Vec3> wall_points_at_rebuild_;
   std::size_t inactive_pairs_ = 0;
+  std::size_t listed_total_ = 0, inactive_total_ = 0, export_total_ = 0;  // over the ranks
   double inner_fraction_ = smallest_inner_skin_fraction;
   std::int64_t step_at_rebuild_ = 0;
   std::int64_t rebuilds_ = 0, activations_ = 0;
@@ -134,6 +136,9 @@ class Engine {
   // particles' records and loads, their records, or only what its own blocks read (after a step).
   enum class Shared { none, bodies, particles, all };
   Shared shared_ = Shared::all;
+  // Whether this rank's list holds every rank's pairs (after construction, a load, a share of
+  // everything), or its own blocks' alone (distribution.hpp); always in one process.
+  bool whole_list_ = true;
   // The step at which this rank raises a RankFault of its own (GRANITE_TEST_RANK_FAULT=RANK:STEP,
   // for the test that every rank stops when one fails alone); -1: none.
   std::int64_t rank_fault_step_ = -1;
@@ -152,27 +157,31 @@ class Engine {
   void activate(bool fresh_list);
   void make_blocks();
   void make_exports();
+  void keep_own_pairs();
   void put_active_first() { arrange(true); }
   void list_order();
   void arrange(bool active_first);
   void sort_particles();
   bool resort_due() const { return sort_interval_ > 0 && w_.step % sort_interval_ == 0; }  // at the end of a step
-  std::vector<Pair> find_listed_pairs() const;
-  std::vector<std::uint8_t> active_flags(bool fresh_list, const Mat3& H, double inner) const;
+  std::vector<Pair> find_listed_pairs(bool everything) const;
   bool has_cut() const;
   void cut_among_ranks();
-  void make_peer_lists();
+  std::size_t make_peer_lists(const std::vector<std::uint32_t>& slot_targets, std::vector<std::uint32_t>& received_targets);
+  void count_totals(std::size_t own_slots);
   void send_ghosts();
   void send_exports();
   void share_block_totals(bool full);
   void share_motion_totals();
   void share_glued_loads();
+  void share_lists();
   void share(Shared level);
   template <class T>
   void share_ranges(std::vector<T>& values, std::size_t (Engine::*first_of)(std::size_t) const);
   std::size_t rank_first_block(std::size_t r) const;
   std::size_t rank_first_particle(std::size_t r) const;
-  std::size_t rank_first_pair(std::size_t r) const;
+  std::size_t own_first_pair() const;
+  std::size_t own_end_pair() const;
+  std::size_t owner_of_particle(std::uint32_t p) const;
 };
 
 }  // namespace granite::engine

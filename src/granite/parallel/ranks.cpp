@@ -132,6 +132,20 @@ void Ranks::exchange(const std::vector<Message>& messages) {
 #endif
 }
 
+std::vector<std::size_t> Ranks::exchange_sizes(const std::vector<std::size_t>& to_each) {
+  if (!distributed()) return to_each;
+#ifdef GRANITE_MPI
+  const std::vector<std::uint64_t> sent(to_each.begin(), to_each.end());
+  std::vector<std::uint64_t> received(sent.size());
+  MPI_Alltoall(sent.data(), 1, MPI_UINT64_T, received.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
+  const std::uint64_t others = sizeof(std::uint64_t) * (sent.size() - 1);
+  traffic_.bytes += others, traffic_.messages += sent.size() - 1, traffic_.received += others;
+  return {received.begin(), received.end()};
+#else
+  return to_each;
+#endif
+}
+
 void Ranks::sum(std::vector<std::uint16_t>& values) {
   if (!distributed()) return;
 #ifdef GRANITE_MPI

@@ -62,6 +62,9 @@ class Ranks {
   void gather_all(void* all, const std::vector<std::size_t>& counts);
   // Sends and receives every message at once (the sizes known on both sides).
   void exchange(const std::vector<Message>& messages);
+  // What each rank will send to each: `to_each[r]` is what this rank sends rank r (a count, a
+  // size); returns what each rank sends this one (an all-to-all).
+  std::vector<std::size_t> exchange_sizes(const std::vector<std::size_t>& to_each);
   // Sums each value over the ranks, in place (integers: exact in any order).
   void sum(std::vector<std::uint16_t>& values);
   // Whether any rank says so.
