@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -135,23 +136,24 @@ bool Engine::has_cut() const {
          share_.first_block.back() == blocks_.size();
 }
 
-// The Verlet list (find_pairs): `everything`, or the rows of this rank's blocks, which are the
-// pairs it evaluates (and each row's list is sorted: the rows' lists one after the other, in rank
-// order, are the list one process finds).
-std::vector<Pair> Engine::find_listed_pairs(bool everything) const {
+// The Verlet list (find_pairs). In an MPI run, the rows of this rank's blocks, which are the pairs
+// it evaluates (each row's list is sorted: the rows' lists one after the other, in rank order, are
+// the list one process finds).
+std::vector<Pair> Engine::find_listed_pairs() const {
   const ParticleStore& ps = w_.particles;
   const boundary::PeriodicCell* cell = w_.cell ? &*w_.cell : nullptr;
-  if (everything) return find_pairs(ps, cell, w_.skin);
+  if (!distributed_) return find_pairs(ps, cell, w_.skin);
   const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
   return find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1));
 }
 
-void Engine::cut_among_ranks() {
+// Whether the cut changed (the first cut does not: no rank held pairs under another).
+bool Engine::cut_among_ranks() {
   parallel::Ranks& group = parallel::ranks();
   if (!distributed_) {
     share_.first_block = {0, blocks_.size()};
     first_own_block_ = 0, end_own_block_ = blocks_.size();
-    return;
+    return false;
   }
   std::vector<double> cost(blocks_.size());
   for (std::size_t b = 0; b < blocks_.size(); ++b)
@@ -159,27 +161,77 @@ void Engine::cut_among_ranks() {
   const bool first_cut = !has_cut();
   if (!first_cut && !whole_list_) share_ranges(cost, &Engine::rank_first_block);  // a rank knows its own blocks' pairs
   if (!first_cut) share_.imbalance = cut_imbalance(cost, share_.first_block);
-  // A new cut gives contacts to other ranks: only where every rank holds every pair, current, with
-  // its history (the first cut follows a search of everything).
-  if (first_cut || (whole_list_ && shared_ == Shared::all && share_.imbalance > rebalance_threshold)) {
+  // A new cut gives particles to other ranks: only where every rank holds their records and
+  // displacements current (a re-sort, a start, a load). Their pairs follow (make_blocks).
+  bool moved = false;
+  if (first_cut || (shared_ >= Shared::state && share_.imbalance > rebalance_threshold)) {
     std::vector<std::size_t> first_block = cut_blocks(cost, group.size());
     const bool at_resort = w_.step > 0 && resort_due();  // not the constructor's sort
     if (std::vector<std::size_t> asked = test_cut(blocks_.size(), group.size()); !at_resort && !asked.empty())
       first_block = std::move(asked);
-    if (first_cut || first_block != share_.first_block) ++share_.cuts;
+    moved = !first_cut && first_block != share_.first_block;
+    if (first_cut || moved) ++share_.cuts;
     share_.first_block = std::move(first_block);
     share_.imbalance = cut_imbalance(cost, share_.first_block);
   }
   share_.largest_imbalance = std::max(share_.largest_imbalance, share_.imbalance);
   const std::size_t me = static_cast<std::size_t>(group.rank());
   first_own_block_ = share_.first_block[me], end_own_block_ = share_.first_block[me + 1];
+  return moved;
+}
+
+// Each pair of this rank's list to the rank that moves its first particle under the cut, with its
+// history; the list is then the pairs this rank was sent, in rank order (the caller sorts it).
+void Engine::move_pairs_to_owners() {
+  parallel::Ranks& group = parallel::ranks();
+  const std::size_t ranks = static_cast<std::size_t>(group.size()), me = static_cast<std::size_t>(group.rank());
+  std::vector<std::size_t> first(ranks + 1, 0);  // this rank's pairs grouped by their owner, in list order
+  for (const Pair& p : pairs_.keys()) ++first[owner_of_particle(p.i) + 1];
+  for (std::size_t r = 0; r < ranks; ++r) first[r + 1] += first[r];
+  std::vector<std::uint32_t> from(pairs_.size());
+  std::vector<std::size_t> fill(first.begin(), first.end() - 1);
+  for (std::size_t c = 0; c < pairs_.size(); ++c) from[fill[owner_of_particle(pairs_[c].i)]++] = static_cast<std::uint32_t>(c);
+  pairs_.permute(from);
+  // To each rank: its pairs' keys, then their histories (pack_histories).
+  const std::size_t row = sizeof(Pair) + pairs_.history_row_bytes();
+  std::vector<std::string> out(ranks), in(ranks);
+  std::vector<std::size_t> sent(ranks);
+  for (std::size_t r = 0; r < ranks; ++r) {
+    sent[r] = first[r + 1] - first[r];
+    if (r == me || sent[r] == 0) continue;
+    out[r].assign(reinterpret_cast<const char*>(pairs_.keys().data() + first[r]), sent[r] * sizeof(Pair));
+    out[r] += pairs_.pack_histories(first[r], first[r + 1]);
+  }
+  sent[me] = 0;
+  const std::vector<std::size_t> received = group.exchange_sizes(sent);
+  std::vector<parallel::Message> messages;
+  for (std::size_t r = 0; r < ranks; ++r) {
+    if (r == me || (sent[r] == 0 && received[r] == 0)) continue;
+    in[r].resize(received[r] * row);
+    messages.push_back({static_cast<int>(r), out[r].data(), out[r].size(), in[r].data(), in[r].size()});
+  }
+  group.exchange(messages);
+  in[me].assign(reinterpret_cast<const char*>(pairs_.keys().data() + first[me]), (first[me + 1] - first[me]) * sizeof(Pair));
+  in[me] += pairs_.pack_histories(first[me], first[me + 1]);
+  std::vector<Pair> keys;
+  std::string histories;
+  std::vector<std::uint64_t> sizes(ranks);
+  for (std::size_t r = 0; r < ranks; ++r) {
+    sizes[r] = in[r].size() / row;
+    const std::size_t key_bytes = sizes[r] * sizeof(Pair);
+    keys.resize(keys.size() + sizes[r]);
+    std::memcpy(keys.data() + keys.size() - sizes[r], in[r].data(), key_bytes);
+    histories.append(in[r], key_bytes);
+    std::string().swap(in[r]), std::string().swap(out[r]);
+  }
+  pairs_.assign(std::move(keys), histories, sizes);
 }
 
 // A list of every rank's pairs down to this rank's own (its blocks'), the others' ranges emptied
 // (an empty list is every rank's, and stays so).
 void Engine::keep_own_pairs() {
   if (!distributed_ || !whole_list_ || !has_cut() || pairs_.size() == 0) return;
-  if (shared_ == Shared::all) shared_ = Shared::particles;  // the records stay shared, the lists do not
+  if (shared_ == Shared::all) shared_ = Shared::state;  // the records stay shared, the lists do not
   const std::size_t first = own_first_pair(), end = own_end_pair();
   pairs_.keep(first, end);
   inactive_pairs_ = 0;
@@ -407,10 +459,8 @@ void Engine::share(Shared level) {
   ParticleStore& ps = w_.particles;
   if (shared_ < Shared::bodies) share_ranges(ps.body, &Engine::rank_first_particle);
   if (level >= Shared::particles && shared_ < Shared::particles) share_ranges(ps.load, &Engine::rank_first_particle);
-  if (level == Shared::all) {
-    share_ranges(displacement_, &Engine::rank_first_particle);
-    share_lists();
-  }
+  if (level >= Shared::state && shared_ < Shared::state) share_ranges(displacement_, &Engine::rank_first_particle);
+  if (level == Shared::all) share_lists();
   shared_ = level;
   ++share_.whole_shares;
   share_.whole_share_traffic += parallel::ranks().traffic() - before;

@@ -12,15 +12,16 @@
 // "Many processes").
 //
 // Each rank holds every particle's record, and the pairs of its own blocks with their histories
-// (a rank holds every rank's pairs only after a search or a share of everything, until it next
-// makes its blocks or updates its inner list). At each step it refreshes only the records its pairs read (the ghosts: the second
-// particles of its active pairs that other ranks move, and every particle listed against a wall,
-// whose contacts every rank holds and evaluates: their motion), and sends the forces its pairs
-// put on other ranks' particles (their export slots). At a list rebuild or inner-list update each
-// rank tells the others which ghosts it needs and which of their particles its slots target. The
-// particles' records are shared (each rank's part to every rank) where a step reads all of them:
-// a rebuild or inner-list update (positions), a measuring step (particles and loads); at a re-sort
-// or a checkpoint every rank's pairs and histories go to every rank too.
+// (every rank's pairs only after a checkpoint's share, until its next step). At each step it
+// refreshes only the records its pairs read (the ghosts: the second particles of its active pairs
+// that other ranks move, and every particle listed against a wall, whose contacts every rank holds
+// and evaluates: their motion), and sends the forces its pairs put on other ranks' particles
+// (their export slots). At a list rebuild or inner-list update each rank tells the others which
+// ghosts it needs and which of their particles its slots target. The particles' records are
+// shared (each rank's part to every rank) where a step reads all of them: a rebuild or inner-list
+// update (positions), a measuring step (particles and loads), a re-sort (with the displacements).
+// At a re-sort, and at a new cut, a rank sends each of its pairs, with its history, to the rank
+// that now moves its first particle; at a checkpoint every rank's pairs go to every rank.
 #include <cstddef>
 #include <cstdint>
 #include <vector>

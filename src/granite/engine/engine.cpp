@@ -86,7 +86,7 @@ void Engine::step(measure::ContactSums* sums) {
   if (w_.step == rank_fault_step_) [[unlikely]]
     throw RankFault(fmt::format("a fault raised on rank {} alone at step {}, as GRANITE_TEST_RANK_FAULT asks", parallel::ranks().rank(),
                                 w_.step));
-  if (distributed_) send_ghosts();
+  if (distributed_) keep_own_pairs(), send_ghosts();
   pair_forces(sums);
   pass_->wall_forces(w_, wall_pairs_, sums, overlap_fault_);
   if (overlap_fault_) report_overlap_fault();
@@ -95,7 +95,7 @@ void Engine::step(measure::ContactSums* sums) {
   if (distributed_) shared_ = Shared::none;
   ++w_.step;
   w_.time += w_.time_step;
-  if (resort_due()) share(Shared::all), sort_particles();
+  if (resort_due()) share(Shared::state), sort_particles();
   if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild())
     share(Shared::bodies), rebuild();
   else if (inactive_total_ > 0 && needs_activation())
@@ -308,10 +308,9 @@ void Engine::rebuild() {
   step_at_rebuild_ = w_.step;
   const ParticleStore& ps = w_.particles;
   list_order();
-  // A search of the rows of this rank's blocks alone needs a cut that stays (distribution.cpp).
-  const bool everything = !distributed_ || !has_cut() || whole_list_;
-  pairs_.replace(find_listed_pairs(everything));
-  whole_list_ = everything;
+  if (distributed_ && whole_list_ && pairs_.size() == 0) make_blocks();  // a start: blocks for this N, cut by their particles
+  pairs_.replace(find_listed_pairs());
+  whole_list_ = !distributed_;
   std::vector<WallPair> fresh_walls;
   for (std::uint32_t p = 0; p < ps.size(); ++p)
     for (std::uint32_t k = 0; k < w_.walls.size(); ++k)
@@ -376,17 +375,27 @@ void Engine::make_blocks() {
     blocks_[b].first = static_cast<std::uint32_t>(b * n / count);
     blocks_[b].end = static_cast<std::uint32_t>((b + 1) * n / count);
   }
-  // Pairs are grouped by i: each block's pairs are one range.
+  block_ranges();
+  put_active_first();
+  if (cut_among_ranks() && !whole_list_) {  // a new cut gives some of this rank's pairs to others
+    list_order();
+    move_pairs_to_owners();
+    pairs_.sort_by_key();
+    block_ranges();
+    put_active_first();
+  }
+  keep_own_pairs();
+  make_exports();
+}
+
+// Each block's pairs, from a list in key order (grouped by i: one range a block).
+void Engine::block_ranges() {
   std::size_t c = 0;
   for (Block& block : blocks_) {
     block.first_pair = c;
     while (c < pairs_.size() && pairs_[c].i < block.end) ++c;
     block.end_pair = block.end_active = c;
   }
-  put_active_first();
-  cut_among_ranks();
-  keep_own_pairs();
-  make_exports();
 }
 
 // Export slots in the evaluation order (the active pairs of this rank's blocks: every block in one
@@ -495,6 +504,7 @@ void Engine::sort_particles() {
   apply_order(w_.initial_positions, order);
   if (!displacement_.empty()) apply_order(displacement_, order);
   for (Pair& p : pairs_.keys()) p.i = index_of[p.i], p.j = index_of[p.j];
+  if (!whole_list_) move_pairs_to_owners();  // an MPI rank's pairs, to the ranks that move their first particles now
   pairs_.sort_by_key();  // list order; make_blocks puts the active pairs first again
   for (WallPair& p : wall_pairs_.keys()) p.particle = index_of[p.particle];
   wall_pairs_.sort_by_key();

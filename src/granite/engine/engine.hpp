@@ -132,12 +132,14 @@ class Engine {
   RankShare share_;
   std::size_t first_own_block_ = 0, end_own_block_ = 0;
   std::vector<std::uint32_t> glued_indices_;  // the rough walls' glued spheres, ascending store indices
-  // What every rank holds current: everything (after construction, a load, a synchronize), the
-  // particles' records and loads, their records, or only what its own blocks read (after a step).
-  enum class Shared { none, bodies, particles, all };
+  // What every rank holds current: everything, the whole list too (after construction, a load, a
+  // synchronize); the particles' records, loads and displacements (a re-sort's need); their
+  // records and loads; their records; or only what its own blocks read (after a step).
+  enum class Shared { none, bodies, particles, state, all };
   Shared shared_ = Shared::all;
-  // Whether this rank's list holds every rank's pairs (after construction, a load, a share of
-  // everything), or its own blocks' alone (distribution.hpp); always in one process.
+  // Whether this rank's list holds every rank's pairs (from construction, a load or a share of
+  // everything to the next step or cut), or its own blocks' alone (distribution.hpp); always in
+  // one process.
   bool whole_list_ = true;
   // The step at which this rank raises a RankFault of its own (GRANITE_TEST_RANK_FAULT=RANK:STEP,
   // for the test that every rank stops when one fails alone); -1: none.
@@ -156,6 +158,7 @@ class Engine {
   void rebuild();
   void activate(bool fresh_list);
   void make_blocks();
+  void block_ranges();
   void make_exports();
   void keep_own_pairs();
   void put_active_first() { arrange(true); }
@@ -163,9 +166,10 @@ class Engine {
   void arrange(bool active_first);
   void sort_particles();
   bool resort_due() const { return sort_interval_ > 0 && w_.step % sort_interval_ == 0; }  // at the end of a step
-  std::vector<Pair> find_listed_pairs(bool everything) const;
+  std::vector<Pair> find_listed_pairs() const;
   bool has_cut() const;
-  void cut_among_ranks();
+  bool cut_among_ranks();
+  void move_pairs_to_owners();
   std::size_t make_peer_lists(const std::vector<std::uint32_t>& slot_targets, std::vector<std::uint32_t>& received_targets);
   void count_totals(std::size_t own_slots);
   void send_ghosts();
