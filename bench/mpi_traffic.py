@@ -6,7 +6,8 @@ not depend on the speed) for each P and N, and prints per rank and step the byte
 received and the messages sent: in all, and in the shares of the whole state (at list rebuilds and
 inner-list updates, engine/distribution.hpp). Then it fits the step's own exchange (ghosts, export
 slots, block totals) to a n^(2/3) + b, n = N / P spheres per rank (a subdomain's surface), and
-projects both parts to P ranks of n spheres each on a cluster.
+projects both parts to P ranks of n spheres each on a cluster; and fits rank 0's memory at the
+largest N to replicated + own / P bytes a sphere, projected the same way.
 
 usage: bench/mpi_traffic.py [--build build] [--benchmark B1] [--particles 32000,256000] [--rebuild-every 50]
                             [--ranks 2,4,8] [--steps 300] [--project 100000000:1024]
@@ -67,7 +68,8 @@ def main():
             n_real = j["particles"]
             row = {"N": n_real, "P": p, "n": n_real / p, "sent": statistics.mean(sent), "sent_max": max(sent),
                    "received": statistics.mean(got), "messages": statistics.mean(messages), "shares": c["whole_state_shares"],
-                   "share_received": statistics.mean(share_got), "steps": a.steps}
+                   "share_received": statistics.mean(share_got), "steps": a.steps,
+                   "memory": j["bytes_per_particle_increase"]}
             rows.append(row)
             print(f"{n_real:7d} {p:4d} {n_real // p:7d}  {row['sent']:9.0f} [{row['sent_max']:7.0f}]  {row['received']:9.0f}"
                   f"        {row['messages']:6.2f}   {row['shares']:6d}              {row['share_received']:10.0f}")
@@ -104,7 +106,21 @@ def main():
     print(f"  compute {1e3 * compute:.2f} ms a step; the exchange {exchange_bytes / 1e6:.2f} MB, {1e3 * exchange:.3f} ms "
           f"(efficiency {compute / (compute + exchange):.3f} from it alone); the shares of the records "
           f"{share_rate * per_sphere * (big_n - n_rank) / 1e9:.2f} GB, {1e3 * shares:.1f} ms a step (efficiency "
-          f"{compute / (compute + exchange + shares):.3f} with them); and every rank holds all {big_n:.3g} spheres")
+          f"{compute / (compute + exchange + shares):.3f} with them)")
+    # Rank 0's memory (peak RSS over the run's setup, bytes a sphere of the whole run) at the
+    # largest N, fitted to replicated + own / P: every rank holds every particle's record, and
+    # its own blocks' contacts (docs/architecture.md, "Many processes").
+    largest = [r for r in rows if r["N"] == max(q["N"] for q in rows)]
+    if len(largest) >= 2:
+        xs, ys = [1.0 / r["P"] for r in largest], [r["memory"] for r in largest]
+        mx, my = statistics.mean(xs), statistics.mean(ys)
+        own = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+        replicated = my - own * mx
+        worst = max(abs(replicated + own * x - y) / y for x, y in zip(xs, ys))
+        print(f"memory a rank at N = {largest[0]['N']}: {replicated:.0f} + {own:.0f} / P bytes a sphere (within "
+              f"{100 * worst:.0f}% of every run); at N = {big_n:.3g} on P = {big_p}: "
+              f"{(replicated + own / big_p) * big_n / 1e9:.1f} GB a rank, {replicated * big_n / 1e9:.1f} GB of it the "
+              f"replicated records")
 
 
 if __name__ == "__main__":

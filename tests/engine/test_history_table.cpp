@@ -257,3 +257,70 @@ TEST(ContactTable, KeepsKeysWithTheirHistoriesThroughReordersAndCheckpoints) {
   check_table_reorder_and_checkpoint<MemoryLaw>(22);
   check_table_reorder_and_checkpoint<RowLaw>(23);
 }
+
+namespace {
+
+// A list split into the ranks' parts (keep) and made whole again from the parts' keys and packed
+// histories (assign), as an MPI run's ranks do (engine/distribution.cpp): every key and history,
+// the law's and the resistance's, comes back in its row.
+template <class Law>
+void check_split_and_reassembly(std::uint64_t seed) {
+  using History = typename Law::History;
+  using Resistance = contact::ResistanceHistories;
+  std::mt19937_64 rng(seed);
+  auto make = [] {
+    return ContactTable<Pair>(std::make_unique<LawHistories<Law>>(), std::make_unique<LawHistories<Resistance>>());
+  };
+  ContactTable<Pair> whole = make();
+  whole.keys() = random_list(rng, 300, [](std::uint32_t) { return 0.5; });
+  const std::size_t n = whole.size();
+  whole.histories_of<Law>().resize(n);
+  whole.resistance_histories()->resize(n);
+  std::vector<History> laws;
+  std::vector<Resistance::History> resistances;
+  for (std::size_t c = 0; c < n; ++c) {
+    laws.push_back(random_history<Law>(rng)), resistances.push_back(random_history<Resistance>(rng));
+    whole.histories_of<Law>().set(c, laws.back()), whole.resistance_histories()->set(c, resistances.back());
+    whole.keys()[c].touching = rng() % 2;
+  }
+  const std::vector<std::size_t> cuts{0, n / 5, n / 5, n / 2, n};  // four parts, one of them empty
+  std::vector<Pair> keys;
+  std::string histories;
+  std::vector<std::uint64_t> sizes;
+  for (std::size_t part = 0; part + 1 < cuts.size(); ++part) {
+    ContactTable<Pair> mine = make();
+    mine.keys() = whole.keys();
+    mine.histories_of<Law>() = whole.histories_of<Law>();
+    *mine.resistance_histories() = *whole.resistance_histories();
+    mine.keep(cuts[part], cuts[part + 1]);
+    ASSERT_EQ(mine.size(), cuts[part + 1] - cuts[part]);
+    ASSERT_EQ(mine.histories_of<Law>().size(), mine.size());
+    for (std::size_t c = 0; c < mine.size(); ++c) {
+      EXPECT_EQ(key_of(mine[c]), key_of(whole[cuts[part] + c]));
+      EXPECT_TRUE(same_history<Law>(mine.histories_of<Law>().get(c), laws[cuts[part] + c])) << part << " " << c;
+      EXPECT_TRUE(same_history<Resistance>(mine.resistance_histories()->get(c), resistances[cuts[part] + c])) << part << " " << c;
+    }
+    keys.insert(keys.end(), mine.keys().begin(), mine.keys().end());
+    histories += mine.pack_histories(0, mine.size());
+    sizes.push_back(mine.size());
+  }
+  ContactTable<Pair> back = make();
+  back.assign(std::move(keys), histories, sizes);
+  ASSERT_EQ(back.size(), n);
+  ASSERT_EQ(back.histories_of<Law>().size(), n);
+  ASSERT_EQ(back.resistance_histories()->size(), n);
+  for (std::size_t c = 0; c < n; ++c) {
+    EXPECT_EQ(key_of(back[c]), key_of(whole[c]));
+    EXPECT_EQ(back[c].touching, whole[c].touching);
+    EXPECT_TRUE(same_history<Law>(back.histories_of<Law>().get(c), laws[c])) << c;
+    EXPECT_TRUE(same_history<Resistance>(back.resistance_histories()->get(c), resistances[c])) << c;
+  }
+}
+
+}  // namespace
+
+TEST(ContactTable, SplitIntoPartsAndMadeWholeKeepsEveryHistory) {
+  check_split_and_reassembly<ColumnLaw>(31);
+  check_split_and_reassembly<MemoryLaw>(32);
+  check_split_and_reassembly<RowLaw>(33);
+}
