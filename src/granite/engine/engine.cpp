@@ -332,8 +332,8 @@ bool Engine::within(const Pair& p, const Mat3& H, double inner) const {
 
 // Marks the pairs whose surfaces are now closer than the inner skin active; an inactive pair is not
 // touching, so its history is cleared as the law would clear it. Then the blocks (made afresh for a
-// fresh list, which is in key order). An MPI rank measures the gaps of the pairs it holds (its own,
-// but after a search or share of everything), from records every rank holds current here.
+// fresh list, which is in key order). An MPI rank measures the gaps of its own pairs, from records
+// every rank holds current here.
 void Engine::activate(bool fresh_list) {
   ++activations_;
   if (!fresh_list) keep_own_pairs();
@@ -422,10 +422,8 @@ void Engine::make_exports() {
   for (std::size_t b = first_own_block_; b < end_own_block_; ++b) blocks_[b].first_export += lower;
   exports_.assign(own_slots + received_targets.size(), Export{});
   // Every slot whose target this rank moves, as (slot, target).
-  const std::uint32_t own_first =
-                          static_cast<std::uint32_t>(rank_first_particle(static_cast<std::size_t>(parallel::ranks().rank()))),
-                      own_end =
-                          static_cast<std::uint32_t>(rank_first_particle(static_cast<std::size_t>(parallel::ranks().rank()) + 1));
+  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
+  const std::size_t own_first = rank_first_particle(me), own_end = rank_first_particle(me + 1);
   const auto each_import = [&](auto&& add) {
     for (std::size_t k = 0; k < lower; ++k) add(k, received_targets[k]);
     for (std::size_t s = 0; s < own_slots; ++s)
