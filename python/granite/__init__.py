@@ -177,7 +177,7 @@ def _join_processes():
 
 
 def rank():
-    """This process's rank in an MPI run (0 in one process): rank 0 writes every file."""
+    """This process's rank in an MPI run (0 in one process): rank 0 writes every file but the VTK snapshots' pieces."""
     _join_processes()
     return _core.rank()
 

@@ -178,6 +178,7 @@ class Simulation final : public engine::RunObserver {
     root_or_throw([&] {
       files_ = std::make_unique<io::RunFiles>(*out, world(), setup_.output.vtk, fingerprint_, checkpoint ? &outputs : nullptr);
     });
+    if (!files_) follower_ = std::make_unique<io::RankFollower>(*out, world(), setup_.output.vtk);
   }
 
   const engine::World& world() const { return sim_->world(); }
@@ -279,6 +280,7 @@ class Simulation final : public engine::RunObserver {
     origin_ = std::move(origin);
     fingerprint_ = case_fingerprint(data, origin_);
     if (files_) files_->rebind(world());
+    if (follower_) follower_->rebind(world());
   }
 
   // A checkpoint tied to the case text `case_text` (Case.to_toml()), and the text beside it in
@@ -292,7 +294,7 @@ class Simulation final : public engine::RunObserver {
                                    files_ ? files_->written() : io::OutputState{});
           io::write_file_atomically(file + ".toml", case_text, "write the case");
         },
-        [&] { follower_.checkpoint(*sim_, state_); });
+        [&] { io::RankFollower::take_part(*sim_); });
   }
 
   // ---- read access ----------------------------------------------------------------------------
@@ -446,8 +448,10 @@ class Simulation final : public engine::RunObserver {
     history_.add(stage.name, m);
     last_ = m;
     last_stage_ = stage.name;
-    if (sums.keep_records) contacts_.take(world(), m, sums);
+    if (sums.keep_records && !sums.records_local) contacts_.take(world(), m, sums);  // not a snapshot's pieces
     if (files_) files_->measured(stage, m, sums, snapshot);
+    else if (follower_)
+      follower_->measured(stage, m, sums, snapshot);
     bool end = false;
     if (!on_output_.is_none()) {
       py::gil_scoped_acquire gil;
@@ -466,13 +470,13 @@ class Simulation final : public engine::RunObserver {
   void progress(const engine::StageSetup&, double, std::int64_t) override {}
   void checkpoint(const engine::Simulation& sim, const engine::RunState& state) override {
     if (files_) files_->checkpoint(sim, state);
-    else if (out_)
-      follower_.checkpoint(sim, state);
+    else if (follower_)
+      follower_->checkpoint(sim, state);
   }
   void fault(const engine::Simulation& sim, const engine::RunState& state) override {
     if (files_) files_->fault(sim, state);
-    else if (out_)
-      follower_.fault(sim, state);
+    else if (follower_)
+      follower_->fault(sim, state);
   }
   bool end_stage() override { return std::exchange(end_stage_, false); }
   bool keep_contacts(bool closing) const override { return closing || contacts_every_output_; }
@@ -558,7 +562,7 @@ class Simulation final : public engine::RunObserver {
   std::uint64_t fingerprint_ = 0;
   std::optional<std::string> out_;       // the output directory, on every rank
   std::unique_ptr<io::RunFiles> files_;  // rank 0's (every file of an MPI run is rank 0's)
-  mutable io::RankFollower follower_;    // the other ranks' part in a checkpoint
+  std::unique_ptr<io::RankFollower> follower_;  // the other ranks': their snapshot pieces, their part in a checkpoint
   std::int64_t first_step_ = 0;          // where this process took the run up
   parallel::Traffic traffic_before_;
   py::object on_output_ = py::none();

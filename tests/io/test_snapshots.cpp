@@ -25,10 +25,10 @@ TEST(VtkSeries, ASnapshotThatFailsPartWayLeavesNoneOfItsFiles) {
   const fs::path dir = fs::temp_directory_path() / ("granite-snapshots-" + std::to_string(getpid()));
   fs::remove_all(dir);
   io::VtkSeries vtk(dir);
-  sim.step_and_measure(true);
+  sim.step_and_measure(measure::Records::this_rank);  // one process: every record
   ASSERT_EQ(sim.last_sums().records.size(), 1u);
   // The .vtm is written last: a directory in the way of its temporary makes that write fail.
-  const std::vector<std::string> files = io::snapshot_files("snapshot_000000000.vtm", false);
+  const std::vector<std::string> files = io::snapshot_files({0.0, "snapshot_000000000.vtm", 0}, false);
   ASSERT_EQ(files.size(), 4u);
   fs::create_directory(dir / (files[0] + ".tmp"));
   EXPECT_THROW(vtk.write(sim.world(), sim.last_sums()), io::OutputError);

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from test_ranks import ENV, MPIEXEC, fcc_case, same_files
+from test_ranks import ENV, MPIEXEC, fcc_case, same_files, same_snapshots, with_snapshots
 
 pytest.importorskip("granite", reason="the Python module is not on PYTHONPATH (a build without GRANITE_PYTHON)")
 pytest.importorskip("mpi4py", reason="mpi4py is not installed (Debian: python3-mpi4py)")
@@ -59,6 +59,7 @@ def test_a_script_under_mpirun_has_the_bits_of_one_process(tmp_path):
     """11 x 11 x 11 cubes (5,324 spheres, 2 blocks). The stage ends where rank 1's on_output says
     (the other ranks have none) and every rank ends it at the same step."""
     fcc_case(tmp_path / "fcc.toml", cubes=11)
+    with_snapshots(tmp_path / "fcc.toml")  # in pieces but at a stage's close, whose contacts the module keeps
     (tmp_path / "script.py").write_text(SCRIPT)
     one = python(0, tmp_path / "script.py", tmp_path / "fcc.toml", tmp_path / "one", -1)
     assert one.returncode == 0, one.stderr[-3000:]
@@ -68,7 +69,8 @@ def test_a_script_under_mpirun_has_the_bits_of_one_process(tmp_path):
     for ranks in (2, 3):
         many = python(ranks, tmp_path / "script.py", tmp_path / "fcc.toml", tmp_path / f"ranks{ranks}", 1, timeout=300)
         assert many.returncode == 0, many.stderr[-3000:]
-        same_files(tmp_path / "one", tmp_path / f"ranks{ranks}", ["history.csv", "particles.csv", "state.bin"])
+        same_files(tmp_path / "one", tmp_path / f"ranks{ranks}", ["history.csv", "particles.csv", "state.bin", "vtk/snapshots.pvd"])
+        same_snapshots(tmp_path / "one", tmp_path / f"ranks{ranks}")
         assert sorted(p.name for p in (tmp_path / f"ranks{ranks}").iterdir()) == sorted(p.name for p in (tmp_path / "one").iterdir())
         for r in range(ranks):
             seen = json.loads((tmp_path / f"rank{r}-of-{ranks}.json").read_text())

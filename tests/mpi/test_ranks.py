@@ -157,6 +157,61 @@ def vtk_files(d):
     return sorted(p.relative_to(d) for p in (d / "vtk").rglob("*") if p.is_file())
 
 
+def snapshot_data(d):
+    """Every snapshot listed in d/vtk/snapshots.pvd as VTK's own readers see it: each block of its
+    .vtm by name, its points and arrays (an MPI run's pieces, a multipiece block, joined in rank
+    order), and the rows of its contacts table (an MPI run's pieces joined in rank order). The
+    parallel .pvtp of each dataset in pieces must read as the joined pieces."""
+    import numpy
+    import xml.etree.ElementTree as ET
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOXML import vtkXMLMultiBlockDataReader, vtkXMLPPolyDataReader
+
+    def arrays(parts):
+        joined = {}
+        for part in parts:
+            values = {"points": vtk_to_numpy(part.GetPoints().GetData()) if part.GetNumberOfPoints() else numpy.zeros((0, 3))}
+            for data in (part.GetPointData(), part.GetCellData()):
+                values.update({data.GetArrayName(k): vtk_to_numpy(data.GetArray(k)) for k in range(data.GetNumberOfArrays())})
+            for name, a in values.items():
+                joined.setdefault(name, []).append(a)
+        return {name: (numpy.concatenate(a).shape, numpy.concatenate(a).tobytes()) for name, a in joined.items()}
+
+    def read(reader, path):
+        reader.SetFileName(str(path))
+        reader.Update()
+        assert reader.GetErrorCode() == 0, path
+        return reader.GetOutput()
+
+    vtk = d / "vtk"
+    seen = {}
+    for entry in ET.parse(vtk / "snapshots.pvd").getroot().iter("DataSet"):
+        vtm = vtk / entry.get("file")
+        tree = read(vtkXMLMultiBlockDataReader(), vtm)
+        blocks = {}
+        for k in range(tree.GetNumberOfBlocks()):
+            block, name = tree.GetBlock(k), tree.GetMetaData(k).Get(tree.NAME())
+            pieces = [block.GetPiece(r) for r in range(block.GetNumberOfPieces())] if block.IsA("vtkMultiPieceDataSet") else [block]
+            blocks[name] = arrays(pieces)
+            if block.IsA("vtkMultiPieceDataSet"):
+                assert arrays([read(vtkXMLPPolyDataReader(), vtk / f"{vtm.stem}_{name}.pvtp")]) == blocks[name], f"{vtm.stem}_{name}.pvtp"
+        tables = [vtk / f"{vtm.stem}_contacts.csv"]
+        if not tables[0].exists():
+            tables = sorted(vtk.glob(f"{vtm.stem}_contacts_r*.csv"), key=lambda t: int(t.stem.rsplit("_r", 1)[1]))
+        rows = [t.read_text().splitlines() for t in tables]
+        assert len({r[0] for r in rows}) == 1, "every piece has the table's header"
+        seen[entry.get("file")] = (entry.get("timestep"), blocks, rows[0][:1] + [row for r in rows for row in r[1:]])
+    return seen
+
+
+def same_snapshots(one, out):
+    """The snapshots of `out` (an MPI run's, in pieces) hold one process's, point for point."""
+    mine, theirs = snapshot_data(one), snapshot_data(out)
+    assert mine.keys() == theirs.keys() and mine
+    for name in mine:
+        assert mine[name] == theirs[name], f"{name} differs between {one.name} and {out.name}"
+
+
 def test_a_sheared_random_packing_has_the_same_bits_on_1_to_4_ranks(random_packing):
     work = random_packing
     run_ok(0, "run", work / "shear.toml", "--out", work / "one")
@@ -171,8 +226,14 @@ def test_a_sheared_random_packing_has_the_same_bits_on_1_to_4_ranks(random_packi
         out = work / f"ranks{ranks}x{threads}"
         run_ok(ranks, "run", work / "shear.toml", "--out", out, threads=threads)
         same_files(one, out, ["history.csv", "state.bin"])
-        assert vtk_files(out) == snapshots
-        same_files(one, out, [str(p) for p in snapshots])
+        if ranks == 1:  # one process's files
+            assert vtk_files(out) == snapshots
+            same_files(one, out, [str(p) for p in snapshots])
+        else:  # each rank's pieces, read as one process's datasets
+            same_files(one, out, ["vtk/snapshots.pvd"])
+            same_snapshots(one, out)
+            pieces = sorted((out / "vtk").glob("snapshot_*_particles_r*.vtp"))
+            assert len(pieces) == ranks * len(list((one / "vtk").glob("*.vtm")))
         s = json.loads((out / "summary.json").read_text())
         assert s["ranks"]["count"] == ranks
         assert sum(s["ranks"]["blocks"]) == 4 and min(s["ranks"]["blocks"]) >= 1
@@ -244,8 +305,15 @@ def test_the_affine_mode_and_a_cyclic_stage_have_the_same_bits_on_2_and_3_ranks(
             same_files(tmp_path / f"{case}-one", tmp_path / f"{case}-{ranks}", files)
 
 
+def with_snapshots(case, interval=400):
+    case.write_text(case.read_text().replace("vtk = false", f"vtk_interval = {interval}"))
+
+
 def test_a_checkpoint_of_2_ranks_resumes_on_3_with_the_same_bits(tmp_path):
+    """The snapshots before the checkpoint are in 2 pieces, those after it in 3: the resumed run
+    finds the 2-piece ones whole and lists both."""
     fcc_case(tmp_path / "fcc.toml", checkpoint=500)
+    with_snapshots(tmp_path / "fcc.toml")
     run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")
     run_ok(2, "run", tmp_path / "fcc.toml", "--out", tmp_path / "two")
     # The run as it stood at its last checkpoint: its files continue from the checkpoint's extents.
@@ -253,9 +321,38 @@ def test_a_checkpoint_of_2_ranks_resumes_on_3_with_the_same_bits(tmp_path):
     subprocess.run(["cp", "-r", str(tmp_path / "two"), str(resumed)], check=True)
     (resumed / "summary.json").unlink()
     (resumed / "state.bin").unlink()
+    snapshots = sorted(v.stem for v in (resumed / "vtk").glob("*.vtm"))
+    later = [v for v in snapshots if int(v.split("_")[1]) >= 500]  # after the last checkpoint, at step 500
+    assert later and len(later) < len(snapshots)
+    for stem in later:
+        for f in (resumed / "vtk").glob(stem + "*"):
+            f.unlink()
     done = run_ok(3, "run", tmp_path / "fcc.toml", "--resume", resumed)
     assert "results in" in done.stdout
-    same_files(tmp_path / "one", resumed, ["history.csv", "particles.csv", "state.bin"])
+    same_files(tmp_path / "one", resumed, ["history.csv", "particles.csv", "state.bin", "vtk/snapshots.pvd"])
+    same_snapshots(tmp_path / "one", resumed)
+    for stem in snapshots:
+        assert (resumed / "vtk" / f"{stem}_particles_r2.vtp").exists() == (stem in later), stem
+
+
+def test_a_snapshot_piece_one_rank_cannot_write_fails_every_rank_and_leaves_none_of_the_snapshot(tmp_path):
+    fcc_case(tmp_path / "fcc.toml", cubes=11, checkpoint=500)
+    with_snapshots(tmp_path / "fcc.toml")
+    run_ok(2, "run", tmp_path / "fcc.toml", "--out", tmp_path / "two")
+    (tmp_path / "two" / "summary.json").unlink()
+    (tmp_path / "two" / "state.bin").unlink()
+    last = sorted((tmp_path / "two" / "vtk").glob("*.vtm"))[-1].stem
+    for f in (tmp_path / "two" / "vtk").glob(last + "*"):
+        f.unlink()
+    (tmp_path / "two" / "vtk" / f"{last}_contacts_r1.csv.tmp").mkdir()  # in the way of rank 1's table alone
+    started = time.monotonic()
+    done = granite(2, "run", tmp_path / "fcc.toml", "--resume", tmp_path / "two", timeout=120)
+    assert done.returncode == 2, done.stderr[-3000:]
+    said = [l for l in done.stderr.splitlines() if l.startswith("granite:")]
+    assert len(said) == 1 and said[0].startswith("granite: rank 1: ") and f"{last}_contacts_r1.csv.tmp: cannot write the contacts table" in said[0], said
+    assert sorted(f.name for f in (tmp_path / "two" / "vtk").glob(last + "*")) == [f"{last}_contacts_r1.csv.tmp"]
+    assert last not in (tmp_path / "two" / "vtk" / "snapshots.pvd").read_text()
+    assert time.monotonic() - started < 100
 
 
 def test_a_fault_on_rank_1_alone_ends_every_rank_with_exit_3(tmp_path):
@@ -360,7 +457,6 @@ stress = {{ top = "5kgf/cm2" }}
 relaxation_steps = 30
 [output]
 interval = 500
-vtk = false
 progress = false
 """)
     run_ok(0, "run", tmp_path / "walls.toml", "--out", tmp_path / "one")
@@ -369,6 +465,56 @@ progress = false
     assert summary["counts"]["neighbour_rebuilds"] > 10
     run_ok(2, "run", tmp_path / "walls.toml", "--out", tmp_path / "two")
     same_files(tmp_path / "one", tmp_path / "two", ["history.csv", "walls.csv", "state.bin"])
+    same_snapshots(tmp_path / "one", tmp_path / "two")
+
+
+def test_a_box_of_six_plane_walls_has_the_same_bits_on_2_and_3_ranks_and_its_wall_contacts_in_the_last_piece(tmp_path):
+    """6,000 spheres of a gas pushed together by six servoed plane walls (3 blocks): every rank
+    evaluates every wall contact, and the last rank's pieces hold them."""
+    walls = "".join(f"""[[wall]]
+name = "{name}"
+point = [{point}]
+normal = [{normal}]
+""" for name, point, normal in [("x-", "0, 0, 0", "1, 0, 0"), ("x+", '"4.6e-3m", 0, 0', "-1, 0, 0"),
+                                ("y-", "0, 0, 0", "0, 1, 0"), ("y+", '0, "4.6e-3m", 0', "0, -1, 0"),
+                                ("bottom", "0, 0, 0", "0, 0, 1"), ("top", '0, 0, "4.6e-3m"', "0, 0, -1")])
+    (tmp_path / "box.toml").write_text(f"""name = "box"
+{MATERIAL}
+[law]
+name = "hertz-mindlin"
+[cell]
+size = ["4.6e-3m", "4.6e-3m", "4.6e-3m"]
+periodic = false
+[packing]
+kind = "gas"
+count = 6000
+min_radius = "0.8e-4m"
+max_radius = "1.2e-4m"
+seed = 5
+{walls}
+[integration]
+local_damping = 0.1
+mass_scaling = 1e6
+[[stage]]
+name = "consolidate"
+steps = 3000
+[stage.wall_servo]
+stress = {{ "x-" = "5kgf/cm2", "x+" = "5kgf/cm2", "y-" = "5kgf/cm2", "y+" = "5kgf/cm2", bottom = "5kgf/cm2", top = "5kgf/cm2" }}
+[output]
+interval = 100
+vtk_interval = 500
+progress = false
+""")
+    run_ok(0, "run", tmp_path / "box.toml", "--out", tmp_path / "one")
+    for ranks in (2, 3):
+        out = tmp_path / f"ranks{ranks}"
+        run_ok(ranks, "run", tmp_path / "box.toml", "--out", out)
+        same_files(tmp_path / "one", out, ["history.csv", "walls.csv", "state.bin", "vtk/snapshots.pvd"])
+        same_snapshots(tmp_path / "one", out)
+        last = sorted((out / "vtk").glob("*.vtm"))[-1].stem
+        wall_rows = [sum(row.split(",")[1] == "-1" for row in (out / "vtk" / f"{last}_contacts_r{r}.csv").read_text().splitlines()[1:])
+                     for r in range(ranks)]
+        assert wall_rows[:-1] == [0] * (ranks - 1) and wall_rows[-1] > 10, wall_rows
 
 
 def test_ranks_without_a_block_are_said_and_change_nothing(tmp_path):

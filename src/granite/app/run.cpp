@@ -125,7 +125,7 @@ void run_case(const RunOptions& o) {
   on_root([&] {
     writer = std::make_unique<io::RunFiles>(dir, sim.world(), setup.output.vtk, fingerprint, resuming ? &outputs : nullptr, show_progress);
   });
-  io::RankFollower follower;
+  io::RankFollower follower(dir, sim.world(), setup.output.vtk);
   engine::RunReport report;
   const std::int64_t first_step = sim.world().step;
   const parallel::Traffic traffic_before = parallel::ranks().traffic();

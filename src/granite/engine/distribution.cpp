@@ -73,7 +73,8 @@ namespace {
 // A block's totals as bytes: a fixed size but on a full measuring step (its records).
 constexpr std::size_t fixed_totals_bytes = 3 * sizeof(double) + 2 * sizeof(Mat3) + 1 + sizeof(OverlapFault);
 
-void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full) {
+// `records`: with the contact records and their histories.
+void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full, bool records) {
   out.put(t.friction), out.put(t.contact_damping), out.put(t.boundary_power);
   out.put(t.force_branch), out.put(t.stiffness);
   out.put<std::uint8_t>(t.fault.has_value());
@@ -82,10 +83,10 @@ void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full) {
   const measure::ContactSums& m = t.measured;
   out.put(m.fabric), out.put(m.contacts), out.put(m.sliding), out.put(m.normal_force);
   out.put(m.elastic_normal), out.put(m.elastic_tangential), out.put(m.elastic_rolling);
-  out.put(m.records), out.put(m.record_histories), out.put<std::uint64_t>(m.history_width);
+  if (records) out.put(m.records), out.put(m.record_histories), out.put<std::uint64_t>(m.history_width);
 }
 
-void unpack_totals(BinaryReader& in, BlockTotals& t, bool full) {
+void unpack_totals(BinaryReader& in, BlockTotals& t, bool full, bool records) {
   t.friction = in.get<double>(), t.contact_damping = in.get<double>(), t.boundary_power = in.get<double>();
   t.force_branch = in.get<Mat3>(), t.stiffness = in.get<Mat3>();
   t.fault.reset();
@@ -97,6 +98,8 @@ void unpack_totals(BinaryReader& in, BlockTotals& t, bool full) {
   m.fabric = in.get<Mat3>(), m.contacts = in.get<std::int64_t>(), m.sliding = in.get<std::int64_t>();
   m.normal_force = in.get<double>();
   m.elastic_normal = in.get<double>(), m.elastic_tangential = in.get<double>(), m.elastic_rolling = in.get<double>();
+  m.records.clear(), m.record_histories.clear();  // another rank's block: its records stay there
+  if (!records) return;
   in.get(m.records), in.get(m.record_histories);
   m.history_width = in.get<std::uint64_t>();
 }
@@ -377,9 +380,9 @@ void Engine::send_exports() {
     for (std::size_t k = 0; k < p.receive_slots.size(); ++k) exports_[p.receive_slots[k]] = p.export_buffer[p.send_slots.size() + k];
 }
 
-void Engine::share_block_totals(bool full) {
+void Engine::share_block_totals(bool full, bool records) {
   BinaryWriter out;
-  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) pack_totals(out, totals_[b], full);
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) pack_totals(out, totals_[b], full, records);
   std::string all;
   if (full) {
     all = parallel::ranks().gather_all(out.bytes());
@@ -395,10 +398,10 @@ void Engine::share_block_totals(bool full) {
   BlockTotals theirs;
   for (std::size_t b = 0; b < blocks_.size(); ++b) {
     if (b >= first_own_block_ && b < end_own_block_) {
-      unpack_totals(in, theirs, full);  // this rank's own, as it sent them
+      unpack_totals(in, theirs, full, records);  // this rank's own, as it sent them
       continue;
     }
-    unpack_totals(in, totals_[b], full);
+    unpack_totals(in, totals_[b], full, records);
   }
 }
 

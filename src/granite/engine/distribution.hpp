@@ -22,6 +22,7 @@
 // update (positions), a measuring step (particles and loads), a re-sort (with the displacements).
 // At a re-sort, and at a new cut, a rank sends each of its pairs, with its history, to the rank
 // that now moves its first particle; at a checkpoint every rank's pairs go to every rank.
+// A snapshot's contact records stay on the rank that evaluated them (io/snapshots.hpp).
 #include <cstddef>
 #include <cstdint>
 #include <vector>

@@ -88,7 +88,14 @@ void Engine::step(measure::ContactSums* sums) {
                                 w_.step));
   if (distributed_) keep_own_pairs(), send_ghosts();
   pair_forces(sums);
+  const std::size_t pair_records = sums ? sums->records.size() : 0;
   pass_->wall_forces(w_, wall_pairs_, sums, overlap_fault_);
+  if (sums && sums->full && sums->records_local) {  // this rank's part of a snapshot: the wall contacts are the last rank's
+    sums->first_own_particle = rank_first_particle(static_cast<std::size_t>(parallel::ranks().rank()));
+    sums->end_own_particle = rank_first_particle(static_cast<std::size_t>(parallel::ranks().rank()) + 1);
+    if (parallel::ranks().rank() + 1 < parallel::ranks().size())
+      sums->records.resize(pair_records), sums->record_histories.resize(pair_records * sums->history_width);
+  }
   if (overlap_fault_) report_overlap_fault();
   if (distributed_) send_exports();
   integrate();
@@ -167,7 +174,7 @@ void Engine::pair_forces(measure::ContactSums* sums) {
 #pragma omp parallel for schedule(static) if (b1 - b0 > 1)
   for (std::ptrdiff_t b = b0; b < b1; ++b) pass.evaluate_block(step, blocks_[b], totals_[b]);
   if (distributed_) {
-    share_block_totals(full != nullptr);
+    share_block_totals(full != nullptr, full && !full->records_local);
     if (full) parallel::ranks().sum(full->per_particle);  // each pair counted by the rank that evaluated it
   }
   double boundary_power = 0.0;

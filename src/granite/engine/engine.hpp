@@ -174,7 +174,7 @@ class Engine {
   void count_totals(std::size_t own_slots);
   void send_ghosts();
   void send_exports();
-  void share_block_totals(bool full);
+  void share_block_totals(bool full, bool records);
   void share_motion_totals();
   void share_glued_loads();
   void share_lists();

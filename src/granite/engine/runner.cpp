@@ -238,7 +238,11 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
   };
   auto measure_and_report = [&](const StageSetup& stage, bool final, bool closing) {
     const bool snapshot = snapshot_due(final);
-    const measure::Measurement m = sim.step_and_measure(snapshot || observer.keep_contacts(closing));
+    // A snapshot of an MPI run is written in pieces, each rank its own contacts' (io/snapshots.hpp).
+    const measure::Records records = observer.keep_contacts(closing) ? measure::Records::all
+                                     : snapshot                      ? measure::Records::this_rank
+                                                                     : measure::Records::none;
+    const measure::Measurement m = sim.step_and_measure(records);
     check_state(w, stage, m);
     if (snapshot) state.last_snapshot = m.step;
     observer.measured(stage, m, sim.last_sums(), snapshot);

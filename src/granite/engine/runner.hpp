@@ -51,7 +51,8 @@ struct RunState {
 class RunObserver {
  public:
   virtual ~RunObserver() = default;
-  // `snapshot` asks for a VTK snapshot; then sums.records holds the contacts.
+  // `snapshot` asks for a VTK snapshot; then sums.records holds the contacts (in an MPI run, this
+  // rank's own unless keep_contacts asked for all).
   virtual void measured(const StageSetup& stage, const measure::Measurement& m, const measure::ContactSums& sums,
                         bool snapshot) = 0;
   // The stage's first step when it is not an output step of its own (a later stage starts where

@@ -4,6 +4,7 @@
 
 #include "granite/engine/law_registry.hpp"
 #include "granite/engine/start_state.hpp"
+#include "granite/parallel/ranks.hpp"
 
 namespace granite::engine {
 
@@ -71,7 +72,7 @@ void Simulation::set_rebuild_every(std::int64_t steps) { engine_->set_rebuild_ev
 
 void Simulation::advance(std::int64_t steps) {
   if (!initial_energy_set_) {
-    measured_step(false, false);
+    measured_step(false, measure::Records::none);
     --steps;
   }
   for (std::int64_t s = 0; s < steps; ++s) {
@@ -105,11 +106,12 @@ void Simulation::load(BinaryReader& in) {
   if (!list_reader.done()) throw CheckpointError("checkpoint contact lists have trailing data: corrupt");
 }
 
-measure::Measurement Simulation::step_and_measure(bool keep_contact_records) { return measured_step(true, keep_contact_records); }
-measure::Measurement Simulation::step_and_observe() { return measured_step(false, false); }
+measure::Measurement Simulation::step_and_measure(measure::Records records) { return measured_step(true, records); }
+measure::Measurement Simulation::step_and_observe() { return measured_step(false, measure::Records::none); }
 
-measure::Measurement Simulation::measured_step(bool measuring, bool keep_contact_records) {
-  sums_.reset(world_->particles.size(), keep_contact_records);
+measure::Measurement Simulation::measured_step(bool measuring, measure::Records records) {
+  const bool one_process = !parallel::ranks().distributed();  // where this rank's contacts are all of them
+  sums_.reset(world_->particles.size(), one_process && records == measure::Records::this_rank ? measure::Records::all : records);
   if (!initial_energy_set_) {
     // The energy reference: kinetic energy before the first step plus what the contacts store.
     const ParticleStore& ps = world_->particles;

@@ -42,8 +42,8 @@ class Simulation {
   void share_particles() { engine_->share_particles(); }
 
   void advance(std::int64_t steps);
-  // One step that also measures the state (at the step's force evaluation).
-  measure::Measurement step_and_measure(bool keep_contact_records = false);
+  // One step that also measures the state (at the step's force evaluation), keeping `records`.
+  measure::Measurement step_and_measure(measure::Records records = measure::Records::none);
   // The same step measured for the caller's outputs only: the control sees an unmeasured step (it
   // keeps the unbalanced force of the last measuring step), so the state after it has the bits
   // advance(1) gives.
@@ -65,7 +65,7 @@ class Simulation {
   void adopt(const StartSetup& start);
   // `measuring`: a measuring step of the caller's, whose measurement the control sees (the
   // first step's measurement, the energy reference, is the simulation's own).
-  measure::Measurement measured_step(bool measuring, bool keep_contact_records);
+  measure::Measurement measured_step(bool measuring, measure::Records records);
   std::unique_ptr<World> world_;  // the engine keeps a reference: the world must not move
   std::string history_kind_;
   std::unique_ptr<Engine> engine_;

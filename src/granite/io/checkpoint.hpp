@@ -17,8 +17,9 @@ namespace granite::io {
 // and their rebuild state; 5: the Mindlin laws' history holds the last limit and stiffness, and mindlin-mdr;
 // 6: contact histories field by field under the law's name and each field's tag (history_table.hpp);
 // tracked particles by id; 7: VTK snapshots listed by their multiblock .vtm; 8: the simulation's
-// part first, as the section a case may start from (engine/start_state.hpp), its lists one string.
-inline constexpr std::uint32_t checkpoint_version = 10;
+// part first, as the section a case may start from (engine/start_state.hpp), its lists one string;
+// 11: each snapshot's pieces (an MPI run's ranks write it in pieces).
+inline constexpr std::uint32_t checkpoint_version = 11;
 
 void write_checkpoint(const std::filesystem::path& file, std::uint64_t case_fingerprint, const std::string& payload);
 // The payload, after checking magic, version, fingerprint, size and checksum; CheckpointError

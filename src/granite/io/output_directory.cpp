@@ -22,13 +22,32 @@ struct Owned {
   std::string_view folder;  // "" = the directory itself
   std::string_view pattern;
 };
-constexpr Owned run_files[] = {{"", "history.csv"},        {"", "particles.csv"},      {"", "walls.csv"},          {"", "summary.json"},
-                               {"", "summary.json.tmp"},   {"", "checkpoint.bin"},     {"", "checkpoint.bin.tmp"},
-                               {"", "fault.bin"},          {"", "fault.bin.tmp"},      {"", "state.bin"}, {"", "state.bin.tmp"},      {"", "cycles.csv"}, {"", "cycles.csv.tmp"}, {"vtk", "snapshots.pvd"},
-                               {"vtk", "snapshots.pvd.tmp"}, {"vtk", "snapshot_*.vtm"}, {"vtk", "snapshot_*.vtm.tmp"},
+constexpr Owned run_files[] = {{"", "history.csv"},
+                               {"", "particles.csv"},
+                               {"", "walls.csv"},
+                               {"", "summary.json"},
+                               {"", "summary.json.tmp"},
+                               {"", "checkpoint.bin"},
+                               {"", "checkpoint.bin.tmp"},
+                               {"", "fault.bin"},
+                               {"", "fault.bin.tmp"},
+                               {"", "state.bin"},
+                               {"", "state.bin.tmp"},
+                               {"", "cycles.csv"},
+                               {"", "cycles.csv.tmp"},
+                               {"vtk", "snapshots.pvd"},
+                               {"vtk", "snapshots.pvd.tmp"},
+                               {"vtk", "snapshot_*.vtm"},
+                               {"vtk", "snapshot_*.vtm.tmp"},
                                // a snapshot's datasets and contacts table (snapshots.hpp, snapshot_files)
-                               {"vtk", "snapshot_*.vtp"},    {"vtk", "snapshot_*.vtp.tmp"}, {"vtk", "snapshot_*.vtu"},
-                               {"vtk", "snapshot_*.vtu.tmp"}, {"vtk", "snapshot_*.csv"}, {"vtk", "snapshot_*.csv.tmp"}};
+                               {"vtk", "snapshot_*.vtp"},
+                               {"vtk", "snapshot_*.vtp.tmp"},
+                               {"vtk", "snapshot_*.pvtp"},
+                               {"vtk", "snapshot_*.pvtp.tmp"},
+                               {"vtk", "snapshot_*.vtu"},
+                               {"vtk", "snapshot_*.vtu.tmp"},
+                               {"vtk", "snapshot_*.csv"},
+                               {"vtk", "snapshot_*.csv.tmp"}};
 constexpr Owned study_files[] = {{"", "summary.json"},  {"", "summary.json.tmp"}, {"", "comparison.csv"},
                                  {"", "comparison.csv.tmp"}, {"", "report.md"},    {"", "report.md.tmp"},
                                  {"", "comparison.png"}, {"runs", "*.csv"},

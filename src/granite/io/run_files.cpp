@@ -161,7 +161,7 @@ void write_run_checkpoint(const std::filesystem::path& file, std::uint64_t finge
   put_extent(w, outputs.particles);
   put_extent(w, outputs.walls);
   w.put<std::uint64_t>(outputs.snapshots.size());
-  for (const auto& [time, name] : outputs.snapshots) w.put(time), w.put(name);
+  for (const SnapshotEntry& e : outputs.snapshots) w.put(e.time), w.put(e.file), w.put(e.pieces);
   write_checkpoint(file, fingerprint, w.bytes());
 }
 
@@ -191,8 +191,10 @@ std::pair<engine::RunState, OutputState> load_run_checkpoint(const std::string& 
   const auto snapshots = in.get<std::uint64_t>();
   if (snapshots > 100000000) throw CheckpointError("checkpoint is corrupt");
   for (std::uint64_t k = 0; k < snapshots; ++k) {
-    const double time = in.get<double>();
-    o.snapshots.emplace_back(time, in.get_string());
+    SnapshotEntry& e = o.snapshots.emplace_back();
+    e.time = in.get<double>();
+    e.file = in.get_string();
+    e.pieces = in.get<std::uint32_t>();
   }
   if (!in.done()) throw CheckpointError("checkpoint has trailing data: corrupt");
   return {s, o};
@@ -202,8 +204,8 @@ void verify_outputs(const std::filesystem::path& dir, const OutputState& outputs
   verify_extent(dir / "history.csv", outputs.history);
   if (particles) verify_extent(dir / "particles.csv", outputs.particles);
   if (walls) verify_extent(dir / "walls.csv", outputs.walls);
-  for (const auto& [time, name] : outputs.snapshots)
-    for (const std::string& file : snapshot_files(name, cell))
+  for (const SnapshotEntry& entry : outputs.snapshots)
+    for (const std::string& file : snapshot_files(entry, cell))
       if (!std::filesystem::is_regular_file(dir / "vtk" / file))
         throw CheckpointError(
             fmt::format("{}: missing; vtk/snapshots.pvd lists its snapshot (restore it, or start the run afresh)",

@@ -20,18 +20,17 @@
 #include "granite/engine/setup.hpp"
 #include "granite/io/history_csv.hpp"
 #include "granite/io/row_file.hpp"
+#include "granite/io/snapshots.hpp"
 #include "granite/parallel/ranks.hpp"
 
 namespace granite::io {
 
-class ParticlesCsv;
 class WallsCsv;
-class VtkSeries;
 
 // What the output files held at a checkpoint, so a resumed run continues them exactly.
 struct OutputState {
   FileExtent history, particles, walls;
-  std::vector<std::pair<double, std::string>> snapshots;
+  std::vector<SnapshotEntry> snapshots;
 };
 
 class RunFiles : public engine::RunObserver {
@@ -67,20 +66,32 @@ class RunFiles : public engine::RunObserver {
   std::uint64_t fingerprint_;
 };
 
-// What a rank other than 0 of an MPI run observes, where rank 0's RunFiles writes: no file, but
-// its part in each checkpoint's state, which every rank shares (engine::Simulation::save).
+// What a rank other than 0 of an MPI run observes, where rank 0's RunFiles writes: its own
+// pieces of each VTK snapshot (io/snapshots.hpp), and its part in each checkpoint's state, which
+// every rank shares (engine::Simulation::save).
 class RankFollower : public engine::RunObserver {
  public:
-  void measured(const engine::StageSetup&, const measure::Measurement&, const measure::ContactSums&, bool) override {}
+  RankFollower() = default;
+  // `vtk`: the run writes snapshots of `w` in `dir`/vtk (which rank 0 made).
+  RankFollower(const std::filesystem::path& dir, const engine::World& w, bool vtk)
+      : world_(&w), vtk_(vtk ? std::make_unique<VtkSeries>(dir / "vtk") : nullptr) {}
+  void measured(const engine::StageSetup&, const measure::Measurement&, const measure::ContactSums& sums,
+                bool snapshot) override {
+    if (snapshot && vtk_) vtk_->write(*world_, sums);
+  }
   void progress(const engine::StageSetup&, double, std::int64_t) override {}
   void checkpoint(const engine::Simulation& sim, const engine::RunState&) override { take_part(sim); }
   void fault(const engine::Simulation& sim, const engine::RunState&) override { take_part(sim); }
-
- private:
+  void rebind(const engine::World& w) { world_ = &w; }  // as RunFiles::rebind
+  // This rank's part in a checkpoint rank 0 writes.
   static void take_part(const engine::Simulation& sim) {
     BinaryWriter discarded;
     sim.save(discarded);
   }
+
+ private:
+  const engine::World* world_ = nullptr;
+  std::unique_ptr<VtkSeries> vtk_;
 };
 
 // A checkpoint of `sim` at `state`, with the extents of the output files (empty ones where there

@@ -4,6 +4,13 @@
 // lines between the centres) and the periodic cell (.vtu, one hexahedron), each a dataset of its
 // own so that a reader keeps every array of each, and a contacts table (.csv) for scripts; the
 // .vtm files are listed in a .pvd collection that ParaView opens as a time series.
+//
+// An MPI run's ranks write a snapshot in pieces, each its own: the particles it moves and the
+// contacts it evaluates (the wall contacts, which every rank evaluates, are the last rank's), as
+// a .vtp of each and a table; rank 0's .vtm holds the particles and the contacts as multipiece
+// blocks of the pieces (VTK's parallel multiblock layout), and a parallel .pvtp of each ties its
+// pieces into one dataset for a reader that wants it whole. No rank gathers another's contacts,
+// and the pieces in rank order are one process's datasets and table, point for point and row for row.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -26,23 +33,35 @@ class ParticlesCsv {
   RowFile file_;
 };
 
-// The files of the snapshot whose .vtm is `name`, relative to the vtk folder: the .vtm first,
-// then its datasets (the cell's only with a cell), then the contacts table.
-std::vector<std::string> snapshot_files(const std::string& name, bool cell);
+// A snapshot of the series, as checkpoints keep it.
+struct SnapshotEntry {
+  double time = 0.0;         // simulated time, s
+  std::string file;          // its .vtm, in the vtk folder
+  std::uint32_t pieces = 0;  // the ranks that wrote it in pieces; 0: one process's whole datasets
+};
+
+// The files of a snapshot, relative to the vtk folder: the .vtm first, then its datasets (the
+// cell's only with a cell; an MPI run's parallel .pvtp files), then the contacts table, or each
+// rank's pieces (snapshot_piece_files) in rank order.
+std::vector<std::string> snapshot_files(const SnapshotEntry& entry, bool cell);
+// Rank r's pieces of the snapshot whose .vtm is `name`: its particles, its contacts, its table.
+std::vector<std::string> snapshot_piece_files(const std::string& name, std::uint32_t rank);
 
 class VtkSeries {
  public:
   explicit VtkSeries(const std::filesystem::path& directory);
-  // A snapshot of the instant of the last force evaluation, as particles.csv's rows.
+  // A snapshot of the instant of the last force evaluation, as particles.csv's rows. In an MPI
+  // run every rank calls it at the same step, with its own records (measure::Records::this_rank);
+  // a rank that cannot write its part fails every rank, and none leaves a file of the snapshot.
   void write(const engine::World& world, const measure::ContactSums& sums);
   std::size_t count() const { return entries_.size(); }
-  // The snapshots listed so far (simulated time, .vtm file name), kept in checkpoints.
-  const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
-  void restore(std::vector<std::pair<double, std::string>> entries) { entries_ = std::move(entries); }
+  // The snapshots listed so far, kept in checkpoints.
+  const std::vector<SnapshotEntry>& entries() const { return entries_; }
+  void restore(std::vector<SnapshotEntry> entries) { entries_ = std::move(entries); }
 
  private:
   std::filesystem::path directory_;
-  std::vector<std::pair<double, std::string>> entries_;
+  std::vector<SnapshotEntry> entries_;
   void write_collection() const;
 };
 

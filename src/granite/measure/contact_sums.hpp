@@ -17,6 +17,12 @@ struct ContactRecord {  // for VTK snapshots and their contact tables
   bool sliding = false;        // at the Coulomb limit (the law's own flag, which a force ratio cannot tell)
 };
 
+// Which contacts' records a measuring step keeps: none; in an MPI run, this rank's own (the
+// contacts of its blocks, and on the last rank the wall contacts, which every rank evaluates), so
+// that the ranks' parts in rank order are one process's records: a snapshot's pieces; or every
+// contact's, on every rank (the Python module's contacts). One process keeps all it is asked for.
+enum class Records { none, this_rank, all };
+
 struct ContactSums {
   bool full = true;       // false: only what a stress servo needs (force_branch, stiffness)
   // Sum over sphere-sphere contacts of f_j (x) l, N m (compression positive), and over sphere-wall
@@ -35,13 +41,17 @@ struct ContactSums {
   double elastic_rolling = 0.0;      // J, in the rolling and twisting springs
   std::vector<std::uint16_t> per_particle;  // contacts of each particle (walls included)
   bool keep_records = false;
+  bool records_local = false;  // Records::this_rank in an MPI run: records of this rank's contacts only
+  // With records_local: the particles this rank moves, store indices [first_own_particle, end_own_particle).
+  std::size_t first_own_particle = 0, end_own_particle = 0;
   std::vector<ContactRecord> records;
   // With the records: each record's contact history as the law declares it (law_registry.hpp,
   // LawEntry::history), its fields' doubles one after the other, history_width per record.
   std::vector<double> record_histories;
   std::size_t history_width = 0;
 
-  void reset(std::size_t particles, bool records_wanted) {
+  void reset(std::size_t particles, Records wanted) {
+    const bool records_wanted = wanted != Records::none;
     std::vector<ContactRecord> kept_records = std::move(records);  // their capacity, not their contents
     std::vector<double> kept_histories = std::move(record_histories);
     *this = ContactSums{};
@@ -51,6 +61,7 @@ struct ContactSums {
     }
     per_particle.assign(particles, 0);
     keep_records = records_wanted;
+    records_local = wanted == Records::this_rank;
   }
   void reset_stress_only() {
     force_branch = stiffness = Mat3{};
