@@ -335,6 +335,25 @@ def test_a_checkpoint_of_2_ranks_resumes_on_3_with_the_same_bits(tmp_path):
         assert (resumed / "vtk" / f"{stem}_particles_r2.vtp").exists() == (stem in later), stem
 
 
+def test_a_checkpoint_gathers_the_contact_lists_on_rank_0_alone(tmp_path):
+    """Checkpoints every 100 steps against none: what they add to each rank's received bytes. Rank
+    0, which writes them, receives rank 1's pairs and histories; rank 1 only rank 0's particle
+    records (before, it received the whole list too, as much as rank 0)."""
+    received = {}
+    for checkpoint in (100, None):
+        fcc_case(tmp_path / "fcc.toml", cubes=11, checkpoint=checkpoint)
+        out = tmp_path / f"every{checkpoint}"
+        run_ok(2, "run", tmp_path / "fcc.toml", "--out", out)
+        s = json.loads((out / "summary.json").read_text())
+        received[checkpoint] = [b * s["steps"] for b in s["ranks"]["received_bytes_per_step"]]
+    added = [a - b for a, b in zip(received[100], received[None])]
+    assert added[0] > 10e6, added  # 9 checkpoints of about 1.4 MB of lists
+    assert 0 < added[1] < 0.3 * added[0], added
+    same_files(tmp_path / "every100", tmp_path / "everyNone", ["history.csv", "particles.csv"])
+    # The same final state, past the header (its case fingerprint, which the interval is part of).
+    assert (tmp_path / "every100" / "state.bin").read_bytes()[20:] == (tmp_path / "everyNone" / "state.bin").read_bytes()[20:]
+
+
 def test_a_snapshot_piece_one_rank_cannot_write_fails_every_rank_and_leaves_none_of_the_snapshot(tmp_path):
     fcc_case(tmp_path / "fcc.toml", cubes=11, checkpoint=500)
     with_snapshots(tmp_path / "fcc.toml")

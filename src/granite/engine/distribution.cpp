@@ -456,6 +456,27 @@ void Engine::share_lists() {
   }
 }
 
+void Engine::save_on_root(BinaryWriter& out) {
+  parallel::Ranks& group = parallel::ranks();
+  share(Shared::state);                // the particles' records and the displacements current on every rank
+  if (!distributed_ || whole_list_) {  // the same on every rank
+    if (group.root()) save(out);
+    return;
+  }
+  const parallel::Traffic before = group.traffic();
+  const std::size_t first = own_first_pair(), end = own_end_pair();
+  const std::vector<Pair>& keys = pairs_.keys();
+  const std::vector<std::uint64_t> sizes = group.gather_to_root(std::vector<std::uint64_t>{end - first});
+  std::vector<Pair> all = group.gather_to_root(
+      std::vector<Pair>(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.begin() + static_cast<std::ptrdiff_t>(end)));
+  const std::string histories = group.gather_to_root(pairs_.pack_histories(first, end));
+  share_.whole_share_traffic += group.traffic() - before;
+  if (!group.root()) return;
+  ContactTable<Pair> whole(pass_->make_histories(), pass_->make_resistance_histories());
+  whole.assign(std::move(all), histories, sizes);
+  save_with(out, whole);
+}
+
 void Engine::share(Shared level) {
   if (!distributed_ || shared_ >= level) return;
   const parallel::Traffic before = parallel::ranks().traffic();

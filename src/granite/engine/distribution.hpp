@@ -12,7 +12,7 @@
 // "Many processes").
 //
 // Each rank holds every particle's record, and the pairs of its own blocks with their histories
-// (every rank's pairs only after a checkpoint's share, until its next step). At each step it
+// (every rank's pairs only after a load or a share of the whole state, until its next step). At each step it
 // refreshes only the records its pairs read (the ghosts: the second particles of its active pairs
 // that other ranks move, and every particle listed against a wall, whose contacts every rank holds
 // and evaluates: their motion), and sends the forces its pairs put on other ranks' particles
@@ -21,7 +21,8 @@
 // shared (each rank's part to every rank) where a step reads all of them: a rebuild or inner-list
 // update (positions), a measuring step (particles and loads), a re-sort (with the displacements).
 // At a re-sort, and at a new cut, a rank sends each of its pairs, with its history, to the rank
-// that now moves its first particle; at a checkpoint every rank's pairs go to every rank.
+// that now moves its first particle; at a checkpoint every rank's pairs go to rank 0, which
+// writes it.
 // A snapshot's contact records stay on the rank that evaluated them (io/snapshots.hpp).
 #include <cstddef>
 #include <cstdint>

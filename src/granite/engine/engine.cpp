@@ -109,8 +109,10 @@ void Engine::step(measure::ContactSums* sums) {
     share(Shared::bodies), activate(false);
 }
 
-void Engine::save(BinaryWriter& out) const {
-  pairs_.save(out);
+void Engine::save(BinaryWriter& out) const { save_with(out, pairs_); }
+
+void Engine::save_with(BinaryWriter& out, const ContactTable<Pair>& pairs) const {
+  pairs.save(out);
   wall_pairs_.save(out);
   out.put(displacement_), out.put(wall_points_at_rebuild_);
   out.put(largest_displacement_), out.put(largest_radius_), out.put(moved_before_activation_), out.put(inner_fraction_);

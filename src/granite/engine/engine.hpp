@@ -84,6 +84,10 @@ class Engine {
   // a resumed run rebuilds and activates its lists at the same steps as an uninterrupted one and
   // ends with the same lists (forces never depend on when lists are built, their statistics do).
   void save(BinaryWriter& out) const;
+  // The same on rank 0 alone in an MPI run: every rank calls it at the same step, shares the
+  // particles' state and sends rank 0 its pairs, which rank 0 saves as one process's list without
+  // holding it beyond the call; the other ranks write nothing.
+  void save_on_root(BinaryWriter& out);
   void load(BinaryReader& in);
   // Lists made afresh for particles the world was given since (a saved state without its
   // contacts), as at construction.
@@ -178,6 +182,7 @@ class Engine {
   void share_motion_totals();
   void share_glued_loads();
   void share_lists();
+  void save_with(BinaryWriter& out, const ContactTable<Pair>& pairs) const;
   void share(Shared level);
   template <class T>
   void share_ranges(std::vector<T>& values, std::size_t (Engine::*first_of)(std::size_t) const);

@@ -97,6 +97,15 @@ void Simulation::save(BinaryWriter& out) const {
   out.put(lists.bytes());
 }
 
+void Simulation::save_on_root(BinaryWriter& out) const {
+  BinaryWriter lists;
+  engine_->save_on_root(lists);  // first: it shares the particles' state
+  if (!parallel::ranks().root()) return;
+  save_state(*world_, out);
+  out.put(initial_energy_set_);
+  out.put(lists.bytes());
+}
+
 void Simulation::load(BinaryReader& in) {
   load_state(*world_, in);
   initial_energy_set_ = in.get<bool>();

@@ -56,6 +56,9 @@ class Simulation {
   // Checkpoints: the world's changing state and the contact histories. `load` needs a simulation
   // built from the same case.
   void save(BinaryWriter& out) const;
+  // The same into rank 0's `out` alone in an MPI run (a file rank 0 writes): every rank calls it
+  // at the same step, and no rank holds the whole contact list beyond it (Engine::save_on_root).
+  void save_on_root(BinaryWriter& out) const;
   void load(BinaryReader& in);
 
  private:

@@ -10,7 +10,7 @@ void write_start_state(const Simulation& sim, BinaryWriter& out) {
   out.put<std::uint64_t>(w.walls.size());
   for (const auto& wall : w.walls) out.put(wall.name);
   out.put(static_cast<std::uint32_t>(w.materials.size()));
-  sim.save(out);
+  sim.save_on_root(out);
 }
 
 StartHeader read_start_header(BinaryReader& in) {

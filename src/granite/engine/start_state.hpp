@@ -39,7 +39,8 @@ struct StartState {
   std::string lists;        // the engine's lists, criteria and histories (Engine::save)
 };
 
-// The section: the header, then Simulation::save.
+// The section: the header, then Simulation::save (save_on_root: every rank of an MPI run calls
+// it, and rank 0's `out` holds the section).
 void write_start_state(const Simulation& sim, BinaryWriter& out);
 StartHeader read_start_header(BinaryReader& in);
 // The whole section; what follows it in the reader (a checkpoint's run state) is left unread.

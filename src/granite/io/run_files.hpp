@@ -85,8 +85,8 @@ class RankFollower : public engine::RunObserver {
   void rebind(const engine::World& w) { world_ = &w; }  // as RunFiles::rebind
   // This rank's part in a checkpoint rank 0 writes.
   static void take_part(const engine::Simulation& sim) {
-    BinaryWriter discarded;
-    sim.save(discarded);
+    BinaryWriter nothing;
+    sim.save_on_root(nothing);
   }
 
  private:

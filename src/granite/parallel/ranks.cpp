@@ -113,6 +113,32 @@ void Ranks::gather_all(void* all, const std::vector<std::size_t>& counts) {
 #endif
 }
 
+std::vector<std::size_t> Ranks::gather_sizes_to_root(std::size_t my_bytes) {
+#ifdef GRANITE_MPI
+  std::vector<std::uint64_t> sizes(root() ? static_cast<std::size_t>(size_) : 0);
+  const std::uint64_t my_size = my_bytes;
+  MPI_Gather(&my_size, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  traffic_.bytes += sizeof(my_size), ++traffic_.messages;
+  if (root()) traffic_.received += sizeof(my_size) * (sizes.size() - 1);
+  return {sizes.begin(), sizes.end()};
+#else
+  return {my_bytes};
+#endif
+}
+
+void Ranks::gather_to_root(const void* mine, std::size_t my_bytes, void* all, const std::vector<std::size_t>& counts) {
+#ifdef GRANITE_MPI
+  std::vector<int> sizes(counts.size()), offsets(counts.size());
+  std::size_t at = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) sizes[r] = as_count(counts[r]), offsets[r] = as_count(at), at += counts[r];
+  MPI_Gatherv(mine, as_count(my_bytes), MPI_BYTE, all, sizes.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+  traffic_.bytes += my_bytes, ++traffic_.messages;
+  if (root()) traffic_.received += static_cast<std::uint64_t>(at - my_bytes);
+#else
+  (void)mine, (void)my_bytes, (void)all, (void)counts;
+#endif
+}
+
 void Ranks::exchange(const std::vector<Message>& messages) {
   if (!distributed()) return;
 #ifdef GRANITE_MPI

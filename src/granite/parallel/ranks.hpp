@@ -60,6 +60,19 @@ class Ranks {
   // The same in place, into `all`, whose layout is known: rank r's `counts[r]` bytes at the sum
   // of those before, this rank's part already there.
   void gather_all(void* all, const std::vector<std::size_t>& counts);
+  // Every rank's `mine` concatenated in rank order on rank 0 alone; the other ranks get nothing.
+  template <class Items>
+  Items gather_to_root(const Items& mine) {
+    using Item = typename Items::value_type;
+    if (!distributed()) return mine;
+    const std::vector<std::size_t> counts = gather_sizes_to_root(mine.size() * sizeof(Item));
+    std::size_t total = 0;
+    for (const std::size_t c : counts) total += c;
+    Items all;
+    all.resize(total / sizeof(Item));
+    gather_to_root(mine.data(), mine.size() * sizeof(Item), all.data(), counts);
+    return all;
+  }
   // Sends and receives every message at once (the sizes known on both sides).
   void exchange(const std::vector<Message>& messages);
   // What each rank will send to each: `to_each[r]` is what this rank sends rank r (a count, a
@@ -86,8 +99,10 @@ class Ranks {
  private:
   friend class Session;
   friend bool join_running_mpi();
-  // Each rank's `my_bytes`, in rank order.
+  // Each rank's `my_bytes`, in rank order; on rank 0 alone (empty on the others).
   std::vector<std::size_t> gather_sizes(std::size_t my_bytes);
+  std::vector<std::size_t> gather_sizes_to_root(std::size_t my_bytes);
+  void gather_to_root(const void* mine, std::size_t my_bytes, void* all, const std::vector<std::size_t>& counts);
   bool failed_together();
   int rank_ = 0, size_ = 1;
   Traffic traffic_;
