@@ -434,16 +434,24 @@ void Engine::share_glued_loads() {
 
 void Engine::share_motion_totals() { share_ranges(motion_totals_, &Engine::rank_first_block); }
 
-// Every rank's own pairs, with their histories, to every rank: the whole list, each block's pairs
-// still active first, as its ranks held them.
-void Engine::share_lists() {
+// Every rank's own pairs with their histories, in rank order, into `whole` (each block's pairs
+// still active first, as its ranks held them): on every rank, or on rank 0 alone (`root_only`; the
+// other ranks' `whole` stays as it is).
+void Engine::gather_own_pairs(ContactTable<Pair>& whole, bool root_only) const {
   parallel::Ranks& group = parallel::ranks();
   const std::size_t first = own_first_pair(), end = own_end_pair();
   const std::vector<Pair>& keys = pairs_.keys();
-  const std::vector<std::uint64_t> sizes = group.gather_all(std::vector<std::uint64_t>{end - first});
-  std::vector<Pair> all = group.gather_all(
+  const auto gather = [&](const auto& mine) { return root_only ? group.gather_to_root(mine) : group.gather_all(mine); };
+  const std::vector<std::uint64_t> sizes = gather(std::vector<std::uint64_t>{end - first});
+  std::vector<Pair> all = gather(
       std::vector<Pair>(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.begin() + static_cast<std::ptrdiff_t>(end)));
-  pairs_.assign(std::move(all), group.gather_all(pairs_.pack_histories(first, end)), sizes);
+  const std::string histories = gather(pairs_.pack_histories(first, end));
+  if (!root_only || group.root()) whole.assign(std::move(all), histories, sizes);
+}
+
+// The whole list on every rank.
+void Engine::share_lists() {
+  gather_own_pairs(pairs_, false);
   whole_list_ = true;
   std::size_t c = 0;
   inactive_pairs_ = 0;
@@ -464,17 +472,10 @@ void Engine::save_on_root(BinaryWriter& out) {
     return;
   }
   const parallel::Traffic before = group.traffic();
-  const std::size_t first = own_first_pair(), end = own_end_pair();
-  const std::vector<Pair>& keys = pairs_.keys();
-  const std::vector<std::uint64_t> sizes = group.gather_to_root(std::vector<std::uint64_t>{end - first});
-  std::vector<Pair> all = group.gather_to_root(
-      std::vector<Pair>(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.begin() + static_cast<std::ptrdiff_t>(end)));
-  const std::string histories = group.gather_to_root(pairs_.pack_histories(first, end));
-  share_.whole_share_traffic += group.traffic() - before;
-  if (!group.root()) return;
   ContactTable<Pair> whole(pass_->make_histories(), pass_->make_resistance_histories());
-  whole.assign(std::move(all), histories, sizes);
-  save_with(out, whole);
+  gather_own_pairs(whole, true);
+  share_.whole_share_traffic += group.traffic() - before;
+  if (group.root()) save_with(out, whole);
 }
 
 void Engine::share(Shared level) {

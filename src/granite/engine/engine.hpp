@@ -182,6 +182,7 @@ class Engine {
   void share_motion_totals();
   void share_glued_loads();
   void share_lists();
+  void gather_own_pairs(ContactTable<Pair>& whole, bool root_only) const;
   void save_with(BinaryWriter& out, const ContactTable<Pair>& pairs) const;
   void share(Shared level);
   template <class T>

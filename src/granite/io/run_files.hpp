@@ -68,10 +68,9 @@ class RunFiles : public engine::RunObserver {
 
 // What a rank other than 0 of an MPI run observes, where rank 0's RunFiles writes: its own
 // pieces of each VTK snapshot (io/snapshots.hpp), and its part in each checkpoint's state, which
-// every rank shares (engine::Simulation::save).
+// it sends rank 0 (engine::Simulation::save_on_root).
 class RankFollower : public engine::RunObserver {
  public:
-  RankFollower() = default;
   // `vtk`: the run writes snapshots of `w` in `dir`/vtk (which rank 0 made).
   RankFollower(const std::filesystem::path& dir, const engine::World& w, bool vtk)
       : world_(&w), vtk_(vtk ? std::make_unique<VtkSeries>(dir / "vtk") : nullptr) {}

@@ -99,7 +99,7 @@ class Ranks {
  private:
   friend class Session;
   friend bool join_running_mpi();
-  // Each rank's `my_bytes`, in rank order; on rank 0 alone (empty on the others).
+  // Each rank's `my_bytes`, in rank order (to_root: on rank 0 alone, empty on the others).
   std::vector<std::size_t> gather_sizes(std::size_t my_bytes);
   std::vector<std::size_t> gather_sizes_to_root(std::size_t my_bytes);
   void gather_to_root(const void* mine, std::size_t my_bytes, void* all, const std::vector<std::size_t>& counts);
