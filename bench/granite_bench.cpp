@@ -397,12 +397,16 @@ int run(const Options& o) {
   // The timed loop.
   const parallel::Traffic traffic_before = group.traffic(), shares_before = sim.rank_share().whole_share_traffic;
   const std::int64_t whole_shares_before = sim.rank_share().whole_shares;
+  const parallel::Traffic halo_before = sim.rank_share().halo_traffic;
+  const std::int64_t halo_refreshes_before = sim.rank_share().halo_refreshes;
   const auto started = std::chrono::steady_clock::now();
   sim.advance(o.steps);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const std::vector<parallel::Traffic> traffic = group.gather(group.traffic() - traffic_before);
   const std::vector<parallel::Traffic> share_traffic = group.gather(sim.rank_share().whole_share_traffic - shares_before);
   const std::int64_t whole_shares = sim.rank_share().whole_shares - whole_shares_before;
+  const std::vector<parallel::Traffic> halo_traffic = group.gather(sim.rank_share().halo_traffic - halo_before);
+  const std::int64_t halo_refreshes = sim.rank_share().halo_refreshes - halo_refreshes_before;
   const std::int64_t rebuilds = sim.rebuilds() - rebuilds_before;
 
   const long rss_loop = rss_now_kib();
@@ -417,8 +421,9 @@ int run(const Options& o) {
   for (const engine::Body& b : sim.world().particles.body) finite = finite && std::isfinite(b.x.x) && std::isfinite(b.v.x);
   if (!group.root()) return finite ? 0 : 3;  // in an MPI run rank 0 reports and writes
   if (!o.final_state_file.empty()) write_final_state(o.final_state_file, sim.world().particles);
-  // The communication of the timed loop, per step and rank: all of it, and the part in the shares
-  // of the whole state (engine/distribution.hpp), bytes sent and received, messages sent.
+  // The communication of the timed loop, per step and rank: all of it, the part in the shares of
+  // the whole state and the part in the halos' refreshes at rebuilds and inner-list updates
+  // (engine/distribution.hpp), bytes sent and received, messages sent.
   const auto per_step = [&o](const std::vector<parallel::Traffic>& ts) {
     nlohmann::json j = {{"bytes", nlohmann::json::array()}, {"received", nlohmann::json::array()}, {"messages", nlohmann::json::array()}};
     for (const parallel::Traffic& t : ts) {
@@ -430,7 +435,9 @@ int run(const Options& o) {
   };
   const nlohmann::json communication = {{"per_step", per_step(traffic)},
                                         {"whole_state_shares", whole_shares},
-                                        {"in_whole_state_shares_per_step", per_step(share_traffic)}};
+                                        {"in_whole_state_shares_per_step", per_step(share_traffic)},
+                                        {"halo_refreshes", halo_refreshes},
+                                        {"in_halo_refreshes_per_step", per_step(halo_traffic)}};
 
   if (o.json) {
     nlohmann::json j;

@@ -3,14 +3,15 @@
 
 Runs granite_bench under `mpirun -n P` (oversubscribed where P exceeds the cores: the traffic does
 not depend on the speed) for each P and N, and prints per rank and step the bytes sent and
-received and the messages sent: in all, and in the shares of the whole state (at list rebuilds and
-inner-list updates, engine/distribution.hpp). Then it fits the step's own exchange (ghosts, export
-slots, block totals) to a n^(2/3) + b, n = N / P spheres per rank (a subdomain's surface), and
-projects both parts to P ranks of n spheres each on a cluster; and fits rank 0's memory at the
-largest N to replicated + own / P bytes a sphere, projected the same way.
+received and the messages sent: in all, in the halos of the list rebuilds and inner-list updates,
+and in the shares of the whole state (engine/distribution.hpp). Then it fits the step's own
+exchange (ghosts, export slots, block totals) and a halo's bytes to c n^(2/3), n = N / P spheres
+per rank (a subdomain's surface), and projects them to P ranks of n spheres each on a cluster,
+with the shares of the records at measuring steps (every --measure-every steps); and fits rank 0's
+memory at the largest N to replicated + own / P bytes a sphere, projected the same way.
 
 usage: bench/mpi_traffic.py [--build build] [--benchmark B1] [--particles 32000,256000] [--rebuild-every 50]
-                            [--ranks 2,4,8] [--steps 300] [--project 100000000:1024]
+                            [--ranks 2,4,8] [--steps 300] [--project 100000000:1024] [--measure-every 100]
 """
 import argparse
 import json
@@ -43,8 +44,10 @@ def main():
     ap.add_argument("--ranks", default="2,4,8")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--rebuild-every", type=int, default=50,
-                    help="steps between list rebuilds, each a share of the records (the engine aims at an inner-list "
-                         "update, which shares them too, every 50 steps)")
+                    help="steps between list rebuilds, each a halo's refresh (the engine aims at an inner-list "
+                         "update, a refresh of the listed pairs' positions, every 50 steps)")
+    ap.add_argument("--measure-every", type=int, default=100,
+                    help="steps between measuring steps in the projection, each a share of the records and loads")
     ap.add_argument("--project", default="100000000:1024", help="N:P of the projection")
     ap.add_argument("--rate", type=float, default=3.0e6, help="particle-steps/s of one core (this machine's B1)")
     ap.add_argument("--bandwidth", type=float, default=12.5e9, help="bytes/s a rank receives at (100 Gb/s)")
@@ -56,23 +59,24 @@ def main():
     exe = (build if build.is_absolute() else ROOT / build) / "bench" / "granite_bench"
     rows = []
     print(f"{a.benchmark}, {a.steps} steps, lists rebuilt every {a.rebuild_every}; per rank and step (mean over the ranks, [largest]):")
-    print("    N      P   N/P     exchange sent  exchange received  messages  whole-state shares  share received/step")
+    print("    N      P   N/P     exchange sent  exchange received  messages  halos  halo received  whole-state shares")
     for n in map(int, a.particles.split(",")):
         for p in map(int, a.ranks.split(",")):
             j = run(exe, a.benchmark, n, p, a.steps, a.rebuild_every)
             c = j["communication"]
-            sent = [t - s for t, s in zip(c["per_step"]["bytes"], c["in_whole_state_shares_per_step"]["bytes"])]
-            got = [t - s for t, s in zip(c["per_step"]["received"], c["in_whole_state_shares_per_step"]["received"])]
-            messages = [t - s for t, s in zip(c["per_step"]["messages"], c["in_whole_state_shares_per_step"]["messages"])]
-            share_got = c["in_whole_state_shares_per_step"]["received"]
+            def own(key):  # the step's own exchange: all but the halos and the shares
+                parts = zip(c["per_step"][key], c["in_whole_state_shares_per_step"][key], c["in_halo_refreshes_per_step"][key])
+                return [t - s - h for t, s, h in parts]
+            sent, got, messages = own("bytes"), own("received"), own("messages")
+            halos = c["halo_refreshes"]
             n_real = j["particles"]
             row = {"N": n_real, "P": p, "n": n_real / p, "sent": statistics.mean(sent), "sent_max": max(sent),
                    "received": statistics.mean(got), "messages": statistics.mean(messages), "shares": c["whole_state_shares"],
-                   "share_received": statistics.mean(share_got), "steps": a.steps,
-                   "memory": j["bytes_per_particle_increase"]}
+                   "halos": halos, "steps": a.steps, "memory": j["bytes_per_particle_increase"],
+                   "halo_received": statistics.mean(c["in_halo_refreshes_per_step"]["received"]) * a.steps / max(halos, 1)}
             rows.append(row)
             print(f"{n_real:7d} {p:4d} {n_real // p:7d}  {row['sent']:9.0f} [{row['sent_max']:7.0f}]  {row['received']:9.0f}"
-                  f"        {row['messages']:6.2f}   {row['shares']:6d}              {row['share_received']:10.0f}")
+                  f"        {row['messages']:6.2f}  {halos:5d}  {row['halo_received']:11.0f}   {row['shares']:6d}")
     # The exchange, per rank: its subdomain's surface. With 2 and 4 ranks the Morton curve's first
     # cuts make slabs through the whole periodic cell (two full cross-sections each, whatever P);
     # from 8 on (a power of 8: cubes) a rank's share is a compact piece, whose surface goes as
@@ -87,10 +91,16 @@ def main():
     msgs = max(r["messages"] for r in cubes)
     print(f"\nexchange received per step and rank, compact subdomains (8 ranks): {c:.0f} (N/P)^(2/3) bytes "
           f"(within {100 * spread:.0f}% of every such run); {msgs:.1f} messages")
-    shared = [r for r in rows if r["shares"]]
-    per_sphere = statistics.mean(r["share_received"] * r["steps"] / r["shares"] / (r["N"] - r["n"]) for r in shared) if shared else 96.0
-    share_rate = statistics.mean(r["shares"] / r["steps"] for r in shared) if shared else 0.0
-    print(f"a share of the records: {per_sphere:.0f} bytes received per sphere of the other ranks; {share_rate:.4f} shares a step")
+    with_halos = [r for r in cubes if r["halos"]]
+    if not with_halos:
+        sys.exit("mpi_traffic: the halo's fit needs rebuilds in the timed loop (--rebuild-every)")
+    h = statistics.mean(r["halo_received"] / r["n"] ** (2.0 / 3.0) for r in with_halos)
+    h_spread = max(abs(r["halo_received"] / r["n"] ** (2.0 / 3.0) / h - 1.0) for r in with_halos)
+    halo_rate = statistics.mean(r["halos"] / r["steps"] for r in with_halos)
+    print(f"a halo received per rank, compact subdomains: {h:.0f} (N/P)^(2/3) bytes (within {100 * h_spread:.0f}%); "
+          f"{halo_rate:.4f} a step")
+    # A measuring step shares every particle's record (96 bytes) and load (48) among the ranks.
+    per_sphere = 96.0 + 48.0
     big_n, big_p = map(int, a.project.split(":"))
     n_rank = big_n / big_p
     blocks = max(64, big_n // 32768) // 4 * 4  # engine.cpp, make_blocks
@@ -100,13 +110,19 @@ def main():
     # latency grows as log2(P) (a recursive doubling).
     messages = max(msgs, 2 * 26) + 2 * math.log2(big_p)
     exchange = exchange_bytes / a.bandwidth + messages * a.latency
-    shares = share_rate * per_sphere * (big_n - n_rank) / a.bandwidth
+    # A halo: the boxes' gather (48 bytes a block), two all-to-alls of sizes and two rounds of
+    # messages to the neighbours.
+    halo_bytes = h * n_rank ** (2.0 / 3.0) + 48 * blocks
+    halo = halo_rate * (halo_bytes / a.bandwidth + (2 * 2 * 26 + 3 * math.log2(big_p)) * a.latency)
+    shares = per_sphere * (big_n - n_rank) / a.bandwidth / a.measure_every
     print(f"projection, N = {big_n:.3g} on P = {big_p} ({n_rank:.0f} spheres and {blocks // big_p} blocks a rank), "
           f"{a.rate:.3g} particle-steps/s a core, {a.bandwidth:.3g} B/s, {a.latency:.1e} s a message, {messages:.0f} messages:")
     print(f"  compute {1e3 * compute:.2f} ms a step; the exchange {exchange_bytes / 1e6:.2f} MB, {1e3 * exchange:.3f} ms "
-          f"(efficiency {compute / (compute + exchange):.3f} from it alone); the shares of the records "
-          f"{share_rate * per_sphere * (big_n - n_rank) / 1e9:.2f} GB, {1e3 * shares:.1f} ms a step (efficiency "
-          f"{compute / (compute + exchange + shares):.3f} with them)")
+          f"(efficiency {compute / (compute + exchange):.3f} from it alone); a halo {halo_bytes / 1e6:.2f} MB, "
+          f"{1e3 * halo:.3f} ms a step at {halo_rate:.4f} a step (efficiency {compute / (compute + exchange + halo):.3f} "
+          f"with them); a measuring step's share of the records and loads {per_sphere * (big_n - n_rank) / 1e9:.1f} GB, "
+          f"{1e3 * shares:.1f} ms a step at one every {a.measure_every} steps (efficiency "
+          f"{compute / (compute + exchange + halo + shares):.3f} with it)")
     # Rank 0's memory (peak RSS over the run's setup, bytes a sphere of the whole run) at the
     # largest N, fitted to replicated + own / P: every rank holds every particle's record, and
     # its own blocks' contacts (docs/architecture.md, "Many processes").

@@ -240,8 +240,30 @@ def test_a_sheared_random_packing_has_the_same_bits_on_1_to_4_ranks(random_packi
         if ranks > 1:
             assert s["ranks"]["imbalance"] < 1.5
             assert all(b > 0 for b in s["ranks"]["bytes_per_step"])
+            # The rebuilds' halos: each but the start's and the one after the re-sort, which share the records.
+            assert s["ranks"]["halo_refreshes"] >= summary["counts"]["neighbour_rebuilds"] - 2 > 0, s["ranks"]
         # Every file is rank 0's: no other rank wrote one of its own.
         assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in one.iterdir())
+
+
+def test_rebuilds_and_inner_list_updates_read_only_the_halo_and_keep_the_bits(random_packing):
+    """The shear with a thicker skin: the lists last, so inner-list updates come between the
+    rebuilds. Neither shares the particles' records any more: a rebuild brings each rank the
+    positions of the other ranks' particles near its blocks (the halo), an update those of its
+    listed pairs' second particles. A particle missed by either changes the lists, or the pairs
+    activated, and the state: the runs must be one process's."""
+    work = random_packing
+    case = work / "updates.toml"
+    case.write_text((work / "shear.toml").read_text().replace('skin = "1e-6m"', 'skin = "3e-6m"').replace("vtk_interval = 700", "vtk = false"))
+    run_ok(0, "run", case, "--out", work / "updates-one")
+    counts = json.loads((work / "updates-one" / "summary.json").read_text())["counts"]
+    assert counts["neighbour_rebuilds"] >= 2 and counts["inner_list_updates"] >= 10, counts
+    for ranks in (2, 3):
+        out = work / f"updates-{ranks}"
+        run_ok(ranks, "run", case, "--out", out)
+        same_files(work / "updates-one", out, ["history.csv", "state.bin"])
+        s = json.loads((out / "summary.json").read_text())
+        assert s["ranks"]["halo_refreshes"] >= counts["inner_list_updates"], s["ranks"]  # each update its own
 
 
 def test_a_rebalance_moves_blocks_between_ranks_and_keeps_the_bits(random_packing):

@@ -3,10 +3,14 @@
 #include "granite/engine/distribution.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -139,15 +143,15 @@ bool Engine::has_cut() const {
          share_.first_block.back() == blocks_.size();
 }
 
-// The Verlet list (find_pairs). In an MPI run, the rows of this rank's blocks, which are the pairs
-// it evaluates (each row's list is sorted: the rows' lists one after the other, in rank order, are
-// the list one process finds).
-std::vector<Pair> Engine::find_listed_pairs() const {
+// The Verlet list (find_pairs). In an MPI run, the rows of this rank's blocks among the `current`
+// particles (all when null), which are the pairs it evaluates (each row's list is sorted: the
+// rows' lists one after the other, in rank order, are the list one process finds).
+std::vector<Pair> Engine::find_listed_pairs(const std::vector<std::uint32_t>* current) const {
   const ParticleStore& ps = w_.particles;
   const boundary::PeriodicCell* cell = w_.cell ? &*w_.cell : nullptr;
   if (!distributed_) return find_pairs(ps, cell, w_.skin);
   const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
-  return find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1));
+  return find_pairs(ps, cell, w_.skin, rank_first_particle(me), rank_first_particle(me + 1), current);
 }
 
 // Whether the cut changed (the first cut does not: no rank held pairs under another).
@@ -252,7 +256,8 @@ void Engine::keep_own_pairs() {
 
 // The peers' lists, from this rank's own pairs and slots (`slot_targets`, each own slot's target)
 // and what the other ranks ask of it. Each rank sends every rank it needs anything from the second
-// particles of its pairs that rank moves (the ghosts it asks for) and the targets of its slots
+// particles of its active pairs that rank moves (the ghosts it asks for), those of all its listed
+// pairs (whose positions an inner-list update reads, refresh_listed) and the targets of its slots
 // there, in slot order. The slots a rank receives from rank r keep r's order and go before its own
 // where r is lower, after them where r is higher: the rank's slots are then in one process's order
 // (block by block, each block's pairs in evaluation order), and so is every particle's sum of its
@@ -274,21 +279,27 @@ std::size_t Engine::make_peer_lists(const std::vector<std::uint32_t>& slot_targe
   std::vector<Peer> by_rank(ranks);
   std::vector<std::vector<std::uint32_t>> targets(ranks);
   for (std::size_t b = first_own_block_; b < end_own_block_; ++b)
-    for (std::size_t k = blocks_[b].first_pair; k < blocks_[b].end_active; ++k)
-      if (const std::uint32_t j = pairs_[k].j; owner_of_particle(j) != me)
-        by_rank[owner_of_particle(j)].receive_bodies.push_back(j);
+    for (std::size_t k = blocks_[b].first_pair; k < blocks_[b].end_pair; ++k)
+      if (const std::uint32_t j = pairs_[k].j; owner_of_particle(j) != me) {
+        Peer& owner = by_rank[owner_of_particle(j)];
+        owner.receive_listed.push_back(j);
+        if (k < blocks_[b].end_active) owner.receive_bodies.push_back(j);
+      }
   for (std::size_t s = 0; s < slot_targets.size(); ++s)
     if (const std::size_t o = owner_of_particle(slot_targets[s]); o != me)
       by_rank[o].send_slots.push_back(static_cast<std::uint32_t>(s)), targets[o].push_back(slot_targets[s]);
-  // To each rank: [the count of the ghosts asked, the ghosts, the slots' targets].
+  // To each rank: [the count of the ghosts asked, the ghosts, the count of the listed asked, the
+  // listed, the slots' targets].
   std::vector<std::vector<std::uint32_t>> out(ranks), in(ranks);
   std::vector<std::size_t> words(ranks, 0);
   for (std::size_t r = 0; r < ranks; ++r) {
-    std::vector<std::uint32_t>& asked = by_rank[r].receive_bodies;
-    ascending(asked);
-    if (asked.empty() && targets[r].empty()) continue;
-    out[r].push_back(static_cast<std::uint32_t>(asked.size()));
-    out[r].insert(out[r].end(), asked.begin(), asked.end());
+    std::vector<std::uint32_t>&asked = by_rank[r].receive_bodies, &listed = by_rank[r].receive_listed;
+    ascending(asked), ascending(listed);
+    if (listed.empty() && targets[r].empty()) continue;
+    for (const std::vector<std::uint32_t>* part : {&asked, &listed}) {
+      out[r].push_back(static_cast<std::uint32_t>(part->size()));
+      out[r].insert(out[r].end(), part->begin(), part->end());
+    }
     out[r].insert(out[r].end(), targets[r].begin(), targets[r].end());
     words[r] = out[r].size();
   }
@@ -306,11 +317,14 @@ std::size_t Engine::make_peer_lists(const std::vector<std::uint32_t>& slot_targe
   for (std::size_t r = 0; r < ranks; ++r) {
     if (r == me) lower = received_targets.size();
     if (in[r].empty()) continue;
-    const std::size_t ghosts = in[r][0];
-    by_rank[r].send_bodies.assign(in[r].begin() + 1, in[r].begin() + 1 + static_cast<std::ptrdiff_t>(ghosts));
+    const auto begin = in[r].begin();
+    const std::size_t ghosts = in[r][0], listed = in[r][1 + ghosts], targets_at = 2 + ghosts + listed;
+    by_rank[r].send_bodies.assign(begin + 1, begin + 1 + static_cast<std::ptrdiff_t>(ghosts));
+    by_rank[r].send_listed.assign(begin + 2 + static_cast<std::ptrdiff_t>(ghosts),
+                                  begin + static_cast<std::ptrdiff_t>(targets_at));
     const std::size_t first = received_targets.size() + (r < me ? 0 : slot_targets.size());
-    for (std::size_t k = 1 + ghosts; k < in[r].size(); ++k)
-      by_rank[r].receive_slots.push_back(static_cast<std::uint32_t>(first + k - 1 - ghosts)),
+    for (std::size_t k = targets_at; k < in[r].size(); ++k)
+      by_rank[r].receive_slots.push_back(static_cast<std::uint32_t>(first + k - targets_at)),
           received_targets.push_back(in[r][k]);
   }
   for (Peer& p : by_rank)
@@ -327,7 +341,9 @@ std::size_t Engine::make_peer_lists(const std::vector<std::uint32_t>& slot_targe
   for (std::size_t r = 0; r < ranks; ++r) {
     Peer& p = by_rank[r];
     ascending(p.send_bodies), ascending(p.receive_bodies);
-    if (p.send_bodies.empty() && p.receive_bodies.empty() && p.send_slots.empty() && p.receive_slots.empty()) continue;
+    if (p.send_bodies.empty() && p.receive_bodies.empty() && p.send_listed.empty() && p.receive_listed.empty() &&
+        p.send_slots.empty() && p.receive_slots.empty())
+      continue;
     p.rank = static_cast<int>(r);
     share_.peers.push_back(std::move(p));
   }
@@ -342,6 +358,252 @@ void Engine::count_totals(std::size_t own_slots) {
   listed_total_ = inactive_total_ = export_total_ = 0;
   for (std::size_t k = 0; k < all.size(); k += 3)
     listed_total_ += all[k], inactive_total_ += all[k + 1], export_total_ += all[k + 2];
+}
+
+// ---- the halo of a rebuild ----------------------------------------------------------------------
+
+namespace {
+
+// Where the search bins a position: the periodic cell's fractional coordinates (periodic along
+// its periodic axes), or the position itself without a cell; and how far apart along each axis
+// two particles within `range` of each other can be there (the range over the cell's width
+// across that axis, a little more for the rounding).
+struct SearchFrame {
+  std::optional<boundary::CellGeometry> geometry;
+  std::array<bool, 3> periodic{false, false, false};
+  std::array<double, 3> reach{};
+
+  SearchFrame(const boundary::PeriodicCell* cell, double range) {
+    if (cell) geometry = cell->geometry(), periodic = cell->periodic;
+    for (int k = 0; k < 3; ++k) reach[k] = (cell ? range / cell->width(k) : range) * (1.0 + 1e-9) + 1e-300;
+  }
+  std::array<double, 3> coordinate(const Vec3& x) const {
+    const Vec3 s = geometry ? geometry->fractional(x) : x;
+    return {s.x, s.y, s.z};
+  }
+};
+
+// The span of a block's particles along each axis; along a periodic axis each coordinate is taken
+// within half a cell of the first particle's, so `low` and `high` are of no particular cell: a
+// test takes every image.
+struct Box {
+  std::array<double, 3> low, high;
+};
+
+// Whether a coordinate lies within `reach` of [low, high] along an axis: on a periodic axis, of
+// any image of it.
+bool near_span(double s, double low, double high, double reach, bool periodic) {
+  if (!periodic) return s >= low - reach && s <= high + reach;
+  const double length = high - low + 2.0 * reach;
+  if (length >= 1.0) return true;
+  const double t = s - (low - reach);
+  return t - std::floor(t) <= length;
+}
+
+// Whether two spans come within `reach` of each other along an axis (any images of them on a
+// periodic axis).
+bool near_spans(double low_a, double high_a, double low_b, double high_b, double reach, bool periodic) {
+  if (!periodic) return low_b <= high_a + reach && high_b >= low_a - reach;
+  const double length = high_a - low_a + 2.0 * reach, other = high_b - low_b;
+  if (length + other >= 1.0) return true;
+  const double t = high_b - (low_a - reach);
+  return t - std::floor(t) <= length + other;
+}
+
+// Bins at least the reach wide along every axis, the same on every rank (from the cell, and along
+// an axis that does not repeat from the blocks' boxes): two particles within the range lie in the
+// same or neighbouring bins along each axis (a periodic axis of fewer than 3 bins is one bin).
+class HaloGrid {
+ public:
+  HaloGrid(const SearchFrame& frame, const std::vector<Box>& boxes, std::size_t particles) : periodic_(frame.periodic) {
+    for (int k = 0; k < 3; ++k) {
+      if (periodic_[k]) {
+        const double fit = std::floor(1.0 / frame.reach[k]);
+        bins_[k] = fit >= 3.0 ? static_cast<int>(std::min(fit, 1024.0)) : 1;
+        continue;
+      }
+      double low = std::numeric_limits<double>::infinity(), high = -low;
+      for (const Box& b : boxes) low = std::min(low, b.low[k]), high = std::max(high, b.high[k]);
+      low_[k] = low, span_[k] = std::max(high - low, frame.reach[k]) * (1.0 + 1e-12);
+      bins_[k] = static_cast<int>(std::clamp(std::floor(span_[k] / frame.reach[k]), 1.0, 1024.0));
+    }
+    // Never many more bins than particles: wider bins are as sound.
+    while (count() > 4 * particles + 64) {
+      int k = static_cast<int>(std::max_element(bins_.begin(), bins_.end()) - bins_.begin());
+      bins_[k] = bins_[k] / 2 >= 3 || !periodic_[k] ? std::max(1, bins_[k] / 2) : 1;
+    }
+  }
+  std::size_t count() const { return static_cast<std::size_t>(bins_[0]) * bins_[1] * bins_[2]; }
+  std::array<int, 3> bin(const std::array<double, 3>& s) const {
+    std::array<int, 3> b;
+    for (int k = 0; k < 3; ++k) {
+      const double t = periodic_[k] ? s[k] - std::floor(s[k]) : (s[k] - low_[k]) / span_[k];
+      b[k] = std::clamp(static_cast<int>(t * bins_[k]), 0, bins_[k] - 1);
+    }
+    return b;
+  }
+  std::uint32_t index(const std::array<int, 3>& b) const {
+    return static_cast<std::uint32_t>((static_cast<std::size_t>(b[2]) * bins_[1] + b[1]) * bins_[0] + b[0]);
+  }
+  // Whether bin b or one of its neighbours is marked.
+  bool near_marked(const std::array<int, 3>& b, const std::vector<std::uint8_t>& marked) const {
+    std::array<int, 3> lo, hi;
+    for (int k = 0; k < 3; ++k) lo[k] = bins_[k] == 1 ? 0 : -1, hi[k] = bins_[k] == 1 ? 0 : 1;
+    for (int dz = lo[2]; dz <= hi[2]; ++dz)
+      for (int dy = lo[1]; dy <= hi[1]; ++dy)
+        for (int dx = lo[0]; dx <= hi[0]; ++dx) {
+          std::array<int, 3> n{b[0] + dx, b[1] + dy, b[2] + dz};
+          bool outside = false;
+          for (int k = 0; k < 3; ++k) {
+            if (periodic_[k]) n[k] = (n[k] + bins_[k]) % bins_[k];
+            outside |= n[k] < 0 || n[k] >= bins_[k];
+          }
+          if (!outside && marked[index(n)]) return true;
+        }
+    return false;
+  }
+
+ private:
+  std::array<bool, 3> periodic_;
+  std::array<int, 3> bins_{1, 1, 1};
+  std::array<double, 3> low_{}, span_{1.0, 1.0, 1.0};
+};
+
+// One round of messages: `sent[r]` to rank r, what each rank sends this one into `received[r]`
+// (sizes agreed first by an all-to-all).
+template <class T>
+void exchange_lists(parallel::Ranks& group, const std::vector<std::vector<T>>& sent, std::vector<std::vector<T>>& received) {
+  const std::size_t ranks = sent.size();
+  std::vector<std::size_t> counts(ranks);
+  for (std::size_t r = 0; r < ranks; ++r) counts[r] = sent[r].size();
+  const std::vector<std::size_t> incoming = group.exchange_sizes(counts);
+  received.assign(ranks, {});
+  std::vector<parallel::Message> messages;
+  for (std::size_t r = 0; r < ranks; ++r) {
+    if (counts[r] == 0 && incoming[r] == 0) continue;
+    received[r].resize(incoming[r]);
+    messages.push_back({static_cast<int>(r), sent[r].data(), counts[r] * sizeof(T), received[r].data(), incoming[r] * sizeof(T)});
+  }
+  group.exchange(messages);
+}
+
+struct Located {
+  Vec3 x;
+  std::uint64_t index;
+};
+
+}  // namespace
+
+// The positions this rank's search needs that other ranks move, brought current (docs/
+// architecture.md, "Many processes"). Each block's box is made from its particles now and
+// shared. A rank tells each other the bins of its particles within the contact range of one of
+// that rank's boxes; that rank sends back the positions of its particles within the range of one
+// of its own boxes that lie in those bins or their neighbours. A pair within the range has each
+// particle within it of the other's block's box, and the two in neighbouring bins: every particle
+// the search can pair with this rank's is sent. Returns the particles whose positions this rank
+// holds current, ascending: its own and those it was sent.
+std::vector<std::uint32_t> Engine::refresh_halo() {
+  parallel::Ranks& group = parallel::ranks();
+  const parallel::Traffic before = group.traffic();
+  ParticleStore& ps = w_.particles;
+  const std::size_t ranks = static_cast<std::size_t>(group.size()), me = static_cast<std::size_t>(group.rank());
+  double largest_radius = 0.0;
+  for (const Body& b : ps.body) largest_radius = std::max(largest_radius, b.radius);
+  const SearchFrame frame(w_.cell ? &*w_.cell : nullptr, 2.0 * largest_radius + w_.skin);
+  std::vector<Box> boxes(blocks_.size());
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) {
+    Box& box = boxes[b];
+    const std::array<double, 3> first = frame.coordinate(ps.position(blocks_[b].first));
+    box.low = box.high = first;
+    for (std::uint32_t p = blocks_[b].first; p < blocks_[b].end; ++p) {
+      std::array<double, 3> s = frame.coordinate(ps.position(p));
+      for (int k = 0; k < 3; ++k) {
+        if (frame.periodic[k]) s[k] -= std::round(s[k] - first[k]);
+        box.low[k] = std::min(box.low[k], s[k]), box.high[k] = std::max(box.high[k], s[k]);
+      }
+    }
+  }
+  share_ranges(boxes, &Engine::rank_first_block);
+  const HaloGrid grid(frame, boxes, ps.size());
+  const auto near_point = [&](const std::array<double, 3>& s, const Box& box) {
+    for (int k = 0; k < 3; ++k)
+      if (!near_span(s[k], box.low[k], box.high[k], frame.reach[k], frame.periodic[k])) return false;
+    return true;
+  };
+  const auto near_box = [&](const Box& a, const Box& c) {
+    for (int k = 0; k < 3; ++k)
+      if (!near_spans(a.low[k], a.high[k], c.low[k], c.high[k], frame.reach[k], frame.periodic[k])) return false;
+    return true;
+  };
+  // This rank's particles within the range of one of each rank's boxes, and their bins.
+  std::vector<std::vector<std::uint32_t>> exposed(ranks), bins(ranks);
+  std::vector<std::vector<std::size_t>> near(ranks);  // of one own block: each rank's blocks near its box
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) {
+    for (std::size_t r = 0; r < ranks; ++r) {
+      near[r].clear();
+      if (r == me) continue;
+      for (std::size_t c = share_.first_block[r]; c < share_.first_block[r + 1]; ++c)
+        if (near_box(boxes[b], boxes[c])) near[r].push_back(c);
+    }
+    for (std::uint32_t p = blocks_[b].first; p < blocks_[b].end; ++p) {
+      const std::array<double, 3> s = frame.coordinate(ps.position(p));
+      for (std::size_t r = 0; r < ranks; ++r)
+        if (std::any_of(near[r].begin(), near[r].end(), [&](std::size_t c) { return near_point(s, boxes[c]); }))
+          exposed[r].push_back(p), bins[r].push_back(grid.index(grid.bin(s)));
+    }
+  }
+  for (std::vector<std::uint32_t>& list : bins) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  std::vector<std::vector<std::uint32_t>> their_bins;
+  exchange_lists(group, bins, their_bins);
+  std::vector<std::uint8_t> marked(grid.count(), 0);
+  std::vector<std::vector<Located>> sent(ranks), received;
+  for (std::size_t r = 0; r < ranks; ++r) {
+    if (their_bins[r].empty()) continue;
+    for (const std::uint32_t bin : their_bins[r]) marked[bin] = 1;
+    for (const std::uint32_t p : exposed[r])
+      if (grid.near_marked(grid.bin(frame.coordinate(ps.position(p))), marked)) sent[r].push_back({ps.position(p), p});
+    for (const std::uint32_t bin : their_bins[r]) marked[bin] = 0;
+  }
+  exchange_lists(group, sent, received);
+  std::vector<std::uint32_t> current;
+  for (std::size_t r = 0; r < ranks; ++r) {
+    if (r == me)
+      for (std::size_t p = rank_first_particle(me); p < rank_first_particle(me + 1); ++p)
+        current.push_back(static_cast<std::uint32_t>(p));
+    for (const Located& l : received[r]) ps.body[l.index].x = l.x, current.push_back(static_cast<std::uint32_t>(l.index));
+  }
+  ++share_.halo_refreshes;
+  share_.halo_traffic += group.traffic() - before;
+  return current;  // the ranks' particles are consecutive ranges in rank order, each sent ascending
+}
+
+// The positions of the second particles of this rank's listed pairs that other ranks move, brought
+// current before an inner-list update measures the pairs' gaps (the peers agreed on them with the
+// ghosts, make_peer_lists).
+void Engine::refresh_listed() {
+  ParticleStore& ps = w_.particles;
+  const parallel::Traffic before = parallel::ranks().traffic();
+  std::vector<parallel::Message> messages;
+  std::vector<std::vector<Vec3>> buffers(share_.peers.size());
+  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
+    const Peer& p = share_.peers[q];
+    std::vector<Vec3>& buffer = buffers[q];
+    buffer.resize(p.send_listed.size() + p.receive_listed.size());
+    for (std::size_t k = 0; k < p.send_listed.size(); ++k) buffer[k] = ps.position(p.send_listed[k]);
+    messages.push_back({p.rank, buffer.data(), p.send_listed.size() * sizeof(Vec3), buffer.data() + p.send_listed.size(),
+                        p.receive_listed.size() * sizeof(Vec3)});
+  }
+  parallel::ranks().exchange(messages);
+  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
+    const Peer& p = share_.peers[q];
+    for (std::size_t k = 0; k < p.receive_listed.size(); ++k)
+      ps.body[p.receive_listed[k]].x = buffers[q][p.send_listed.size() + k];
+  }
+  ++share_.halo_refreshes;
+  share_.halo_traffic += parallel::ranks().traffic() - before;
 }
 
 // ---- a step's exchanges -----------------------------------------------------------------------

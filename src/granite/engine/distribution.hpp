@@ -17,9 +17,12 @@
 // that other ranks move, and every particle listed against a wall, whose contacts every rank holds
 // and evaluates: their motion), and sends the forces its pairs put on other ranks' particles
 // (their export slots). At a list rebuild or inner-list update each rank tells the others which
-// ghosts it needs and which of their particles its slots target. The particles' records are
-// shared (each rank's part to every rank) where a step reads all of them: a rebuild or inner-list
-// update (positions), a measuring step (particles and loads), a re-sort (with the displacements).
+// ghosts it needs, which second particles its listed pairs have, and which of their particles
+// its slots target. A rebuild's search reads the positions near the rank, which the others send
+// it (its halo, refresh_halo); an inner-list update those of its listed pairs' second particles
+// (refresh_listed). The particles' records are shared (each rank's part to every rank) where a
+// step reads all of them: a measuring step (particles and loads), a re-sort (with the
+// displacements).
 // At a re-sort, and at a new cut, a rank sends each of its pairs, with its history, to the rank
 // that now moves its first particle; at a checkpoint every rank's pairs go to rank 0, which
 // writes it.
@@ -51,6 +54,7 @@ struct Motion {
 struct Peer {
   int rank = 0;
   std::vector<std::uint32_t> send_bodies, receive_bodies;  // particles (store indices), ascending
+  std::vector<std::uint32_t> send_listed, receive_listed;  // of all the listed pairs, not only the active
   std::vector<std::uint32_t> send_slots, receive_slots;    // export slots, ascending
   std::vector<Motion> motion_buffer;
   std::vector<Export> export_buffer;
@@ -64,6 +68,8 @@ struct RankShare {
   std::int64_t cuts = 0;                 // the first, and every rebalance that moved blocks to another rank
   std::int64_t whole_shares = 0;         // of the whole state, or its records (distribution.hpp)
   parallel::Traffic whole_share_traffic;  // this rank's part of the traffic, in them
+  std::int64_t halo_refreshes = 0;        // of the positions a rebuild or an inner-list update reads
+  parallel::Traffic halo_traffic;         // this rank's part of the traffic, in them
 };
 
 // The runs of consecutive blocks, one per rank, that share `cost` (per block) most evenly: rank

@@ -106,10 +106,12 @@ void Engine::step(measure::ContactSums* sums) {
   ++w_.step;
   w_.time += w_.time_step;
   if (resort_due()) share(Shared::state), sort_particles();
-  if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild())
-    share(Shared::bodies), rebuild();
-  else if (inactive_total_ > 0 && needs_activation())
-    share(Shared::bodies), activate(false);
+  if ((rebuild_every_ > 0 && w_.step % rebuild_every_ == 0) || needs_rebuild()) {
+    rebuild();
+  } else if (inactive_total_ > 0 && needs_activation()) {
+    if (distributed_ && shared_ < Shared::bodies) refresh_listed();
+    activate(false);
+  }
 }
 
 void Engine::save(BinaryWriter& out) const { save_with(out, pairs_); }
@@ -321,12 +323,22 @@ void Engine::rebuild() {
   const ParticleStore& ps = w_.particles;
   list_order();
   if (distributed_ && whole_list_ && pairs_.size() == 0) make_blocks();  // a start: blocks for this N, cut by their particles
-  pairs_.replace(find_listed_pairs());
+  // An MPI rank searches its own rows among the positions it holds current: every particle's where
+  // they are all shared, else its own and the halo's it is sent (distribution.hpp).
+  const bool halo = distributed_ && shared_ < Shared::bodies;
+  const std::vector<std::uint32_t> current = halo ? refresh_halo() : std::vector<std::uint32_t>{};
+  pairs_.replace(find_listed_pairs(halo ? &current : nullptr));
   whole_list_ = !distributed_;
+  // Every rank holds every wall contact: each finds its own particles', and they are joined in rank order.
+  const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
+  const std::uint32_t first = distributed_ ? static_cast<std::uint32_t>(rank_first_particle(me)) : 0;
+  const std::uint32_t end =
+      distributed_ ? static_cast<std::uint32_t>(rank_first_particle(me + 1)) : static_cast<std::uint32_t>(ps.size());
   std::vector<WallPair> fresh_walls;
-  for (std::uint32_t p = 0; p < ps.size(); ++p)
+  for (std::uint32_t p = first; p < end; ++p)
     for (std::uint32_t k = 0; k < w_.walls.size(); ++k)
       if (w_.walls[k].distance(ps.position(p)) < ps.radius(p) + w_.skin) fresh_walls.push_back({p, k, 0});
+  if (distributed_ && !w_.walls.empty()) fresh_walls = parallel::ranks().gather_all(fresh_walls);
   wall_pairs_.replace(std::move(fresh_walls));
   if (w_.cell) edges_at_rebuild_ = w_.cell->edges;
   wall_points_at_rebuild_.clear();

@@ -170,7 +170,9 @@ class Engine {
   void arrange(bool active_first);
   void sort_particles();
   bool resort_due() const { return sort_interval_ > 0 && w_.step % sort_interval_ == 0; }  // at the end of a step
-  std::vector<Pair> find_listed_pairs() const;
+  std::vector<Pair> find_listed_pairs(const std::vector<std::uint32_t>* current) const;
+  std::vector<std::uint32_t> refresh_halo();
+  void refresh_listed();
   bool has_cut() const;
   bool cut_among_ranks();
   void move_pairs_to_owners();

@@ -22,23 +22,31 @@ struct Grid {
 // The bin along axis k of a coordinate scaled to [0, 1).
 int bin_along(const Grid& g, double coordinate, int k) { return std::clamp(static_cast<int>(coordinate * g.bins[k]), 0, g.bins[k] - 1); }
 
-// Assigns every particle to a bin; returns CSR arrays (start per bin, particles by bin).
-void bin_particles(const std::vector<std::array<double, 3>>& coordinate, const Grid& g, std::vector<std::uint32_t>& start,
-                   std::vector<std::uint32_t>& order, std::vector<std::uint32_t>& bin_of) {
-  const std::size_t n = coordinate.size();
+// The particles binned: every one, or the `members` alone (store indices, ascending).
+struct Members {
+  std::size_t n;
+  const std::vector<std::uint32_t>* listed;
+  std::size_t size() const { return listed ? listed->size() : n; }
+  std::uint32_t operator[](std::size_t k) const { return listed ? (*listed)[k] : static_cast<std::uint32_t>(k); }
+};
+
+// Assigns every member to a bin; returns CSR arrays (start per bin, members by bin).
+void bin_particles(const std::vector<std::array<double, 3>>& coordinate, const Members& members, const Grid& g,
+                   std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& order, std::vector<std::uint32_t>& bin_of) {
   const std::size_t total = static_cast<std::size_t>(g.bins[0]) * g.bins[1] * g.bins[2];
   start.assign(total + 1, 0);
-  bin_of.resize(n);
-  for (std::size_t p = 0; p < n; ++p) {
+  bin_of.resize(coordinate.size());
+  for (std::size_t m = 0; m < members.size(); ++m) {
+    const std::uint32_t p = members[m];
     std::array<int, 3> b;
     for (int k = 0; k < 3; ++k) b[k] = bin_along(g, coordinate[p][k], k);
     bin_of[p] = static_cast<std::uint32_t>((static_cast<std::size_t>(b[2]) * g.bins[1] + b[1]) * g.bins[0] + b[0]);
     ++start[bin_of[p] + 1];
   }
   for (std::size_t b = 0; b < total; ++b) start[b + 1] += start[b];
-  order.resize(n);
+  order.resize(members.size());
   std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t p = 0; p < n; ++p) order[fill[bin_of[p]]++] = static_cast<std::uint32_t>(p);
+  for (std::size_t m = 0; m < members.size(); ++m) order[fill[bin_of[members[m]]]++] = members[m];
 }
 
 [[noreturn]] void throw_image_overflow(const ParticleStore& ps, std::size_t i, std::size_t j, const std::array<int, 3>& image) {
@@ -64,8 +72,8 @@ struct Binned {
   std::vector<std::array<int, 3>> whole;  // integer part of the fractional coordinates
 };
 
-Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell, double cutoff) {
-  const std::size_t n = ps.size();
+Binned scale_to_grid(const ParticleStore& ps, const Members& members, const boundary::PeriodicCell* cell, double cutoff) {
+  const std::size_t n = ps.size(), count = members.size();
   Binned b;
   b.coordinate.resize(n);
   b.whole.assign(n, {0, 0, 0});
@@ -73,15 +81,18 @@ Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell
   if (cell) {
     b.H = cell->edges;
     const boundary::CellGeometry geometry = cell->geometry();
-    for (std::size_t p = 0; p < n; ++p) geometry.split(ps.position(p), b.whole[p], b.coordinate[p]);
+    for (std::size_t m = 0; m < count; ++m)
+      geometry.split(ps.position(members[m]), b.whole[members[m]], b.coordinate[members[m]]);
     for (int k = 0; k < 3; ++k) {
       const double width = cell->width(k);
       if (!cell->periodic[k]) {  // binned over the particles' span of fractional coordinates
         double low = 1e300, high = -1e300;
-        for (std::size_t p = 0; p < n; ++p) low = std::min(low, b.coordinate[p][k]), high = std::max(high, b.coordinate[p][k]);
+        for (std::size_t m = 0; m < count; ++m)
+          low = std::min(low, b.coordinate[members[m]][k]), high = std::max(high, b.coordinate[members[m]][k]);
         const double span = std::max(high - low, cutoff / width);
         g.bins[k] = std::clamp(static_cast<int>(span * width / cutoff), 1, 1 << 10);
-        for (std::size_t p = 0; p < n; ++p) b.coordinate[p][k] = (b.coordinate[p][k] - low) / (span * (1.0 + 1e-12));
+        for (std::size_t m = 0; m < count; ++m)
+          b.coordinate[members[m]][k] = (b.coordinate[members[m]][k] - low) / (span * (1.0 + 1e-12));
         continue;
       }
       g.periodic[k] = true;
@@ -91,18 +102,18 @@ Binned scale_to_grid(const ParticleStore& ps, const boundary::PeriodicCell* cell
     }
   } else {
     std::array<double, 3> low{1e300, 1e300, 1e300}, high{-1e300, -1e300, -1e300};
-    for (std::size_t p = 0; p < n; ++p) {
-      const Vec3& x = ps.position(p);
+    for (std::size_t m = 0; m < count; ++m) {
+      const Vec3& x = ps.position(members[m]);
       const double c[3] = {x.x, x.y, x.z};
       for (int k = 0; k < 3; ++k) low[k] = std::min(low[k], c[k]), high[k] = std::max(high[k], c[k]);
     }
     for (int k = 0; k < 3; ++k) {
       const double extent = std::max(high[k] - low[k], cutoff);
       g.bins[k] = std::clamp(static_cast<int>(extent / cutoff), 1, 1 << 10);
-      for (std::size_t p = 0; p < n; ++p) {
-        const Vec3& x = ps.position(p);
+      for (std::size_t m = 0; m < count; ++m) {
+        const Vec3& x = ps.position(members[m]);
         const double c = k == 0 ? x.x : k == 1 ? x.y : x.z;
-        b.coordinate[p][k] = (c - low[k]) / (extent * (1.0 + 1e-12));
+        b.coordinate[members[m]][k] = (c - low[k]) / (extent * (1.0 + 1e-12));
       }
     }
   }
@@ -133,7 +144,7 @@ std::vector<std::uint32_t> spatial_order(const ParticleStore& ps, const boundary
   std::vector<std::uint32_t> order(n);
   for (std::size_t p = 0; p < n; ++p) order[p] = static_cast<std::uint32_t>(p);
   if (n == 0) return order;
-  const Binned b = scale_to_grid(ps, cell, contact_range(ps, skin));
+  const Binned b = scale_to_grid(ps, Members{n, nullptr}, cell, contact_range(ps, skin));
   std::vector<std::uint64_t> code(n);
   for (std::size_t p = 0; p < n; ++p) {
     std::uint64_t c = 0;
@@ -148,17 +159,18 @@ std::vector<std::uint32_t> spatial_order(const ParticleStore& ps, const boundary
 }
 
 std::vector<Pair> find_pairs(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin, std::size_t first_row,
-                             std::size_t end_row) {
+                             std::size_t end_row, const std::vector<std::uint32_t>* candidates) {
   const std::size_t n = ps.size();
   end_row = std::min(end_row, n);
   if (first_row >= end_row) return {};
-  Binned binned = scale_to_grid(ps, cell, contact_range(ps, skin));
+  const Members members{n, candidates};
+  Binned binned = scale_to_grid(ps, members, cell, contact_range(ps, skin));
   const Grid& g = binned.g;
   const Mat3& H = binned.H;
   const auto& whole = binned.whole;
 
   std::vector<std::uint32_t> start, order, bin_of;
-  bin_particles(binned.coordinate, g, start, order, bin_of);
+  bin_particles(binned.coordinate, members, g, start, order, bin_of);
   std::vector<std::array<double, 3>>().swap(binned.coordinate);  // binned: not needed at the list's allocation
 
   // Each row's pairs, as (j, image of j seen from i); `emit` receives them in no particular order.

@@ -42,10 +42,13 @@ static_assert(sizeof(Pair) == 12);
 // [first_row, end_row) (default: all). Positions may lie anywhere (they are not wrapped); with a
 // cell, each is binned by its fractional part. Rows are searched in parallel (OpenMP); the list
 // does not depend on the number of threads, and the lists of consecutive row ranges, put one
-// after the other, are the list of their union. Throws NumericalFault for a pair more than
-// Pair::image_limit periodic images apart.
+// after the other, are the list of their union. `candidates` (store indices, ascending, the rows
+// among them): the only particles searched, whose positions the caller holds current (an MPI
+// rank's own and its halo, distribution.hpp); every particle when null. Throws NumericalFault for
+// a pair more than Pair::image_limit periodic images apart.
 std::vector<Pair> find_pairs(const ParticleStore& particles, const boundary::PeriodicCell* cell, double skin,
-                             std::size_t first_row = 0, std::size_t end_row = SIZE_MAX);
+                             std::size_t first_row = 0, std::size_t end_row = SIZE_MAX,
+                             const std::vector<std::uint32_t>* candidates = nullptr);
 
 // A spatially coherent order of the particles: new position k holds particle order[k]. Bins of
 // about one contact range, visited along a Morton (Z-order) curve; ties keep the present order.
