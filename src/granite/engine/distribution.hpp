@@ -19,8 +19,8 @@
 // (their export slots). At a list rebuild or inner-list update each rank tells the others which
 // ghosts it needs, which second particles its listed pairs have, and which of their particles
 // its slots target. A rebuild's search reads the positions near the rank, which the others send
-// it (its halo, refresh_halo); an inner-list update those of its listed pairs' second particles
-// (refresh_listed). The particles' records are shared (each rank's part to every rank) where a
+// it (its halo, refresh_halo in halo.cpp); an inner-list update those of its listed pairs' second
+// particles (refresh_listed). The particles' records are shared (each rank's part to every rank) where a
 // step reads all of them: a measuring step (particles and loads), a re-sort (with the
 // displacements).
 // At a re-sort, and at a new cut, a rank sends each of its pairs, with its history, to the rank

@@ -196,4 +196,13 @@ class Engine {
   std::size_t owner_of_particle(std::uint32_t p) const;
 };
 
+// Each rank's part of a per-block or per-particle array to every rank, in place.
+template <class T>
+inline void Engine::share_ranges(std::vector<T>& values, std::size_t (Engine::*first_of)(std::size_t) const) {
+  const std::size_t ranks = share_.first_block.size() - 1;
+  std::vector<std::size_t> counts(ranks);
+  for (std::size_t r = 0; r < ranks; ++r) counts[r] = ((this->*first_of)(r + 1) - (this->*first_of)(r)) * sizeof(T);
+  parallel::ranks().gather_all(values.data(), counts);
+}
+
 }  // namespace granite::engine
