@@ -453,6 +453,9 @@ class Simulation final : public engine::RunObserver {
     else if (follower_)
       follower_->measured(stage, m, sums, snapshot);
     bool end = false;
+    // A script reads the particles from on_output (a script may give one to rank 0 alone): every
+    // rank's records current first.
+    if (parallel::ranks().distributed() && parallel::ranks().any(!on_output_.is_none())) sim_->share_particles();
     if (!on_output_.is_none()) {
       py::gil_scoped_acquire gil;
       in_callback_ = true;

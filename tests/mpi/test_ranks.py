@@ -251,7 +251,8 @@ def test_rebuilds_and_inner_list_updates_read_only_the_halo_and_keep_the_bits(ra
     rebuilds. Neither shares the particles' records any more: a rebuild brings each rank the
     positions of the other ranks' particles near its blocks (the halo), an update those of its
     listed pairs' second particles. A particle missed by either changes the lists, or the pairs
-    activated, and the state: the runs must be one process's."""
+    activated, and the state: the runs must be one process's. Nor does a measuring step share the
+    records: its sums over the particles are the blocks'."""
     work = random_packing
     case = work / "updates.toml"
     case.write_text((work / "shear.toml").read_text().replace('skin = "1e-6m"', 'skin = "3e-6m"').replace("vtk_interval = 700", "vtk = false"))
@@ -264,6 +265,8 @@ def test_rebuilds_and_inner_list_updates_read_only_the_halo_and_keep_the_bits(ra
         same_files(work / "updates-one", out, ["history.csv", "state.bin"])
         s = json.loads((out / "summary.json").read_text())
         assert s["ranks"]["halo_refreshes"] >= counts["inner_list_updates"], s["ranks"]  # each update its own
+        # 33 measuring steps (one every 100), none of which shares the records any more (35 shares before).
+        assert s["ranks"]["whole_state_shares"] <= 4, s["ranks"]
 
 
 def test_a_rebalance_moves_blocks_between_ranks_and_keeps_the_bits(random_packing):

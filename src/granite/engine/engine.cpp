@@ -102,6 +102,7 @@ void Engine::step(measure::ContactSums* sums) {
   if (overlap_fault_) report_overlap_fault();
   if (distributed_) send_exports();
   integrate();
+  if (sums && sums->full) sum_particles(sums->particles);
   if (distributed_) shared_ = Shared::none;
   ++w_.step;
   w_.time += w_.time_step;

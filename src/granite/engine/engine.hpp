@@ -97,6 +97,9 @@ class Engine {
   // current, before a measurement reads them; `synchronize` the contact lists and their histories
   // too, before a checkpoint. Every rank calls them at the same step. Nothing in one process.
   void share_particles() { share(Shared::particles); }
+  // The tracked particles' records and loads current on every rank, for the files rank 0 writes
+  // at a measuring step (every rank calls it at the same step; nothing in one process).
+  void share_tracked();
   void synchronize() { share(Shared::all); }
   const RankShare& rank_share() const { return share_; }
 
@@ -117,6 +120,7 @@ class Engine {
   std::vector<std::uint32_t> import_slot_, import_target_;  // by target block, then target, then slot
   std::vector<BlockTotals> totals_;
   std::vector<MotionTotals> motion_totals_;
+  std::vector<measure::ParticleSums> particle_totals_;  // a measuring step's, by block
   // Reference for the rebuild criterion.
   std::vector<Vec3> displacement_;  // fluctuating displacement since the last activation
   double largest_displacement_ = 0.0, largest_radius_ = 0.0;  // over the particles, after the last step
@@ -153,6 +157,7 @@ class Engine {
   void pair_forces(measure::ContactSums* sums);
   void integrate();
   void integrate_block(std::size_t b);
+  void sum_particles(measure::ParticleSums& sums);
   double pair_closing(double moved, const Mat3& edges_then) const;
   bool needs_rebuild() const;
   bool needs_activation() const;

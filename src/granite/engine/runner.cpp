@@ -130,17 +130,16 @@ bool interrupt_agreed(std::int64_t step) {
 
 // Non-finite stress or motion, a particle whose centre went through a wall, or energy created
 // from nothing (an unstable integration).
-void check_state(const World& w, const StageSetup& stage, const measure::Measurement& m) {
+void check_state(const World& w, const StageSetup& stage, const measure::Measurement& m, const measure::ParticleSums& moved) {
   if (!std::isfinite(m.p) || !std::isfinite(m.energy.kinetic()) || !std::isfinite(m.fluctuation))
     throw NumericalFault(fmt::format("non-finite state at step {} (t = {:.6g} s) in stage '{}': the integration diverged; lower "
                                      "integration.time_step_fraction (time step {:.4g} s, critical estimate {:.4g} s)",
                                      m.step, m.time, stage.name, w.time_step, w.critical_time_step));
-  for (std::size_t k = 0; k < w.walls.size(); ++k)
-    for (std::size_t p = 0; p < w.particles.size(); ++p)
-      if (w.walls[k].distance(w.particles.position(p)) < 0.0)
-        throw NumericalFault(fmt::format("particle {} left the domain through wall '{}' at step {} (t = {:.6g} s) in stage '{}': "
-                                         "the time step ({:.4g} s, critical estimate {:.4g} s) is too large for its speed",
-                                         w.particles.id(p), w.walls[k].name, m.step, m.time, stage.name, w.time_step, w.critical_time_step));
+  if (moved.outside_wall != UINT32_MAX)
+    throw NumericalFault(fmt::format(
+        "particle {} left the domain through wall '{}' at step {} (t = {:.6g} s) in stage '{}': "
+        "the time step ({:.4g} s, critical estimate {:.4g} s) is too large for its speed",
+        moved.outside_particle, w.walls[moved.outside_wall].name, m.step, m.time, stage.name, w.time_step, w.critical_time_step));
   if (m.energy.balance_error > w.energy_error_limit)
     throw NumericalFault(fmt::format(
         "energy created from nothing at step {} (t = {:.6g} s) in stage '{}': the energy balance is off by {:+.3g} of its "
@@ -243,7 +242,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
                                      : snapshot                      ? measure::Records::this_rank
                                                                      : measure::Records::none;
     const measure::Measurement m = sim.step_and_measure(records);
-    check_state(w, stage, m);
+    check_state(w, stage, m, sim.last_sums().particles);
     if (snapshot) state.last_snapshot = m.step;
     observer.measured(stage, m, sim.last_sums(), snapshot);
     return m;
@@ -366,7 +365,7 @@ RunReport run_from(Simulation& sim, const std::vector<StageSetup>& stages, const
       } else if (done == 0) {
         // The stage's start row: its first step's force evaluation, its boundary settings applied.
         const measure::Measurement m = sim.step_and_observe();
-        check_state(w, stage, m);
+        check_state(w, stage, m, sim.last_sums().particles);
         observer.stage_started(stage, m, sim.last_sums());
         report_progress(m, done);
       } else {

@@ -134,7 +134,12 @@ measure::Measurement Simulation::measured_step(bool measuring, measure::Records 
   } else {
     engine_->step(&sums_);
   }
-  engine_->share_particles();  // the measurement reads every particle
+  // The measurement is the blocks' sums; rank 0 writes the tracked particles, and a snapshot or
+  // the contacts every rank keeps (the Python module's) read the records their contacts name.
+  if (records != measure::Records::none)
+    engine_->share_particles();
+  else
+    engine_->share_tracked();
   const measure::Measurement m = measure::measure(*world_, sums_);
   if (control_) control_->after_step(*world_, sums_, measuring ? &m : nullptr);
   return m;

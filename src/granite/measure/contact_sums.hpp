@@ -1,6 +1,7 @@
 #pragma once
 // What the force pass accumulates over the contacts on a measuring step, so measurements cost
 // one pass the run makes anyway and no per-contact storage.
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -23,6 +24,26 @@ struct ContactRecord {  // for VTK snapshots and their contact tables
 // contact's, on every rank (the Python module's contacts). One process keeps all it is asked for.
 enum class Records { none, this_rank, all };
 
+// What a measuring step sums over the particles, after their motion: a block's part (summed in
+// its particles' order), and the blocks' parts added in block order, as the contact sums are.
+struct ParticleSums {
+  double kinetic_translational = 0.0, kinetic_rotational = 0.0;  // J, of the free particles
+  Mat3 mass_velocity_velocity;                                   // sum of m v (x) v over the free particles, kg m2/s2
+  double resultant = 0.0;                                        // sum of |F + m g| over the free particles, N
+  double fluctuation = 0.0;                                      // the largest |x - F x0|, m
+  double max_spin = 0.0;                                         // rad/s
+  // The first wall (by index) a particle's centre went through, and the lowest id among the
+  // particles that did; UINT32_MAX where none did.
+  std::uint32_t outside_wall = UINT32_MAX, outside_particle = UINT32_MAX;
+  void add(const ParticleSums& part) {
+    kinetic_translational += part.kinetic_translational, kinetic_rotational += part.kinetic_rotational;
+    mass_velocity_velocity += part.mass_velocity_velocity, resultant += part.resultant;
+    fluctuation = std::max(fluctuation, part.fluctuation), max_spin = std::max(max_spin, part.max_spin);
+    if (part.outside_wall < outside_wall || (part.outside_wall == outside_wall && part.outside_particle < outside_particle))
+      outside_wall = part.outside_wall, outside_particle = part.outside_particle;
+  }
+};
+
 struct ContactSums {
   bool full = true;       // false: only what a stress servo needs (force_branch, stiffness)
   // Sum over sphere-sphere contacts of f_j (x) l, N m (compression positive), and over sphere-wall
@@ -40,6 +61,7 @@ struct ContactSums {
   double elastic_tangential = 0.0;   // J
   double elastic_rolling = 0.0;      // J, in the rolling and twisting springs
   std::vector<std::uint16_t> per_particle;  // contacts of each particle (walls included)
+  ParticleSums particles;                   // the engine's, after the step's motion
   bool keep_records = false;
   bool records_local = false;  // Records::this_rank in an MPI run: records of this rank's contacts only
   // With records_local: the particles this rank moves, store indices [first_own_particle, end_own_particle).

@@ -47,18 +47,11 @@ Measurement measure(const engine::World& w, const ContactSums& sums) {
     const Vec3 load = engine::wall_load(w, k);
     m.walls.push_back({w.walls[k].point, load, engine::wall_stress(w, k, load)});
   }
-  double resultant = 0.0;
-  const Mat3 F = w.cell ? w.cell->deformation() : Mat3::identity();
-  for (std::size_t p = 0; p < ps.size(); ++p) {
-    m.fluctuation = std::max(m.fluctuation, norm(ps.position(p) - F * w.initial_positions[p]));
-    m.max_spin = std::max(m.max_spin, norm(ps.spin(p)));
-    if (ps.fixed(p)) continue;  // infinite mass: outside the ledger and the balance of forces
-    const Vec3 v = ps.velocity(p), s = ps.spin(p);
-    m.energy.kinetic_translational += 0.5 * ps.mass(p) * dot(v, v);
-    m.energy.kinetic_rotational += 0.5 * ps.inertia(p) * dot(s, s);
-    if (m.volume > 0.0) m.kinetic_stress += outer(v, v) * (ps.mass(p) / m.volume);
-    resultant += norm(ps.force(p) + w.gravity * ps.mass(p));
-  }
+  const ParticleSums& moving = sums.particles;
+  m.fluctuation = moving.fluctuation, m.max_spin = moving.max_spin;
+  m.energy.kinetic_translational = moving.kinetic_translational, m.energy.kinetic_rotational = moving.kinetic_rotational;
+  if (m.volume > 0.0) m.kinetic_stress = moving.mass_velocity_velocity * (1.0 / m.volume);
+  const double resultant = moving.resultant;
   const Invariants inv = invariants(m.stress);
   m.principal = inv.principal;
   m.p = inv.p, m.q = inv.q, m.lode = inv.lode;
