@@ -32,7 +32,8 @@ void Engine::sum_particles(measure::ParticleSums& sums) {
     }
     for (std::uint32_t k = 0; k < w_.walls.size() && part.outside_wall == UINT32_MAX; ++k)
       for (std::uint32_t p = blocks_[b].first; p < blocks_[b].end; ++p)
-        if (w_.walls[k].distance(ps.position(p)) < 0.0) part.outside_wall = k, part.outside_particle = std::min(part.outside_particle, ps.id(p));
+        if (w_.walls[k].distance(ps.position(p)) < 0.0)
+          part.outside_wall = k, part.outside_particle = std::min(part.outside_particle, ps.id(p));
     particle_totals_[static_cast<std::size_t>(b)] = part;
   }
   if (distributed_) share_ranges(particle_totals_, &Engine::rank_first_block);
@@ -44,7 +45,8 @@ void Engine::share_tracked() {
   if (!distributed_ || shared_ >= Shared::particles || w_.tracked.empty()) return;
   ParticleStore& ps = w_.particles;
   const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
-  const std::uint32_t first = static_cast<std::uint32_t>(rank_first_particle(me)), end = static_cast<std::uint32_t>(rank_first_particle(me + 1));
+  const std::uint32_t first = static_cast<std::uint32_t>(rank_first_particle(me)),
+                      end = static_cast<std::uint32_t>(rank_first_particle(me + 1));
   struct Record {
     Body body;
     Load load;
