@@ -1,9 +1,10 @@
 // The engine's law-free parts (engine.hpp says what a step does): the step's schedule, the
 // integrator, the rebuild and activation criteria, the lists' blocks and export slots, the
 // spatial re-sort and the checkpoint.
-// Past 500 lines (about 520): these share the engine's private state and the step's order, and
-// the MPI part is already in distribution.cpp; the split that would pay next is the lists
-// (rebuild, activation, blocks, export slots) into a file of their own, a move of its own.
+// Past 500 lines (about 540): these share the engine's private state and the step's order, and
+// the MPI part is already in distribution.cpp, halo.cpp and measuring.cpp; the split that would
+// pay next is the lists (rebuild, activation, blocks, export slots) into a file of their own, a
+// move of its own.
 #include "granite/engine/engine.hpp"
 
 #include <omp.h>
