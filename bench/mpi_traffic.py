@@ -7,7 +7,7 @@ received and the messages sent: in all, in the halos of the list rebuilds and in
 and in the shares of the whole state (engine/distribution.hpp). Then it fits the step's own
 exchange (ghosts, export slots, block totals) and a halo's bytes to c n^(2/3), n = N / P spheres
 per rank (a subdomain's surface), and projects them to P ranks of n spheres each on a cluster,
-with a measuring step's sum of the contact counts (every --measure-every steps); and fits rank 0's
+with a measuring step's contact counts of the ghosts (every --measure-every steps); and fits rank 0's
 memory at the largest N to replicated + own / P bytes a sphere, projected the same way.
 
 usage: bench/mpi_traffic.py [--build build] [--benchmark B1] [--particles 32000,256000] [--rebuild-every 50]
@@ -47,7 +47,7 @@ def main():
                     help="steps between list rebuilds, each a halo's refresh (the engine aims at an inner-list "
                          "update, a refresh of the listed pairs' positions, every 50 steps)")
     ap.add_argument("--measure-every", type=int, default=100,
-                    help="steps between measuring steps in the projection, each a sum of the contact counts")
+                    help="steps between measuring steps in the projection, each sending the ghosts' contact counts")
     ap.add_argument("--project", default="100000000:1024", help="N:P of the projection")
     ap.add_argument("--rate", type=float, default=3.0e6, help="particle-steps/s of one core (this machine's B1)")
     ap.add_argument("--bandwidth", type=float, default=12.5e9, help="bytes/s a rank receives at (100 Gb/s)")
@@ -99,9 +99,11 @@ def main():
     halo_rate = statistics.mean(r["halos"] / r["steps"] for r in with_halos)
     print(f"a halo received per rank, compact subdomains: {h:.0f} (N/P)^(2/3) bytes (within {100 * h_spread:.0f}%); "
           f"{halo_rate:.4f} a step")
-    # A measuring step sums each particle's contact count over the ranks (2 bytes a sphere, an
-    # all-reduce: about twice that through each rank); its other sums are the blocks'.
-    per_sphere = 2.0 * 2.0
+    # A measuring step sends each rank's count of its pairs' contacts on each of its ghosts to the
+    # ghost's rank (2 bytes a ghost, to the same neighbours as the exchange; engine/measuring.cpp):
+    # at most 2 / 72 of the exchange's bytes, a ghost's motion being 72 bytes of them. Its other
+    # sums are the blocks'.
+    count_share = 2.0 / 72.0
     big_n, big_p = map(int, a.project.split(":"))
     n_rank = big_n / big_p
     blocks = max(64, big_n // 32768) // 4 * 4  # engine.cpp, make_blocks
@@ -115,14 +117,15 @@ def main():
     # messages to the neighbours.
     halo_bytes = h * n_rank ** (2.0 / 3.0) + 48 * blocks
     halo = halo_rate * (halo_bytes / a.bandwidth + (2 * 2 * 26 + 3 * math.log2(big_p)) * a.latency)
-    shares = per_sphere * (big_n - n_rank) / a.bandwidth / a.measure_every
+    counts_bytes = count_share * c * n_rank ** (2.0 / 3.0)
+    shares = (counts_bytes / a.bandwidth + 2 * 26 * a.latency) / a.measure_every
     print(f"projection, N = {big_n:.3g} on P = {big_p} ({n_rank:.0f} spheres and {blocks // big_p} blocks a rank), "
           f"{a.rate:.3g} particle-steps/s a core, {a.bandwidth:.3g} B/s, {a.latency:.1e} s a message, {messages:.0f} messages:")
     print(f"  compute {1e3 * compute:.2f} ms a step; the exchange {exchange_bytes / 1e6:.2f} MB, {1e3 * exchange:.3f} ms "
           f"(efficiency {compute / (compute + exchange):.3f} from it alone); a halo {halo_bytes / 1e6:.2f} MB, "
           f"{1e3 * halo:.3f} ms a step at {halo_rate:.4f} a step (efficiency {compute / (compute + exchange + halo):.3f} "
-          f"with them); a measuring step's sum of the contact counts {per_sphere * (big_n - n_rank) / 1e9:.2f} GB, "
-          f"{1e3 * shares:.2f} ms a step at one every {a.measure_every} steps (efficiency "
+          f"with them); a measuring step's contact counts {counts_bytes / 1e3:.1f} kB, "
+          f"{1e3 * shares:.4f} ms a step at one every {a.measure_every} steps (efficiency "
           f"{compute / (compute + exchange + halo + shares):.3f} with it)")
     # Rank 0's memory (peak RSS over the run's setup, bytes a sphere of the whole run) at the
     # largest N, fitted to replicated + own / P: every rank holds every particle's record, and

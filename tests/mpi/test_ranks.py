@@ -269,6 +269,25 @@ def test_rebuilds_and_inner_list_updates_read_only_the_halo_and_keep_the_bits(ra
         assert s["ranks"]["whole_state_shares"] <= 4, s["ranks"]
 
 
+def test_checkpoints_with_rolling_and_twisting_resistance_are_one_process_s_on_2_and_3_ranks(random_packing):
+    """With rolling and twisting resistance a checkpoint's contacts are three sections (the keys,
+    the law's histories, the resistance's), each of which rank 0 takes from every rank in turn, its
+    rows in key order: the checkpoint and the final state must be one process's, byte for byte."""
+    work = random_packing
+    case = work / "resistance.toml"
+    resistance = '[law.rolling]\nfriction = 0.1\ndamping = 0.3\n[law.twisting]\nmodel = "constant-torque"\nfriction = 0.05\n'
+    text = (work / "shear.toml").read_text()
+    text = text.replace('name = "hertz-mindlin"\n', 'name = "hertz-mindlin"\n' + resistance)
+    text = text.replace('from = "prepared"', 'from = "prepared"\ncontacts = false')  # saved without resistance
+    case.write_text(text.replace("vtk_interval = 700", "vtk = false\ncheckpoint_interval = 1500"))
+    run_ok(0, "run", case, "--out", work / "resistance-one")
+    assert (work / "resistance-one" / "checkpoint.bin").stat().st_size > 1e6
+    for ranks in (2, 3):
+        out = work / f"resistance-{ranks}"
+        run_ok(ranks, "run", case, "--out", out)
+        same_files(work / "resistance-one", out, ["history.csv", "checkpoint.bin", "state.bin"])
+
+
 def test_a_rebalance_moves_blocks_between_ranks_and_keeps_the_bits(random_packing):
     """GRANITE_TEST_CUT gives the ranks a poor cut of the 4 blocks until the first re-sort: 1 and 3
     on 2 ranks (cost imbalance about 1.5), 2, 1 and 1 on 3. The re-sort at step 1,000 then

@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace granite {
@@ -38,7 +39,20 @@ class BinaryWriter {
     put<std::uint64_t>(s.size());
     buffer_.append(s);
   }
+  // Bytes as they are (a part of a section whose header was put before).
+  void append(std::string_view bytes) { buffer_.append(bytes); }
+  // A string put as put(std::string) does, written in place: begin_string's offset to
+  // end_string, which sets its size to what was put in between.
+  std::size_t begin_string() {
+    put<std::uint64_t>(0);
+    return buffer_.size();
+  }
+  void end_string(std::size_t begun) {
+    const std::uint64_t size = buffer_.size() - begun;
+    std::memcpy(buffer_.data() + begun - sizeof size, &size, sizeof size);
+  }
   const std::string& bytes() const { return buffer_; }
+  std::string take() { return std::move(buffer_); }
 
  private:
   std::string buffer_;

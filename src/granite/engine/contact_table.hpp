@@ -7,6 +7,7 @@
 // checkpoint) are written once for every law, with one virtual call per operation, not per
 // contact. The contact pass reads and writes the histories typed, through histories_of<Law>.
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -83,9 +84,15 @@ class HistoryStore {
   // Row c receives row from[c]; `from` is used up (core/permute.hpp).
   virtual void permute(std::vector<std::uint32_t>& from) = 0;
   virtual void carry(const std::vector<std::uint32_t>& match) = 0;  // carry_rows
-  // Checkpoints: the given rows' histories, in that order (save_histories); `load` reads them
-  // back into a table of `size` rows, every other row without a history.
-  virtual void save(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const = 0;
+  // Checkpoints: the header of `rows` histories, and the given rows' histories in that order
+  // (save_histories: the header, then the rows); `load` reads them back into a table of `size`
+  // rows, every other row without a history.
+  virtual void save_header(BinaryWriter& out, std::uint64_t rows) const = 0;
+  virtual void save_rows(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const = 0;
+  void save(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const {
+    save_header(out, rows.size());
+    save_rows(out, rows);
+  }
   virtual void load(BinaryReader& in, std::size_t size, const std::vector<std::uint32_t>& rows) = 0;
   // Rows [first, end) as bytes, and bytes back into the rows from `first` on: the ranks of an MPI
   // run share the histories of the contacts each evaluates (engine/distribution.hpp).
@@ -111,11 +118,9 @@ class LawHistories final : public HistoryStore {
         from, [this](std::size_t c) { return table.get(c); }, [this](std::size_t c, const History& h) { table.set(c, h); });
   }
   void carry(const std::vector<std::uint32_t>& match) override { carry_rows(table, match); }
-  void save(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const override {
-    std::vector<History> kept;
-    kept.reserve(rows.size());
-    for (const std::uint32_t c : rows) kept.push_back(table.get(c));
-    save_histories<D>(out, kept);
+  void save_header(BinaryWriter& out, std::uint64_t rows) const override { save_history_header<D>(out, rows); }
+  void save_rows(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const override {
+    for (const std::uint32_t c : rows) save_history_row<D>(out, table.get(c));
   }
   void load(BinaryReader& in, std::size_t size, const std::vector<std::uint32_t>& rows) override {
     const std::vector<History> kept = load_histories<D>(in);
@@ -249,16 +254,35 @@ class ContactTable {
   // In key order (the engine keeps its list in blocks' active-first order): every key, then the
   // touching ones' histories (the law's, then the resistance's).
   void save(BinaryWriter& out) const {
-    std::vector<Key> sorted;
-    std::vector<std::uint32_t> touching;
-    sorted.reserve(keys_.size());
-    for (const std::uint32_t c : key_order()) {
-      sorted.push_back(keys_[c]);
-      if (keys_[c].touching) touching.push_back(c);
-    }
-    out.put(sorted);
+    out.put<std::uint64_t>(keys_.size());
+    const std::vector<std::uint32_t> touching = put_keys(out, 0, keys_.size());
     histories_->save(out, touching);
     if (resistance_) resistance_->save(out, touching);
+  }
+  // save's sections (the keys, the law's histories, the resistance's where there is resistance)
+  // for a list held in parts, an MPI run's ranks' own rows, every key of a part before every key
+  // of the next: a part's sections without their headers (rows [first, end) in key order), and
+  // each section's header, given the counts over all the parts.
+  struct SavedPart {
+    std::array<std::string, 3> sections;
+    std::uint64_t rows = 0, touching = 0;
+  };
+  std::size_t saved_sections() const { return resistance_ ? 3 : 2; }
+  SavedPart save_part(std::size_t first, std::size_t end) const {
+    SavedPart part;
+    BinaryWriter keys, histories, resistance;
+    const std::vector<std::uint32_t> touching = put_keys(keys, first, end);
+    histories_->save_rows(histories, touching);
+    if (resistance_) resistance_->save_rows(resistance, touching);
+    part.sections = {keys.take(), histories.take(), resistance.take()};
+    part.rows = end - first, part.touching = touching.size();
+    return part;
+  }
+  void save_header(BinaryWriter& out, std::size_t section, std::uint64_t rows, std::uint64_t touching) const {
+    if (section == 0)
+      out.put(rows);
+    else
+      (section == 1 ? histories_ : resistance_)->save_header(out, touching);
   }
   // The list as saved (key order), each key checked by `valid`.
   template <class Valid>
@@ -280,9 +304,18 @@ class ContactTable {
   std::vector<Key> keys_;
   std::unique_ptr<HistoryStore> histories_, resistance_;
 
-  std::vector<std::uint32_t> key_order() const {
-    std::vector<std::uint32_t> order(keys_.size());
-    std::iota(order.begin(), order.end(), 0u);
+  // Rows [first, end)'s keys in key order; returns the touching ones' rows, in that order.
+  std::vector<std::uint32_t> put_keys(BinaryWriter& out, std::size_t first, std::size_t end) const {
+    std::vector<std::uint32_t> touching;
+    for (const std::uint32_t c : key_order(first, end)) {
+      out.put(keys_[c]);
+      if (keys_[c].touching) touching.push_back(c);
+    }
+    return touching;
+  }
+  std::vector<std::uint32_t> key_order(std::size_t first = 0, std::size_t end = SIZE_MAX) const {
+    std::vector<std::uint32_t> order(std::min(end, keys_.size()) - first);
+    std::iota(order.begin(), order.end(), static_cast<std::uint32_t>(first));
     std::sort(order.begin(), order.end(), [this](std::uint32_t a, std::uint32_t b) { return keys_[a] < keys_[b]; });
     return order;
   }

@@ -197,23 +197,14 @@ void Engine::move_pairs_to_owners() {
   pairs_.permute(from);
   // To each rank: its pairs' keys, then their histories (pack_histories).
   const std::size_t row = sizeof(Pair) + pairs_.history_row_bytes();
-  std::vector<std::string> out(ranks), in(ranks);
-  std::vector<std::size_t> sent(ranks);
+  std::vector<std::string> out(ranks);
   for (std::size_t r = 0; r < ranks; ++r) {
-    sent[r] = first[r + 1] - first[r];
-    if (r == me || sent[r] == 0) continue;
-    out[r].assign(reinterpret_cast<const char*>(pairs_.keys().data() + first[r]), sent[r] * sizeof(Pair));
+    if (r == me || first[r + 1] == first[r]) continue;
+    out[r].assign(reinterpret_cast<const char*>(pairs_.keys().data() + first[r]), (first[r + 1] - first[r]) * sizeof(Pair));
     out[r] += pairs_.pack_histories(first[r], first[r + 1]);
   }
-  sent[me] = 0;
-  const std::vector<std::size_t> received = group.exchange_sizes(sent);
-  std::vector<parallel::Message> messages;
-  for (std::size_t r = 0; r < ranks; ++r) {
-    if (r == me || (sent[r] == 0 && received[r] == 0)) continue;
-    in[r].resize(received[r] * row);
-    messages.push_back({static_cast<int>(r), out[r].data(), out[r].size(), in[r].data(), in[r].size()});
-  }
-  group.exchange(messages);
+  std::vector<std::string> in = group.exchange_lists(out);
+  std::vector<std::string>().swap(out);
   in[me].assign(reinterpret_cast<const char*>(pairs_.keys().data() + first[me]), (first[me + 1] - first[me]) * sizeof(Pair));
   in[me] += pairs_.pack_histories(first[me], first[me + 1]);
   std::vector<Pair> keys;
@@ -225,7 +216,7 @@ void Engine::move_pairs_to_owners() {
     keys.resize(keys.size() + sizes[r]);
     std::memcpy(keys.data() + keys.size() - sizes[r], in[r].data(), key_bytes);
     histories.append(in[r], key_bytes);
-    std::string().swap(in[r]), std::string().swap(out[r]);
+    std::string().swap(in[r]);
   }
   pairs_.assign(std::move(keys), histories, sizes);
 }
@@ -286,8 +277,7 @@ std::size_t Engine::make_peer_lists(const std::vector<std::uint32_t>& slot_targe
       by_rank[o].send_slots.push_back(static_cast<std::uint32_t>(s)), targets[o].push_back(slot_targets[s]);
   // To each rank: [the count of the ghosts asked, the ghosts, the count of the listed asked, the
   // listed, the slots' targets].
-  std::vector<std::vector<std::uint32_t>> out(ranks), in(ranks);
-  std::vector<std::size_t> words(ranks, 0);
+  std::vector<std::vector<std::uint32_t>> out(ranks);
   for (std::size_t r = 0; r < ranks; ++r) {
     std::vector<std::uint32_t>&asked = by_rank[r].receive_bodies, &listed = by_rank[r].receive_listed;
     ascending(asked), ascending(listed);
@@ -297,17 +287,8 @@ std::size_t Engine::make_peer_lists(const std::vector<std::uint32_t>& slot_targe
       out[r].insert(out[r].end(), part->begin(), part->end());
     }
     out[r].insert(out[r].end(), targets[r].begin(), targets[r].end());
-    words[r] = out[r].size();
   }
-  const std::vector<std::size_t> incoming = group.exchange_sizes(words);
-  std::vector<parallel::Message> messages;
-  for (std::size_t r = 0; r < ranks; ++r) {
-    if (words[r] == 0 && incoming[r] == 0) continue;
-    in[r].resize(incoming[r]);
-    messages.push_back({static_cast<int>(r), out[r].data(), words[r] * sizeof(std::uint32_t), in[r].data(),
-                        incoming[r] * sizeof(std::uint32_t)});
-  }
-  group.exchange(messages);
+  const std::vector<std::vector<std::uint32_t>> in = group.exchange_lists(out);
   received_targets.clear();
   std::size_t lower = 0;
   for (std::size_t r = 0; r < ranks; ++r) {
@@ -437,24 +418,21 @@ void Engine::share_glued_loads() {
 
 void Engine::share_motion_totals() { share_ranges(motion_totals_, &Engine::rank_first_block); }
 
-// Every rank's own pairs with their histories, in rank order, into `whole` (each block's pairs
-// still active first, as its ranks held them): on every rank, or on rank 0 alone (`root_only`; the
-// other ranks' `whole` stays as it is).
-void Engine::gather_own_pairs(ContactTable<Pair>& whole, bool root_only) const {
+// Every rank's own pairs with their histories, in rank order, into `whole` on every rank (each
+// block's pairs still active first, as its ranks held them).
+void Engine::gather_own_pairs(ContactTable<Pair>& whole) const {
   parallel::Ranks& group = parallel::ranks();
   const std::size_t first = own_first_pair(), end = own_end_pair();
   const std::vector<Pair>& keys = pairs_.keys();
-  const auto gather = [&](const auto& mine) { return root_only ? group.gather_to_root(mine) : group.gather_all(mine); };
-  const std::vector<std::uint64_t> sizes = gather(std::vector<std::uint64_t>{end - first});
-  std::vector<Pair> all = gather(
+  const std::vector<std::uint64_t> sizes = group.gather_all(std::vector<std::uint64_t>{end - first});
+  std::vector<Pair> all = group.gather_all(
       std::vector<Pair>(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.begin() + static_cast<std::ptrdiff_t>(end)));
-  const std::string histories = gather(pairs_.pack_histories(first, end));
-  if (!root_only || group.root()) whole.assign(std::move(all), histories, sizes);
+  whole.assign(std::move(all), group.gather_all(pairs_.pack_histories(first, end)), sizes);
 }
 
 // The whole list on every rank.
 void Engine::share_lists() {
-  gather_own_pairs(pairs_, false);
+  gather_own_pairs(pairs_);
   whole_list_ = true;
   std::size_t c = 0;
   inactive_pairs_ = 0;
@@ -474,11 +452,20 @@ void Engine::save_on_root(BinaryWriter& out) {
     if (group.root()) save(out);
     return;
   }
+  // The pairs' sections of save from every rank in turn, each rank's rows in key order: the ranks'
+  // rows follow each other's in key order.
   const parallel::Traffic before = group.traffic();
-  ContactTable<Pair> whole(pass_->make_histories(), pass_->make_resistance_histories());
-  gather_own_pairs(whole, true);
+  ContactTable<Pair>::SavedPart part = pairs_.save_part(own_first_pair(), own_end_pair());
+  const std::vector<std::uint64_t> counts = group.gather_to_root(std::vector<std::uint64_t>{part.rows, part.touching});
+  std::uint64_t rows = 0, touching = 0;
+  for (std::size_t k = 0; k < counts.size(); k += 2) rows += counts[k], touching += counts[k + 1];
+  for (std::size_t s = 0; s < pairs_.saved_sections(); ++s) {
+    if (group.root()) pairs_.save_header(out, s, rows, touching);
+    group.gather_to_root_in_turn(part.sections[s], [&](std::string_view bytes) { out.append(bytes); });
+    std::string().swap(part.sections[s]);
+  }
   share_.whole_share_traffic += group.traffic() - before;
-  if (group.root()) save_with(out, whole);
+  if (group.root()) save_besides_pairs(out);
 }
 
 void Engine::share(Shared level) {

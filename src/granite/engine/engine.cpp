@@ -103,7 +103,7 @@ void Engine::step(measure::ContactSums* sums) {
   if (overlap_fault_) report_overlap_fault();
   if (distributed_) send_exports();
   integrate();
-  if (sums && sums->full) sum_particles(sums->particles);
+  if (sums && sums->full) sum_particles(*sums);
   if (distributed_) shared_ = Shared::none;
   ++w_.step;
   w_.time += w_.time_step;
@@ -116,10 +116,12 @@ void Engine::step(measure::ContactSums* sums) {
   }
 }
 
-void Engine::save(BinaryWriter& out) const { save_with(out, pairs_); }
+void Engine::save(BinaryWriter& out) const {
+  pairs_.save(out);
+  save_besides_pairs(out);
+}
 
-void Engine::save_with(BinaryWriter& out, const ContactTable<Pair>& pairs) const {
-  pairs.save(out);
+void Engine::save_besides_pairs(BinaryWriter& out) const {
   wall_pairs_.save(out);
   out.put(displacement_), out.put(wall_points_at_rebuild_);
   out.put(largest_displacement_), out.put(largest_radius_), out.put(moved_before_activation_), out.put(inner_fraction_);
@@ -184,7 +186,7 @@ void Engine::pair_forces(measure::ContactSums* sums) {
   for (std::ptrdiff_t b = b0; b < b1; ++b) pass.evaluate_block(step, blocks_[b], totals_[b]);
   if (distributed_) {
     share_block_totals(full != nullptr, full && !full->records_local);
-    if (full) parallel::ranks().sum(full->per_particle);  // each pair counted by the rank that evaluated it
+    if (full) send_contact_counts(full->per_particle);
   }
   double boundary_power = 0.0;
   for (const BlockTotals& t : totals_) {

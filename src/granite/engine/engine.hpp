@@ -85,8 +85,8 @@ class Engine {
   // ends with the same lists (forces never depend on when lists are built, their statistics do).
   void save(BinaryWriter& out) const;
   // The same on rank 0 alone in an MPI run: every rank calls it at the same step, shares the
-  // particles' state and sends rank 0 its pairs, which rank 0 saves as one process's list without
-  // holding it beyond the call; the other ranks write nothing.
+  // particles' state and sends rank 0 its pairs, which rank 0 saves as one process's list, one
+  // rank's part at a time; the other ranks write nothing.
   void save_on_root(BinaryWriter& out);
   void load(BinaryReader& in);
   // Lists made afresh for particles the world was given since (a saved state without its
@@ -97,6 +97,8 @@ class Engine {
   // current, before a measurement reads them; `synchronize` the contact lists and their histories
   // too, before a checkpoint. Every rank calls them at the same step. Nothing in one process.
   void share_particles() { share(Shared::particles); }
+  // The particles' records, loads and the rebuild criterion's displacements, before a checkpoint.
+  void share_state() { share(Shared::state); }
   // The tracked particles' records and loads current on every rank, for the files rank 0 writes
   // at a measuring step (every rank calls it at the same step; nothing in one process).
   void share_tracked();
@@ -157,7 +159,8 @@ class Engine {
   void pair_forces(measure::ContactSums* sums);
   void integrate();
   void integrate_block(std::size_t b);
-  void sum_particles(measure::ParticleSums& sums);
+  void sum_particles(measure::ContactSums& sums);
+  void send_contact_counts(std::vector<std::uint16_t>& contacts);
   double pair_closing(double moved, const Mat3& edges_then) const;
   bool needs_rebuild() const;
   bool needs_activation() const;
@@ -189,8 +192,8 @@ class Engine {
   void share_motion_totals();
   void share_glued_loads();
   void share_lists();
-  void gather_own_pairs(ContactTable<Pair>& whole, bool root_only) const;
-  void save_with(BinaryWriter& out, const ContactTable<Pair>& pairs) const;
+  void gather_own_pairs(ContactTable<Pair>& whole) const;
+  void save_besides_pairs(BinaryWriter& out) const;
   void share(Shared level);
   template <class T>
   void share_ranges(std::vector<T>& values, std::size_t (Engine::*first_of)(std::size_t) const);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "granite/engine/engine.hpp"
+#include "granite/engine/neighbors.hpp"
 #include "granite/parallel/ranks.hpp"
 
 namespace granite::engine {
@@ -110,24 +111,6 @@ class HaloGrid {
   std::array<double, 3> low_{}, span_{1.0, 1.0, 1.0};
 };
 
-// One round of messages: `sent[r]` to rank r, what each rank sends this one into `received[r]`
-// (sizes agreed first by an all-to-all).
-template <class T>
-void exchange_lists(parallel::Ranks& group, const std::vector<std::vector<T>>& sent, std::vector<std::vector<T>>& received) {
-  const std::size_t ranks = sent.size();
-  std::vector<std::size_t> counts(ranks);
-  for (std::size_t r = 0; r < ranks; ++r) counts[r] = sent[r].size();
-  const std::vector<std::size_t> incoming = group.exchange_sizes(counts);
-  received.assign(ranks, {});
-  std::vector<parallel::Message> messages;
-  for (std::size_t r = 0; r < ranks; ++r) {
-    if (counts[r] == 0 && incoming[r] == 0) continue;
-    received[r].resize(incoming[r]);
-    messages.push_back({static_cast<int>(r), sent[r].data(), counts[r] * sizeof(T), received[r].data(), incoming[r] * sizeof(T)});
-  }
-  group.exchange(messages);
-}
-
 struct Located {
   Vec3 x;
   std::uint64_t index;
@@ -148,9 +131,7 @@ std::vector<std::uint32_t> Engine::refresh_halo() {
   const parallel::Traffic before = group.traffic();
   ParticleStore& ps = w_.particles;
   const std::size_t ranks = static_cast<std::size_t>(group.size()), me = static_cast<std::size_t>(group.rank());
-  double largest_radius = 0.0;
-  for (const Body& b : ps.body) largest_radius = std::max(largest_radius, b.radius);
-  const SearchFrame frame(w_.cell ? &*w_.cell : nullptr, 2.0 * largest_radius + w_.skin);
+  const SearchFrame frame(w_.cell ? &*w_.cell : nullptr, contact_range(ps, w_.skin));
   std::vector<Box> boxes(blocks_.size());
   for (std::size_t b = first_own_block_; b < end_own_block_; ++b) {
     Box& box = boxes[b];
@@ -176,8 +157,13 @@ std::vector<std::uint32_t> Engine::refresh_halo() {
       if (!near_spans(a.low[k], a.high[k], c.low[k], c.high[k], frame.reach[k], frame.periodic[k])) return false;
     return true;
   };
-  // This rank's particles within the range of one of each rank's boxes, and their bins.
-  std::vector<std::vector<std::uint32_t>> exposed(ranks), bins(ranks);
+  // This rank's particles within the range of one of each rank's boxes, with their bins.
+  struct Exposed {
+    std::uint32_t particle;
+    std::array<int, 3> bin;
+  };
+  std::vector<std::vector<Exposed>> exposed(ranks);
+  std::vector<std::vector<std::uint32_t>> bins(ranks);
   std::vector<std::vector<std::size_t>> near(ranks);  // of one own block: each rank's blocks near its box
   for (std::size_t b = first_own_block_; b < end_own_block_; ++b) {
     for (std::size_t r = 0; r < ranks; ++r) {
@@ -188,27 +174,27 @@ std::vector<std::uint32_t> Engine::refresh_halo() {
     }
     for (std::uint32_t p = blocks_[b].first; p < blocks_[b].end; ++p) {
       const std::array<double, 3> s = frame.coordinate(ps.position(p));
+      const std::array<int, 3> bin = grid.bin(s);
       for (std::size_t r = 0; r < ranks; ++r)
         if (std::any_of(near[r].begin(), near[r].end(), [&](std::size_t c) { return near_point(s, boxes[c]); }))
-          exposed[r].push_back(p), bins[r].push_back(grid.index(grid.bin(s)));
+          exposed[r].push_back({p, bin}), bins[r].push_back(grid.index(bin));
     }
   }
   for (std::vector<std::uint32_t>& list : bins) {
     std::sort(list.begin(), list.end());
     list.erase(std::unique(list.begin(), list.end()), list.end());
   }
-  std::vector<std::vector<std::uint32_t>> their_bins;
-  exchange_lists(group, bins, their_bins);
+  const std::vector<std::vector<std::uint32_t>> their_bins = group.exchange_lists(bins);
   std::vector<std::uint8_t> marked(grid.count(), 0);
-  std::vector<std::vector<Located>> sent(ranks), received;
+  std::vector<std::vector<Located>> sent(ranks);
   for (std::size_t r = 0; r < ranks; ++r) {
     if (their_bins[r].empty()) continue;
     for (const std::uint32_t bin : their_bins[r]) marked[bin] = 1;
-    for (const std::uint32_t p : exposed[r])
-      if (grid.near_marked(grid.bin(frame.coordinate(ps.position(p))), marked)) sent[r].push_back({ps.position(p), p});
+    for (const Exposed& e : exposed[r])
+      if (grid.near_marked(e.bin, marked)) sent[r].push_back({ps.position(e.particle), e.particle});
     for (const std::uint32_t bin : their_bins[r]) marked[bin] = 0;
   }
-  exchange_lists(group, sent, received);
+  const std::vector<std::vector<Located>> received = group.exchange_lists(sent);
   std::vector<std::uint32_t> current;
   for (std::size_t r = 0; r < ranks; ++r) {
     if (r == me)

@@ -224,9 +224,10 @@ class HistoryTable<D> {
 
 // ---- checkpoints ------------------------------------------------------------------------------
 
-// The law's name, then each field's name, transform and size, then the rows field by field.
+// The law's name, then each field's name, transform and size, then the rows field by field. The
+// header (with the count of rows) and the rows apart too, for a table saved in parts.
 template <class Law>
-void save_histories(BinaryWriter& out, const std::vector<typename Law::History>& rows) {
+void save_history_header(BinaryWriter& out, std::uint64_t rows) {
   out.put(std::string(Law::name));
   out.put<std::uint32_t>(std::tuple_size_v<SchemaOf<Law>>);
   contact::for_each_history_field<Law>([&](const auto& d) {
@@ -234,8 +235,16 @@ void save_histories(BinaryWriter& out, const std::vector<typename Law::History>&
     out.put(d.info.transform);
     out.put(d.info.bytes);
   });
-  out.put<std::uint64_t>(rows.size());
-  for (const auto& h : rows) contact::for_each_history_field<Law>([&](const auto& d) { out.put(h.*d.member); });
+  out.put<std::uint64_t>(rows);
+}
+template <class Law>
+void save_history_row(BinaryWriter& out, const typename Law::History& h) {
+  contact::for_each_history_field<Law>([&](const auto& d) { out.put(h.*d.member); });
+}
+template <class Law>
+void save_histories(BinaryWriter& out, const std::vector<typename Law::History>& rows) {
+  save_history_header<Law>(out, rows.size());
+  for (const auto& h : rows) save_history_row<Law>(out, h);
 }
 
 inline std::string describe_fields(const std::vector<std::pair<std::string, std::uint32_t>>& fields) {

@@ -1,6 +1,6 @@
 // The engine's part of a measuring step: the sums over the particles, each rank its own blocks',
-// and, in an MPI run, the records rank 0 writes (the tracked particles'), where every record is
-// not shared.
+// and, in an MPI run, the contact counts of the particles other ranks' pairs touch, and the
+// records rank 0 writes (the tracked particles'), where every record is not shared.
 #include <algorithm>
 #include <cstdint>
 #include <vector>
@@ -12,7 +12,8 @@ namespace granite::engine {
 
 // A measuring step's sums over the particles, after their motion (and the cell's): each block
 // sums its own in order, and the blocks' parts are added in block order on every rank.
-void Engine::sum_particles(measure::ParticleSums& sums) {
+void Engine::sum_particles(measure::ContactSums& contact_sums) {
+  const std::vector<std::uint16_t>& contacts = contact_sums.per_particle;
   const ParticleStore& ps = w_.particles;
   const Mat3 F = w_.cell ? w_.cell->deformation() : Mat3::identity();
   const std::ptrdiff_t b0 = static_cast<std::ptrdiff_t>(first_own_block_), b1 = static_cast<std::ptrdiff_t>(end_own_block_);
@@ -23,6 +24,7 @@ void Engine::sum_particles(measure::ParticleSums& sums) {
     for (std::uint32_t p = blocks_[b].first; p < blocks_[b].end; ++p) {
       part.fluctuation = std::max(part.fluctuation, norm(ps.position(p) - F * w_.initial_positions[p]));
       part.max_spin = std::max(part.max_spin, norm(ps.spin(p)));
+      part.without_contact += contacts[p] == 0, part.with_one_contact += contacts[p] == 1;
       if (ps.fixed(p)) continue;  // infinite mass: outside the ledger and the balance of forces
       const Vec3 v = ps.velocity(p), s = ps.spin(p);
       part.kinetic_translational += 0.5 * ps.mass(p) * dot(v, v);
@@ -37,8 +39,31 @@ void Engine::sum_particles(measure::ParticleSums& sums) {
     particle_totals_[static_cast<std::size_t>(b)] = part;
   }
   if (distributed_) share_ranges(particle_totals_, &Engine::rank_first_block);
+  measure::ParticleSums& sums = contact_sums.particles;
   sums = {};
   for (const measure::ParticleSums& part : particle_totals_) sums.add(part);
+}
+
+// A measuring step's contact counts of this rank's ghosts (the particles its pairs touch that
+// other ranks move), to their ranks, which add them to their own particles' counts: a particle's
+// count is then every rank's pairs' on it, as in one process. Before the wall contacts, which
+// every rank counts alike.
+void Engine::send_contact_counts(std::vector<std::uint16_t>& contacts) {
+  std::vector<parallel::Message> messages;
+  std::vector<std::vector<std::uint16_t>> buffers(share_.peers.size());
+  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
+    const Peer& p = share_.peers[q];
+    std::vector<std::uint16_t>& buffer = buffers[q];
+    buffer.resize(p.receive_bodies.size() + p.send_bodies.size());
+    for (std::size_t k = 0; k < p.receive_bodies.size(); ++k) buffer[k] = contacts[p.receive_bodies[k]];
+    messages.push_back({p.rank, buffer.data(), p.receive_bodies.size() * sizeof(std::uint16_t),
+                        buffer.data() + p.receive_bodies.size(), p.send_bodies.size() * sizeof(std::uint16_t)});
+  }
+  parallel::ranks().exchange(messages);
+  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
+    const Peer& p = share_.peers[q];
+    for (std::size_t k = 0; k < p.send_bodies.size(); ++k) contacts[p.send_bodies[k]] += buffers[q][p.receive_bodies.size() + k];
+  }
 }
 
 void Engine::share_tracked() {

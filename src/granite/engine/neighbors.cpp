@@ -120,12 +120,6 @@ Binned scale_to_grid(const ParticleStore& ps, const Members& members, const boun
   return b;
 }
 
-double contact_range(const ParticleStore& ps, double skin) {
-  double largest = 0.0;
-  for (const Body& b : ps.body) largest = std::max(largest, b.radius);
-  return 2.0 * largest + skin;
-}
-
 // Spreads the low 21 bits of v three apart (Morton interleaving).
 std::uint64_t spread_bits(std::uint64_t v) {
   v &= 0x1fffff;
@@ -138,6 +132,12 @@ std::uint64_t spread_bits(std::uint64_t v) {
 }
 
 }  // namespace
+
+double contact_range(const ParticleStore& ps, double skin) {
+  double largest = 0.0;
+  for (const Body& b : ps.body) largest = std::max(largest, b.radius);
+  return 2.0 * largest + skin;
+}
 
 std::vector<std::uint32_t> spatial_order(const ParticleStore& ps, const boundary::PeriodicCell* cell, double skin) {
   const std::size_t n = ps.size();

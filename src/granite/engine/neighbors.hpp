@@ -50,6 +50,10 @@ std::vector<Pair> find_pairs(const ParticleStore& particles, const boundary::Per
                              std::size_t first_row = 0, std::size_t end_row = SIZE_MAX,
                              const std::vector<std::uint32_t>* candidates = nullptr);
 
+// How far apart two particles' centres can be in a listed pair: twice the largest radius plus the
+// skin (the search's bins are at least this wide, as are an MPI rank's halo's, distribution.hpp).
+double contact_range(const ParticleStore& particles, double skin);
+
 // A spatially coherent order of the particles: new position k holds particle order[k]. Bins of
 // about one contact range, visited along a Morton (Z-order) curve; ties keep the present order.
 std::vector<std::uint32_t> spatial_order(const ParticleStore& particles, const boundary::PeriodicCell* cell, double skin);

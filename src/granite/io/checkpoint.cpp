@@ -23,11 +23,9 @@ void write_checkpoint(const std::filesystem::path& file, std::uint64_t fingerpri
   w.put(checkpoint_version);
   w.put(fingerprint);
   w.put<std::uint64_t>(payload.size());
-  std::string bytes = w.bytes() + payload;
   BinaryWriter tail;
   tail.put(fnv1a(payload));
-  bytes += tail.bytes();
-  write_file_atomically(file, bytes, "write the checkpoint", true);
+  write_file_atomically(file, {w.bytes(), payload, tail.bytes()}, "write the checkpoint", true);
 }
 
 namespace {

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <vector>
@@ -34,10 +35,16 @@ void throw_output_error(const std::filesystem::path& file, std::string_view what
 }
 
 void write_file_atomically(const std::filesystem::path& file, std::string_view bytes, std::string_view what, bool durable) {
+  write_file_atomically(file, {bytes}, what, durable);
+}
+
+void write_file_atomically(const std::filesystem::path& file, std::initializer_list<std::string_view> parts,
+                           std::string_view what, bool durable) {
   const std::filesystem::path temporary = file.string() + ".tmp";
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw_output_error(temporary, what, errno);
-  const bool written = write_all(fd, bytes) && (!durable || ::fsync(fd) == 0);
+  const bool written = std::all_of(parts.begin(), parts.end(), [fd](std::string_view part) { return write_all(fd, part); }) &&
+                       (!durable || ::fsync(fd) == 0);
   const int error = errno;
   if (::close(fd) != 0 || !written) {
     ::unlink(temporary.c_str());

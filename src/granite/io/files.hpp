@@ -5,6 +5,7 @@
 // over it only once complete; the temporary is removed on failure.
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -23,6 +24,9 @@ struct OutputError : std::runtime_error {
 // before the rename and of the directory after it (checkpoints: complete after a power cut too).
 void write_file_atomically(const std::filesystem::path& file, std::string_view bytes, std::string_view what,
                            bool durable = false);
+// The same for a file made of parts, written one after the other (no copy of them joined).
+void write_file_atomically(const std::filesystem::path& file, std::initializer_list<std::string_view> parts,
+                           std::string_view what, bool durable = false);
 
 // create_directories, with OutputError naming the directory and the reason on failure.
 void create_output_directories(const std::filesystem::path& directory);

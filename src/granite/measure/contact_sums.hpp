@@ -35,8 +35,12 @@ struct ParticleSums {
   // The first wall (by index) a particle's centre went through, and the lowest id among the
   // particles that did; UINT32_MAX where none did.
   std::uint32_t outside_wall = UINT32_MAX, outside_particle = UINT32_MAX;
+  // The particles without a contact and those with one (walls included): the rattlers the
+  // mechanical coordination number leaves out.
+  std::int64_t without_contact = 0, with_one_contact = 0;
   void add(const ParticleSums& part) {
     kinetic_translational += part.kinetic_translational, kinetic_rotational += part.kinetic_rotational;
+    without_contact += part.without_contact, with_one_contact += part.with_one_contact;
     mass_velocity_velocity += part.mass_velocity_velocity, resultant += part.resultant;
     fluctuation = std::max(fluctuation, part.fluctuation), max_spin = std::max(max_spin, part.max_spin);
     if (part.outside_wall < outside_wall || (part.outside_wall == outside_wall && part.outside_particle < outside_particle))
@@ -60,7 +64,9 @@ struct ContactSums {
   double elastic_normal = 0.0;       // J
   double elastic_tangential = 0.0;   // J
   double elastic_rolling = 0.0;      // J, in the rolling and twisting springs
-  std::vector<std::uint16_t> per_particle;  // contacts of each particle (walls included)
+  // Contacts of each particle (walls included); in an MPI run, complete for the particles of this
+  // rank's blocks only (engine/measuring.cpp).
+  std::vector<std::uint16_t> per_particle;
   ParticleSums particles;                   // the engine's, after the step's motion
   bool keep_records = false;
   bool records_local = false;  // Records::this_rank in an MPI run: records of this rank's contacts only

@@ -58,8 +58,7 @@ Measurement measure(const engine::World& w, const ContactSums& sums) {
 
   const double n = static_cast<double>(ps.size());
   m.coordination = 2.0 * static_cast<double>(sums.contacts) / n;
-  double n0 = 0.0, n1 = 0.0;
-  for (std::uint16_t c : sums.per_particle) n0 += c == 0, n1 += c == 1;
+  const double n0 = static_cast<double>(moving.without_contact), n1 = static_cast<double>(moving.with_one_contact);
   m.mechanical_coordination = n - n0 - n1 > 0.0 ? (2.0 * static_cast<double>(sums.contacts) - n1) / (n - n0 - n1) : 0.0;
   const std::int64_t all = sums.contacts + sums.wall_contacts;
   m.sliding_fraction = all > 0 ? static_cast<double>(sums.sliding) / static_cast<double>(all) : 0.0;

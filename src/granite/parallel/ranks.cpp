@@ -172,16 +172,6 @@ std::vector<std::size_t> Ranks::exchange_sizes(const std::vector<std::size_t>& t
 #endif
 }
 
-void Ranks::sum(std::vector<std::uint16_t>& values) {
-  if (!distributed()) return;
-#ifdef GRANITE_MPI
-  MPI_Allreduce(MPI_IN_PLACE, values.data(), as_count(values.size()), MPI_UINT16_T, MPI_SUM, MPI_COMM_WORLD);
-  traffic_.bytes += values.size() * sizeof(std::uint16_t), ++traffic_.messages, traffic_.received += values.size() * sizeof(std::uint16_t);
-#else
-  (void)values;
-#endif
-}
-
 bool Ranks::any(bool mine) {
   if (!distributed()) return mine;
 #ifdef GRANITE_MPI

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <exception>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace granite::parallel {
@@ -73,13 +74,48 @@ class Ranks {
     gather_to_root(mine.data(), mine.size() * sizeof(Item), all.data(), counts);
     return all;
   }
+  // Each rank's `mine` to rank 0, which takes them in rank order, one at a time (`take`, given a
+  // std::string_view, its own first): it holds one rank's part at a time beside what `take`
+  // keeps. The other ranks' `take` is not called; one process takes its own.
+  template <class Take>
+  void gather_to_root_in_turn(const std::string& mine, Take&& take) {
+    if (!distributed()) return take(std::string_view(mine));
+    const std::vector<std::size_t> sizes = gather_sizes_to_root(mine.size());
+    if (!root()) return exchange({{0, mine.data(), mine.size(), nullptr, 0}});
+    take(std::string_view(mine));
+    std::string part;
+    for (std::size_t r = 1; r < sizes.size(); ++r) {
+      part.assign(sizes[r], '\0');
+      exchange({{static_cast<int>(r), nullptr, 0, part.data(), sizes[r]}});
+      take(std::string_view(part));
+    }
+  }
   // Sends and receives every message at once (the sizes known on both sides).
   void exchange(const std::vector<Message>& messages);
   // What each rank will send to each: `to_each[r]` is what this rank sends rank r (a count, a
   // size); returns what each rank sends this one (an all-to-all).
   std::vector<std::size_t> exchange_sizes(const std::vector<std::size_t>& to_each);
-  // Sums each value over the ranks, in place (integers: exact in any order).
-  void sum(std::vector<std::uint16_t>& values);
+  // One round of lists: `sent[r]` (a std::string, or a std::vector of a trivially copyable type)
+  // to rank r; returns what each rank sent this one, by rank (the sizes agreed first by
+  // exchange_sizes, then one message each way to each rank with anything to send or receive).
+  template <class List>
+  std::vector<List> exchange_lists(const std::vector<List>& sent) {
+    using Item = typename List::value_type;
+    if (!distributed()) return sent;
+    std::vector<std::size_t> counts(sent.size());
+    for (std::size_t r = 0; r < sent.size(); ++r) counts[r] = sent[r].size();
+    const std::vector<std::size_t> incoming = exchange_sizes(counts);
+    std::vector<List> received(sent.size());
+    std::vector<Message> messages;
+    for (std::size_t r = 0; r < sent.size(); ++r) {
+      if (counts[r] == 0 && incoming[r] == 0) continue;
+      received[r].resize(incoming[r]);
+      messages.push_back(
+          {static_cast<int>(r), sent[r].data(), counts[r] * sizeof(Item), received[r].data(), incoming[r] * sizeof(Item)});
+    }
+    exchange(messages);
+    return received;
+  }
   // Whether any rank says so.
   bool any(bool mine);
   // Rank 0's string, on every rank.
