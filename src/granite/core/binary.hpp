@@ -8,7 +8,6 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
-#include <utility>
 #include <vector>
 
 namespace granite {
@@ -51,8 +50,10 @@ class BinaryWriter {
     const std::uint64_t size = buffer_.size() - begun;
     std::memcpy(buffer_.data() + begun - sizeof size, &size, sizeof size);
   }
+  // Room for `more` bytes beyond those put (pages not written are not resident).
+  void reserve(std::size_t more) { buffer_.reserve(buffer_.size() + more); }
+  void clear() { buffer_.clear(); }
   const std::string& bytes() const { return buffer_; }
-  std::string take() { return std::move(buffer_); }
 
  private:
   std::string buffer_;

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <memory>
 #include <numeric>
+#include <span>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -88,8 +89,9 @@ class HistoryStore {
   // (save_histories: the header, then the rows); `load` reads them back into a table of `size`
   // rows, every other row without a history.
   virtual void save_header(BinaryWriter& out, std::uint64_t rows) const = 0;
-  virtual void save_rows(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const = 0;
-  void save(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const {
+  virtual void save_rows(BinaryWriter& out, std::span<const std::uint32_t> rows) const = 0;
+  virtual std::size_t saved_row_bytes() const = 0;  // what save_rows writes of a row
+  void save(BinaryWriter& out, std::span<const std::uint32_t> rows) const {
     save_header(out, rows.size());
     save_rows(out, rows);
   }
@@ -119,8 +121,13 @@ class LawHistories final : public HistoryStore {
   }
   void carry(const std::vector<std::uint32_t>& match) override { carry_rows(table, match); }
   void save_header(BinaryWriter& out, std::uint64_t rows) const override { save_history_header<D>(out, rows); }
-  void save_rows(BinaryWriter& out, const std::vector<std::uint32_t>& rows) const override {
+  void save_rows(BinaryWriter& out, std::span<const std::uint32_t> rows) const override {
     for (const std::uint32_t c : rows) save_history_row<D>(out, table.get(c));
+  }
+  std::size_t saved_row_bytes() const override {
+    std::size_t bytes = 0;
+    contact::for_each_history_field<D>([&](const auto& d) { bytes += sizeof(History{}.*d.member); });
+    return bytes;
   }
   void load(BinaryReader& in, std::size_t size, const std::vector<std::uint32_t>& rows) override {
     const std::vector<History> kept = load_histories<D>(in);
@@ -254,35 +261,40 @@ class ContactTable {
   // In key order (the engine keeps its list in blocks' active-first order): every key, then the
   // touching ones' histories (the law's, then the resistance's).
   void save(BinaryWriter& out) const {
-    out.put<std::uint64_t>(keys_.size());
-    const std::vector<std::uint32_t> touching = put_keys(out, 0, keys_.size());
-    histories_->save(out, touching);
-    if (resistance_) resistance_->save(out, touching);
+    const SaveOrder order = save_order(0, keys_.size());
+    for (std::size_t s = 0; s < saved_sections(); ++s) {
+      save_header(out, s, order.rows.size(), order.touching.size());
+      save_section(out, order, s, 0, section_rows(order, s));
+    }
   }
-  // save's sections (the keys, the law's histories, the resistance's where there is resistance)
-  // for a list held in parts, an MPI run's ranks' own rows, every key of a part before every key
-  // of the next: a part's sections without their headers (rows [first, end) in key order), and
-  // each section's header, given the counts over all the parts.
-  struct SavedPart {
-    std::array<std::string, 3> sections;
-    std::uint64_t rows = 0, touching = 0;
+  // save's sections (the keys, the law's histories, the resistance's where there is resistance),
+  // written in parts for a list held in parts: an MPI run's ranks' own rows, every key of a part
+  // before every key of the next. A part's rows [first, end) in key order and the touching ones
+  // among them; each section's header, given the counts over all the parts; and a range of a
+  // part's rows of a section, each saved_row_bytes long.
+  struct SaveOrder {
+    std::vector<std::uint32_t> rows, touching;
   };
-  std::size_t saved_sections() const { return resistance_ ? 3 : 2; }
-  SavedPart save_part(std::size_t first, std::size_t end) const {
-    SavedPart part;
-    BinaryWriter keys, histories, resistance;
-    const std::vector<std::uint32_t> touching = put_keys(keys, first, end);
-    histories_->save_rows(histories, touching);
-    if (resistance_) resistance_->save_rows(resistance, touching);
-    part.sections = {keys.take(), histories.take(), resistance.take()};
-    part.rows = end - first, part.touching = touching.size();
-    return part;
+  SaveOrder save_order(std::size_t first, std::size_t end) const {
+    SaveOrder order{key_order(first, end), {}};
+    for (const std::uint32_t c : order.rows)
+      if (keys_[c].touching) order.touching.push_back(c);
+    return order;
   }
+  std::size_t saved_sections() const { return resistance_ ? 3 : 2; }
+  static std::size_t section_rows(const SaveOrder& order, std::size_t section) {
+    return section == 0 ? order.rows.size() : order.touching.size();
+  }
+  std::size_t saved_row_bytes(std::size_t section) const { return section == 0 ? sizeof(Key) : store(section).saved_row_bytes(); }
   void save_header(BinaryWriter& out, std::size_t section, std::uint64_t rows, std::uint64_t touching) const {
     if (section == 0)
       out.put(rows);
     else
-      (section == 1 ? histories_ : resistance_)->save_header(out, touching);
+      store(section).save_header(out, touching);
+  }
+  void save_section(BinaryWriter& out, const SaveOrder& order, std::size_t section, std::size_t from, std::size_t to) const {
+    if (section > 0) return store(section).save_rows(out, std::span(order.touching).subspan(from, to - from));
+    for (std::size_t k = from; k < to; ++k) out.put(keys_[order.rows[k]]);
   }
   // The list as saved (key order), each key checked by `valid`.
   template <class Valid>
@@ -304,15 +316,7 @@ class ContactTable {
   std::vector<Key> keys_;
   std::unique_ptr<HistoryStore> histories_, resistance_;
 
-  // Rows [first, end)'s keys in key order; returns the touching ones' rows, in that order.
-  std::vector<std::uint32_t> put_keys(BinaryWriter& out, std::size_t first, std::size_t end) const {
-    std::vector<std::uint32_t> touching;
-    for (const std::uint32_t c : key_order(first, end)) {
-      out.put(keys_[c]);
-      if (keys_[c].touching) touching.push_back(c);
-    }
-    return touching;
-  }
+  const HistoryStore& store(std::size_t section) const { return section == 1 ? *histories_ : *resistance_; }
   std::vector<std::uint32_t> key_order(std::size_t first = 0, std::size_t end = SIZE_MAX) const {
     std::vector<std::uint32_t> order(std::min(end, keys_.size()) - first);
     std::iota(order.begin(), order.end(), static_cast<std::uint32_t>(first));

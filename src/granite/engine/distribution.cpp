@@ -73,6 +73,10 @@ namespace {
 // A block's totals as bytes: a fixed size but on a full measuring step (its records).
 constexpr std::size_t fixed_totals_bytes = 3 * sizeof(double) + 2 * sizeof(Mat3) + 1 + sizeof(OverlapFault);
 
+// A checkpoint's contacts come to rank 0 in pieces of at most this many bytes (save_on_root):
+// what a rank holds of them beyond its table, in a message of a size any MPI library sends well.
+constexpr std::size_t save_piece_bytes = std::size_t{8} << 20;
+
 // `records`: with the contact records and their histories.
 void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full, bool records) {
   out.put(t.friction), out.put(t.contact_damping), out.put(t.boundary_power);
@@ -452,17 +456,41 @@ void Engine::save_on_root(BinaryWriter& out) {
     if (group.root()) save(out);
     return;
   }
-  // The pairs' sections of save from every rank in turn, each rank's rows in key order: the ranks'
-  // rows follow each other's in key order.
+  // The pairs' sections of save, each from every rank in turn, its rows in key order (the ranks'
+  // rows follow each other's in key order): rank 0 writes its own and takes the others' in pieces
+  // of at most save_piece_bytes, so that no rank holds more of the list than a piece beside its
+  // table (and rank 0 the file's bytes).
   const parallel::Traffic before = group.traffic();
-  ContactTable<Pair>::SavedPart part = pairs_.save_part(own_first_pair(), own_end_pair());
-  const std::vector<std::uint64_t> counts = group.gather_to_root(std::vector<std::uint64_t>{part.rows, part.touching});
+  const ContactTable<Pair>::SaveOrder order = pairs_.save_order(own_first_pair(), own_end_pair());
+  const std::vector<std::uint64_t> counts =
+      group.gather_to_root(std::vector<std::uint64_t>{order.rows.size(), order.touching.size()});
   std::uint64_t rows = 0, touching = 0;
   for (std::size_t k = 0; k < counts.size(); k += 2) rows += counts[k], touching += counts[k + 1];
+  if (group.root()) {
+    std::size_t bytes = rows * sizeof(Pair) + displacement_.size() * sizeof(Vec3) + (1 << 20);  // and room for the rest
+    for (std::size_t s = 1; s < pairs_.saved_sections(); ++s) bytes += touching * pairs_.saved_row_bytes(s);
+    out.reserve(bytes);
+  }
+  BinaryWriter piece;
+  std::string received;
   for (std::size_t s = 0; s < pairs_.saved_sections(); ++s) {
-    if (group.root()) pairs_.save_header(out, s, rows, touching);
-    group.gather_to_root_in_turn(part.sections[s], [&](std::string_view bytes) { out.append(bytes); });
-    std::string().swap(part.sections[s]);
+    const std::size_t row = pairs_.saved_row_bytes(s), rows_a_piece = std::max<std::size_t>(1, save_piece_bytes / row);
+    if (!group.root()) {
+      for (std::size_t a = 0, n = ContactTable<Pair>::section_rows(order, s); a < n; a += rows_a_piece) {
+        piece.clear();
+        pairs_.save_section(piece, order, s, a, std::min(n, a + rows_a_piece));
+        group.exchange({{0, piece.bytes().data(), piece.bytes().size(), nullptr, 0}});
+      }
+      continue;
+    }
+    pairs_.save_header(out, s, rows, touching);
+    pairs_.save_section(out, order, s, 0, ContactTable<Pair>::section_rows(order, s));
+    for (std::size_t r = 1; r < static_cast<std::size_t>(group.size()); ++r)
+      for (std::size_t a = 0, n = counts[2 * r + (s == 0 ? 0 : 1)]; a < n; a += rows_a_piece) {
+        received.resize((std::min(n, a + rows_a_piece) - a) * row);
+        group.exchange({{static_cast<int>(r), nullptr, 0, received.data(), received.size()}});
+        out.append(received);
+      }
   }
   share_.whole_share_traffic += group.traffic() - before;
   if (group.root()) save_besides_pairs(out);

@@ -9,7 +9,6 @@
 #include <cstdint>
 #include <exception>
 #include <string>
-#include <string_view>
 #include <vector>
 
 namespace granite::parallel {
@@ -73,22 +72,6 @@ class Ranks {
     all.resize(total / sizeof(Item));
     gather_to_root(mine.data(), mine.size() * sizeof(Item), all.data(), counts);
     return all;
-  }
-  // Each rank's `mine` to rank 0, which takes them in rank order, one at a time (`take`, given a
-  // std::string_view, its own first): it holds one rank's part at a time beside what `take`
-  // keeps. The other ranks' `take` is not called; one process takes its own.
-  template <class Take>
-  void gather_to_root_in_turn(const std::string& mine, Take&& take) {
-    if (!distributed()) return take(std::string_view(mine));
-    const std::vector<std::size_t> sizes = gather_sizes_to_root(mine.size());
-    if (!root()) return exchange({{0, mine.data(), mine.size(), nullptr, 0}});
-    take(std::string_view(mine));
-    std::string part;
-    for (std::size_t r = 1; r < sizes.size(); ++r) {
-      part.assign(sizes[r], '\0');
-      exchange({{static_cast<int>(r), nullptr, 0, part.data(), sizes[r]}});
-      take(std::string_view(part));
-    }
   }
   // Sends and receives every message at once (the sizes known on both sides).
   void exchange(const std::vector<Message>& messages);
