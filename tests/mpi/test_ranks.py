@@ -16,7 +16,7 @@ BINARY = os.environ.get("GRANITE_BINARY", str(pathlib.Path(__file__).resolve().p
 MPIEXEC = os.environ.get("GRANITE_MPIEXEC", "mpirun")
 # Open MPI refuses root without these; a rank per core at most without oversubscription.
 ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMP_NUM_THREADS="1")
-ENV.pop("GRANITE_TEST_RANK_FAULT", None), ENV.pop("GRANITE_TEST_CUT", None)
+ENV.pop("GRANITE_TEST_RANK_FAULT", None), ENV.pop("GRANITE_TEST_CUT", None), ENV.pop("GRANITE_TEST_SAVE_PIECE", None)
 
 
 def granite(ranks, *args, env=None, timeout=900):
@@ -272,7 +272,8 @@ def test_rebuilds_and_inner_list_updates_read_only_the_halo_and_keep_the_bits(ra
 def test_checkpoints_with_rolling_and_twisting_resistance_are_one_process_s_on_2_and_3_ranks(random_packing):
     """With rolling and twisting resistance a checkpoint's contacts are three sections (the keys,
     the law's histories, the resistance's), each of which rank 0 takes from every rank in turn, its
-    rows in key order: the checkpoint and the final state must be one process's, byte for byte."""
+    rows in key order, in pieces (on 3 ranks of 4 kB, GRANITE_TEST_SAVE_PIECE: many a rank): the
+    checkpoint and the final state must be one process's, byte for byte."""
     work = random_packing
     case = work / "resistance.toml"
     resistance = '[law.rolling]\nfriction = 0.1\ndamping = 0.3\n[law.twisting]\nmodel = "constant-torque"\nfriction = 0.05\n'
@@ -282,9 +283,11 @@ def test_checkpoints_with_rolling_and_twisting_resistance_are_one_process_s_on_2
     case.write_text(text.replace("vtk_interval = 700", "vtk = false\ncheckpoint_interval = 1500"))
     run_ok(0, "run", case, "--out", work / "resistance-one")
     assert (work / "resistance-one" / "checkpoint.bin").stat().st_size > 1e6
-    for ranks in (2, 3):
+    for ranks, piece in [(2, None), (3, "4096")]:
         out = work / f"resistance-{ranks}"
-        run_ok(ranks, "run", case, "--out", out)
+        env = dict(ENV, GRANITE_TEST_SAVE_PIECE=piece) if piece else ENV
+        done = granite(ranks, "run", case, "--out", out, env=env)
+        assert done.returncode == 0, done.stderr[-3000:]
         same_files(work / "resistance-one", out, ["history.csv", "checkpoint.bin", "state.bin"])
 
 

@@ -75,7 +75,16 @@ constexpr std::size_t fixed_totals_bytes = 3 * sizeof(double) + 2 * sizeof(Mat3)
 
 // A checkpoint's contacts come to rank 0 in pieces of at most this many bytes (save_on_root):
 // what a rank holds of them beyond its table, in a message of a size any MPI library sends well.
-constexpr std::size_t save_piece_bytes = std::size_t{8} << 20;
+// GRANITE_TEST_SAVE_PIECE=BYTES asks for smaller ones, for the test that many pieces make the
+// same file.
+std::size_t save_piece_bytes() {
+  static const std::size_t bytes = [] {
+    const char* asked = std::getenv("GRANITE_TEST_SAVE_PIECE");
+    const unsigned long long test = asked ? std::strtoull(asked, nullptr, 10) : 0;
+    return test > 0 ? static_cast<std::size_t>(test) : std::size_t{8} << 20;
+  }();
+  return bytes;
+}
 
 // `records`: with the contact records and their histories.
 void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full, bool records) {
@@ -458,7 +467,7 @@ void Engine::save_on_root(BinaryWriter& out) {
   }
   // The pairs' sections of save, each from every rank in turn, its rows in key order (the ranks'
   // rows follow each other's in key order): rank 0 writes its own and takes the others' in pieces
-  // of at most save_piece_bytes, so that no rank holds more of the list than a piece beside its
+  // of at most save_piece_bytes(), so that no rank holds more of the list than a piece beside its
   // table (and rank 0 the file's bytes).
   const parallel::Traffic before = group.traffic();
   const ContactTable<Pair>::SaveOrder order = pairs_.save_order(own_first_pair(), own_end_pair());
@@ -474,7 +483,7 @@ void Engine::save_on_root(BinaryWriter& out) {
   BinaryWriter piece;
   std::string received;
   for (std::size_t s = 0; s < pairs_.saved_sections(); ++s) {
-    const std::size_t row = pairs_.saved_row_bytes(s), rows_a_piece = std::max<std::size_t>(1, save_piece_bytes / row);
+    const std::size_t row = pairs_.saved_row_bytes(s), rows_a_piece = std::max<std::size_t>(1, save_piece_bytes() / row);
     if (!group.root()) {
       for (std::size_t a = 0, n = ContactTable<Pair>::section_rows(order, s); a < n; a += rows_a_piece) {
         piece.clear();
