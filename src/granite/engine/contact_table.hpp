@@ -91,10 +91,6 @@ class HistoryStore {
   virtual void save_header(BinaryWriter& out, std::uint64_t rows) const = 0;
   virtual void save_rows(BinaryWriter& out, std::span<const std::uint32_t> rows) const = 0;
   virtual std::size_t saved_row_bytes() const = 0;  // what save_rows writes of a row
-  void save(BinaryWriter& out, std::span<const std::uint32_t> rows) const {
-    save_header(out, rows.size());
-    save_rows(out, rows);
-  }
   virtual void load(BinaryReader& in, std::size_t size, const std::vector<std::uint32_t>& rows) = 0;
   // Rows [first, end) as bytes, and bytes back into the rows from `first` on: the ranks of an MPI
   // run share the histories of the contacts each evaluates (engine/distribution.hpp).
