@@ -2,6 +2,7 @@
 // Little binary buffers for checkpoints: a writer that appends trivially copyable values and
 // vectors of them, a reader that checks every read against the buffer's end, and the FNV-1a
 // hash used as the checkpoint's checksum and the case file's fingerprint.
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
@@ -21,42 +22,86 @@ inline std::uint64_t fnv1a(std::string_view bytes, std::uint64_t hash = 14695981
   return hash;
 }
 
+// In memory, or (with a Sink) sending its bytes on whenever it holds more than `spill` of them:
+// a checkpoint's file is written as it is made (io/checkpoint.hpp), so the writer never holds it
+// whole.
 class BinaryWriter {
  public:
+  // Where a spilling writer's bytes go, in order; `patch` rewrites bytes sent before, at their
+  // offset from the first.
+  class Sink {
+   public:
+    virtual ~Sink() = default;
+    virtual void write(std::string_view bytes) = 0;
+    virtual void patch(std::uint64_t offset, std::string_view bytes) = 0;
+  };
+  BinaryWriter() = default;
+  BinaryWriter(Sink& sink, std::size_t spill) : sink_(&sink), spill_(spill) {}
+
   template <class T>
   void put(const T& value) {
     static_assert(std::is_trivially_copyable_v<T>);
-    buffer_.append(reinterpret_cast<const char*>(&value), sizeof(T));
+    append({reinterpret_cast<const char*>(&value), sizeof(T)});
   }
   template <class T>
   void put(const std::vector<T>& values) {
     static_assert(std::is_trivially_copyable_v<T>);
     put<std::uint64_t>(values.size());
-    buffer_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+    append({reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T)});
   }
   void put(const std::string& s) {
     put<std::uint64_t>(s.size());
-    buffer_.append(s);
+    append(s);
   }
   // Bytes as they are (a part of a section whose header was put before).
-  void append(std::string_view bytes) { buffer_.append(bytes); }
+  void append(std::string_view bytes) {
+    if (sink_ && bytes.size() >= spill_) {  // a large array: straight to the sink, not copied
+      flush();
+      sink_->write(bytes);
+      sent_ += bytes.size();
+      return;
+    }
+    buffer_.append(bytes);
+    if (sink_ && buffer_.size() >= spill_) flush();
+  }
   // A string put as put(std::string) does, written in place: begin_string's offset to
   // end_string, which sets its size to what was put in between.
-  std::size_t begin_string() {
+  std::uint64_t begin_string() {
     put<std::uint64_t>(0);
-    return buffer_.size();
+    return size();
   }
-  void end_string(std::size_t begun) {
-    const std::uint64_t size = buffer_.size() - begun;
-    std::memcpy(buffer_.data() + begun - sizeof size, &size, sizeof size);
+  void end_string(std::uint64_t begun) {
+    const std::uint64_t length = size() - begun;
+    overwrite(begun - sizeof length, {reinterpret_cast<const char*>(&length), sizeof length});
   }
-  // Room for `more` bytes beyond those put (pages not written are not resident).
-  void reserve(std::size_t more) { buffer_.reserve(buffer_.size() + more); }
+  // Room for `more` bytes beyond those put (pages not written are not resident; nothing with a sink).
+  void reserve(std::size_t more) {
+    if (!sink_) buffer_.reserve(buffer_.size() + more);
+  }
   void clear() { buffer_.clear(); }
+  // Every byte put (a writer without a sink), or those not yet sent.
   const std::string& bytes() const { return buffer_; }
+  std::uint64_t size() const { return sent_ + buffer_.size(); }
+  // What it holds, to the sink.
+  void flush() {
+    if (!sink_ || buffer_.empty()) return;
+    sink_->write(buffer_);
+    sent_ += buffer_.size();
+    buffer_.clear();
+  }
 
  private:
   std::string buffer_;
+  Sink* sink_ = nullptr;
+  std::size_t spill_ = 0;
+  std::uint64_t sent_ = 0;  // bytes given to the sink
+
+  void overwrite(std::uint64_t at, std::string_view bytes) {
+    std::size_t k = 0;
+    if (at < sent_)
+      k = static_cast<std::size_t>(std::min<std::uint64_t>(bytes.size(), sent_ - at)), sink_->patch(at, bytes.substr(0, k));
+    if (k < bytes.size()) std::memcpy(buffer_.data() + (at + k - sent_), bytes.data() + k, bytes.size() - k);
+  }
 };
 
 class BinaryReader {

@@ -92,7 +92,7 @@ void Simulation::save(BinaryWriter& out) const {
   engine_->synchronize();  // an MPI run's ranks each hold their part current (engine/distribution.hpp)
   save_state(*world_, out);
   out.put(initial_energy_set_);
-  const std::size_t lists = out.begin_string();
+  const std::uint64_t lists = out.begin_string();
   engine_->save(out);
   out.end_string(lists);
 }
@@ -100,7 +100,7 @@ void Simulation::save(BinaryWriter& out) const {
 void Simulation::save_on_root(BinaryWriter& out) const {
   engine_->share_state();  // first: the particles' state current on every rank
   const bool root = parallel::ranks().root();
-  std::size_t lists = 0;
+  std::uint64_t lists = 0;
   if (root) save_state(*world_, out), out.put(initial_energy_set_), lists = out.begin_string();
   engine_->save_on_root(out);  // written on rank 0 alone
   if (root) out.end_string(lists);

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "granite/core/binary.hpp"
+#include "granite/io/files.hpp"
 
 namespace granite::io {
 
@@ -21,7 +22,30 @@ namespace granite::io {
 // 11: each snapshot's pieces (an MPI run's ranks write it in pieces).
 inline constexpr std::uint32_t checkpoint_version = 11;
 
-void write_checkpoint(const std::filesystem::path& file, std::uint64_t case_fingerprint, const std::string& payload);
+// A checkpoint written as its payload is put (payload()), so that its writer never holds it
+// whole (tens of GB at 10^8 spheres): the header goes first, then the payload as it comes; commit()
+// sets the payload's size in the header, appends the checksum of the payload read back from the
+// file and renames it into place. One not committed leaves no file.
+class CheckpointWriter {
+ public:
+  CheckpointWriter(const std::filesystem::path& file, std::uint64_t case_fingerprint);
+  BinaryWriter& payload() { return payload_; }
+  void commit();
+
+ private:
+  class Sink final : public BinaryWriter::Sink {
+   public:
+    explicit Sink(AtomicFile& file) : file_(file) {}
+    void write(std::string_view bytes) override { file_.write(bytes); }
+    void patch(std::uint64_t offset, std::string_view bytes) override;
+
+   private:
+    AtomicFile& file_;
+  };
+  AtomicFile file_;
+  Sink sink_;
+  BinaryWriter payload_;
+};
 // The payload, after checking magic, version, fingerprint, size and checksum; CheckpointError
 // with a message naming the file otherwise.
 std::string read_checkpoint(const std::filesystem::path& file, std::uint64_t case_fingerprint);

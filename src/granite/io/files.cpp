@@ -5,9 +5,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "granite/core/binary.hpp"
@@ -34,32 +34,71 @@ void throw_output_error(const std::filesystem::path& file, std::string_view what
   throw OutputError(fmt::format("{}: cannot {}: {}", file.string(), what, std::strerror(error)));
 }
 
-void write_file_atomically(const std::filesystem::path& file, std::string_view bytes, std::string_view what, bool durable) {
-  write_file_atomically(file, {bytes}, what, durable);
+AtomicFile::AtomicFile(std::filesystem::path file, std::string what, bool durable)
+    : file_(std::move(file)), temporary_(file_.string() + ".tmp"), what_(std::move(what)), durable_(durable) {
+  fd_ = ::open(temporary_.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw_output_error(temporary_, what_, errno);
 }
 
-void write_file_atomically(const std::filesystem::path& file, std::initializer_list<std::string_view> parts,
-                           std::string_view what, bool durable) {
-  const std::filesystem::path temporary = file.string() + ".tmp";
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw_output_error(temporary, what, errno);
-  const bool written = std::all_of(parts.begin(), parts.end(), [fd](std::string_view part) { return write_all(fd, part); }) &&
-                       (!durable || ::fsync(fd) == 0);
-  const int error = errno;
-  if (::close(fd) != 0 || !written) {
-    ::unlink(temporary.c_str());
-    throw_output_error(temporary, what, written ? errno : error);
+AtomicFile::~AtomicFile() {
+  if (fd_ >= 0) ::close(fd_), ::unlink(temporary_.c_str());
+}
+
+void AtomicFile::fail(int error) {
+  ::close(fd_), fd_ = -1;
+  ::unlink(temporary_.c_str());
+  throw_output_error(temporary_, what_, error);
+}
+
+void AtomicFile::write(std::string_view bytes) {
+  if (!write_all(fd_, bytes)) fail(errno);
+}
+
+void AtomicFile::write_at(std::uint64_t offset, std::string_view bytes) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::pwrite(fd_, bytes.data(), bytes.size(), static_cast<off_t>(offset));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(n < 0 ? errno : EIO);
+    bytes.remove_prefix(static_cast<std::size_t>(n)), offset += static_cast<std::uint64_t>(n);
   }
-  if (::rename(temporary.c_str(), file.c_str()) != 0) {
+}
+
+std::string AtomicFile::read_at(std::uint64_t offset, std::size_t size) const {
+  std::string bytes(size, '\0');
+  for (std::size_t done = 0; done < size;) {
+    const ssize_t n = ::pread(fd_, bytes.data() + done, size - done, static_cast<off_t>(offset + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw_output_error(temporary_, what_, n < 0 ? errno : EIO);
+    done += static_cast<std::size_t>(n);
+  }
+  return bytes;
+}
+
+void AtomicFile::commit() {
+  if (durable_ && ::fsync(fd_) != 0) fail(errno);
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) {
+    const int error = errno;
+    ::unlink(temporary_.c_str());
+    throw_output_error(temporary_, what_, error);
+  }
+  if (::rename(temporary_.c_str(), file_.c_str()) != 0) {
     const int rename_error = errno;
-    ::unlink(temporary.c_str());
-    throw_output_error(file, what, rename_error);
+    ::unlink(temporary_.c_str());
+    throw_output_error(file_, what_, rename_error);
   }
-  if (durable) {
-    const std::filesystem::path parent = file.parent_path().empty() ? "." : file.parent_path();
+  if (durable_) {
+    const std::filesystem::path parent = file_.parent_path().empty() ? "." : file_.parent_path();
     const int dir = ::open(parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (dir >= 0) ::fsync(dir), ::close(dir);
   }
+}
+
+void write_file_atomically(const std::filesystem::path& file, std::string_view bytes, std::string_view what, bool durable) {
+  AtomicFile out(file, std::string(what), durable);
+  out.write(bytes);
+  out.commit();
 }
 
 void create_output_directories(const std::filesystem::path& directory) {

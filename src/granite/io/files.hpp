@@ -5,7 +5,6 @@
 // over it only once complete; the temporary is removed on failure.
 #include <cstdint>
 #include <filesystem>
-#include <initializer_list>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -20,13 +19,33 @@ struct OutputError : std::runtime_error {
 // "FILE: cannot WHAT: REASON" from errno.
 [[noreturn]] void throw_output_error(const std::filesystem::path& file, std::string_view what, int error);
 
-// Writes `bytes` to `file` through FILE.tmp and a rename. `durable` adds an fsync of the file
-// before the rename and of the directory after it (checkpoints: complete after a power cut too).
+// A file that replaces `file` whole or not at all: its bytes go to FILE.tmp, which commit()
+// renames over `file`; one not committed (a failure, an exception on the way) is removed.
+// `durable` adds an fsync of the file before the rename and of the directory after it
+// (checkpoints: complete after a power cut too). Every failure is an OutputError naming the file
+// and `what`.
+class AtomicFile {
+ public:
+  AtomicFile(std::filesystem::path file, std::string what, bool durable);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  void write(std::string_view bytes);                           // at the end
+  void write_at(std::uint64_t offset, std::string_view bytes);  // over bytes written before
+  std::string read_at(std::uint64_t offset, std::size_t size) const;
+  void commit();
+
+ private:
+  std::filesystem::path file_, temporary_;
+  std::string what_;
+  bool durable_;
+  int fd_ = -1;
+  [[noreturn]] void fail(int error);
+};
+
+// Writes `bytes` to `file` through an AtomicFile.
 void write_file_atomically(const std::filesystem::path& file, std::string_view bytes, std::string_view what,
                            bool durable = false);
-// The same for a file made of parts, written one after the other (no copy of them joined).
-void write_file_atomically(const std::filesystem::path& file, std::initializer_list<std::string_view> parts,
-                           std::string_view what, bool durable = false);
 
 // create_directories, with OutputError naming the directory and the reason on failure.
 void create_output_directories(const std::filesystem::path& directory);

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <optional>
+
 #include "granite/engine/start_state.hpp"
 #include "granite/io/checkpoint.hpp"
 #include "granite/io/cycles_csv.hpp"
@@ -147,9 +149,10 @@ OutputState RunFiles::written() const {
   return o;
 }
 
-void write_run_checkpoint(const std::filesystem::path& file, std::uint64_t fingerprint, const engine::Simulation& sim,
+void write_run_checkpoint(const std::filesystem::path& path, std::uint64_t fingerprint, const engine::Simulation& sim,
                           const engine::RunState& state, const OutputState& outputs) {
-  BinaryWriter w;
+  CheckpointWriter file(path, fingerprint);
+  BinaryWriter& w = file.payload();
   engine::write_start_state(sim, w);
   w.put(state.stage), w.put(state.stage_started), w.put(state.first_step), w.put(state.first_time), w.put(state.strain_start);
   w.put(state.last_snapshot), w.put(state.unbalanced);
@@ -162,7 +165,7 @@ void write_run_checkpoint(const std::filesystem::path& file, std::uint64_t finge
   put_extent(w, outputs.walls);
   w.put<std::uint64_t>(outputs.snapshots.size());
   for (const SnapshotEntry& e : outputs.snapshots) w.put(e.time), w.put(e.file), w.put(e.pieces);
-  write_checkpoint(file, fingerprint, w.bytes());
+  file.commit();
 }
 
 // Reads a checkpoint's run and output state; the simulation's part (the section a case may also
@@ -216,14 +219,18 @@ nlohmann::json close_run(const engine::Setup& setup, const engine::Simulation& s
                          double wall_seconds, const nlohmann::json& overrides, const parallel::Traffic& traffic_before,
                          std::int64_t steps, const std::filesystem::path* dir, std::uint64_t fingerprint) {
   parallel::Ranks& group = parallel::ranks();
-  BinaryWriter final_state;
-  if (dir) engine::write_start_state(sim, final_state);
+  // The final state goes to its file as rank 0 makes it; the other ranks' part of it is theirs
+  // in the shares and the pieces (engine::Simulation::save_on_root), their writer stays empty.
+  std::optional<CheckpointWriter> state_file;
+  BinaryWriter others;
+  if (dir && group.root()) state_file.emplace(*dir / "state.bin", fingerprint);
+  if (dir) engine::write_start_state(sim, state_file ? state_file->payload() : others);
   const std::vector<parallel::Traffic> traffic = group.gather(group.traffic() - traffic_before);
   nlohmann::json summary = run_summary(setup, sim, report, wall_seconds);
   summary["overrides"] = overrides;
   summary["ranks"] = ranks_summary(sim.rank_share(), traffic, steps);
   if (dir && group.root()) {
-    write_checkpoint(*dir / "state.bin", fingerprint, final_state.bytes());
+    state_file->commit();
     write_cycles_csv(*dir / "cycles.csv", report.stages);
     write_json(*dir / "summary.json", summary);
   }
