@@ -74,10 +74,6 @@ class BinaryWriter {
     const std::uint64_t length = size() - begun;
     overwrite(begun - sizeof length, {reinterpret_cast<const char*>(&length), sizeof length});
   }
-  // Room for `more` bytes beyond those put (pages not written are not resident; nothing with a sink).
-  void reserve(std::size_t more) {
-    if (!sink_) buffer_.reserve(buffer_.size() + more);
-  }
   void clear() { buffer_.clear(); }
   // Every byte put (a writer without a sink), or those not yet sent.
   const std::string& bytes() const { return buffer_; }

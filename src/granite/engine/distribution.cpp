@@ -468,18 +468,13 @@ void Engine::save_on_root(BinaryWriter& out) {
   // The pairs' sections of save, each from every rank in turn, its rows in key order (the ranks'
   // rows follow each other's in key order): rank 0 writes its own and takes the others' in pieces
   // of at most save_piece_bytes(), so that no rank holds more of the list than a piece beside its
-  // table (and rank 0 the file's bytes).
+  // table (`out` sends the file's bytes on as they come: io::CheckpointWriter).
   const parallel::Traffic before = group.traffic();
   const ContactTable<Pair>::SaveOrder order = pairs_.save_order(own_first_pair(), own_end_pair());
   const std::vector<std::uint64_t> counts =
       group.gather_to_root(std::vector<std::uint64_t>{order.rows.size(), order.touching.size()});
   std::uint64_t rows = 0, touching = 0;
   for (std::size_t k = 0; k < counts.size(); k += 2) rows += counts[k], touching += counts[k + 1];
-  if (group.root()) {
-    std::size_t bytes = rows * sizeof(Pair) + displacement_.size() * sizeof(Vec3) + (1 << 20);  // and room for the rest
-    for (std::size_t s = 1; s < pairs_.saved_sections(); ++s) bytes += touching * pairs_.saved_row_bytes(s);
-    out.reserve(bytes);
-  }
   BinaryWriter piece;
   std::string received;
   for (std::size_t s = 0; s < pairs_.saved_sections(); ++s) {
