@@ -1,5 +1,10 @@
 // The engine's part in an MPI run (distribution.hpp says what each rank does): the cut of the
-// blocks among the ranks, the peers' lists, and the exchanges of a step.
+// blocks among the ranks, the peers' lists, the exchanges of a step, and the shares and the
+// checkpoint's pieces.
+// Past 500 lines (about 520): the halo and the measuring step already have files of their own
+// (halo.cpp, measuring.cpp); the split that would pay next is the shares of the whole state and
+// the checkpoint's pieces (share, share_lists, gather_own_pairs, save_on_root) into a file of
+// their own, a move of its own.
 #include "granite/engine/distribution.hpp"
 
 #include <algorithm>
