@@ -249,7 +249,9 @@ TEST(StageRows, ARunThatPausesWritesTheRowsOfOneThatDoesNot) {
   for (const engine::RunPause& pause : {engine::RunPause{SIZE_MAX, 11}, engine::RunPause{1}, engine::RunPause{SIZE_MAX, 31},
                                         engine::RunPause{SIZE_MAX, 52}, engine::RunPause{}}) {
     engine::run_stages(paused, stages, s.output, pieces, state, pause);
-    if (pause.at_step != INT64_MAX) EXPECT_EQ(paused.world().step, pause.at_step);
+    if (pause.at_step != INT64_MAX) {
+      EXPECT_EQ(paused.world().step, pause.at_step);
+    }
     if (pause.before_stage == 1) {
       EXPECT_EQ(state.stage, 1u);
       EXPECT_FALSE(state.stage_started);

@@ -46,8 +46,12 @@ TEST(CheckpointFile, AWriterThatSpillsSendsTheBytesAnInMemoryWriterHolds) {
     spilling.flush();
     EXPECT_EQ(sink.bytes, memory.bytes()) << "spill " << spill;
     EXPECT_EQ(spilling.size(), memory.bytes().size());
-    if (spill < 64) EXPECT_GT(sink.patches, 0) << "the string's size falls in bytes already sent";
-    if (spill < 100000) EXPECT_GT(sink.writes, 2);
+    if (spill < 64) {
+      EXPECT_GT(sink.patches, 0) << "the string's size falls in bytes already sent";
+    }
+    if (spill < 100000) {
+      EXPECT_GT(sink.writes, 2);
+    }
   }
   // The string's size is what put(std::string) writes: the bytes read back as a string.
   BinaryReader in(memory.bytes());

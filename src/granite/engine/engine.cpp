@@ -189,7 +189,15 @@ void Engine::pair_forces(measure::ContactSums* sums) {
     if (full) send_contact_counts(full->per_particle);
   }
   double boundary_power = 0.0;
-  for (const BlockTotals& t : totals_) {
+  if (full && full->keep_records) {  // the whole list's size first (the walls' after), so that the parts are copied once
+    std::size_t records = wall_pairs_.size(), doubles = 0, width = 0;
+    for (const BlockTotals& t : totals_) {
+      records += t.measured.records.size(), doubles += t.measured.record_histories.size();
+      if (!t.measured.records.empty()) width = t.measured.history_width;
+    }
+    full->records.reserve(records), full->record_histories.reserve(doubles + wall_pairs_.size() * width);
+  }
+  for (BlockTotals& t : totals_) {
     w_.energy.friction += t.friction;
     w_.energy.contact_damping += t.contact_damping;
     boundary_power += t.boundary_power;

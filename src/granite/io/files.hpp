@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace granite::io {
 
@@ -41,6 +42,24 @@ class AtomicFile {
   bool durable_;
   int fd_ = -1;
   [[noreturn]] void fail(int error);
+};
+
+// A text file written as it is made: the caller appends to text() and calls flush_if_full() now
+// and then, which sends the text on to the AtomicFile a megabyte at a time, so that a large
+// output (a snapshot's gigabyte) costs a megabyte of memory, not its size.
+class TextFile {
+ public:
+  TextFile(std::filesystem::path file, std::string what) : file_(std::move(file), std::move(what), false) {}
+  std::string& text() { return text_; }
+  void flush_if_full() {
+    if (text_.size() >= piece_bytes) file_.write(text_), text_.clear();
+  }
+  void commit() { file_.write(text_), text_.clear(), file_.commit(); }
+
+ private:
+  static constexpr std::size_t piece_bytes = std::size_t{1} << 20;
+  AtomicFile file_;
+  std::string text_;
 };
 
 // Writes `bytes` to `file` through an AtomicFile.

@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <iterator>
 #include <optional>
 #include <span>
@@ -70,9 +71,10 @@ constexpr ArrayName connectivity_array{"connectivity", "Int64", 1}, offsets_arra
 
 // One ascii DataArray of n values get(k): doubles, Vec3s (3 components) or integers.
 template <class Get>
-void data_array(std::string& s, const ArrayName& a, std::size_t n, Get get) {
+void data_array(TextFile& out, const ArrayName& a, std::size_t n, Get get) {
   using Value = decltype(get(std::size_t{}));
   assert(a.components == (std::is_same_v<Value, Vec3> ? 3 : 1));
+  std::string& s = out.text();
   fmt::format_to(std::back_inserter(s), "<DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"ascii\">\n",
                  a.type, a.name, a.components);
   for (std::size_t k = 0; k < n; ++k) {
@@ -81,6 +83,7 @@ void data_array(std::string& s, const ArrayName& a, std::size_t n, Get get) {
     else
       append(s, get(k));
     s += '\n';
+    out.flush_if_full();
   }
   s += "</DataArray>\n";
 }
@@ -101,63 +104,62 @@ ContactForces split(const measure::ContactRecord& r) {
 }
 
 // The particles [first, first + x.size()) of the store, at x, v and spin.
-std::string particles_vtp(const engine::ParticleStore& ps, std::size_t first, const std::vector<Vec3>& x,
-                          const std::vector<Vec3>& v, const std::vector<Vec3>& spin) {
+void particles_vtp(TextFile& out, const engine::ParticleStore& ps, std::size_t first, const std::vector<Vec3>& x,
+                   const std::vector<Vec3>& v, const std::vector<Vec3>& spin) {
   const std::size_t n = x.size();
-  std::string s = fmt::format(vtk_header, "PolyData", "0.1");
+  std::string& s = out.text();
+  s += fmt::format(vtk_header, "PolyData", "0.1");
   s += fmt::format(
       "<PolyData>\n<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
       "NumberOfPolys=\"0\">\n",
       n, n);
   s += "<Points>\n";
-  data_array(s, position_array, n, [&](std::size_t k) { return x[k]; });
+  data_array(out, position_array, n, [&](std::size_t k) { return x[k]; });
   s += "</Points>\n<PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
   const ArrayName* a = particle_arrays;
-  data_array(s, *a++, n, [&](std::size_t k) { return ps.id(first + k); });
-  data_array(s, *a++, n, [&](std::size_t k) { return ps.radius(first + k); });
-  data_array(s, *a++, n, [&](std::size_t k) { return v[k]; });
-  data_array(s, *a++, n, [&](std::size_t k) { return spin[k]; });
-  data_array(s, *a++, n, [&](std::size_t k) { return ps.force(first + k); });
-  data_array(s, *a++, n, [&](std::size_t k) { return ps.material(first + k); });
+  data_array(out, *a++, n, [&](std::size_t k) { return ps.id(first + k); });
+  data_array(out, *a++, n, [&](std::size_t k) { return ps.radius(first + k); });
+  data_array(out, *a++, n, [&](std::size_t k) { return v[k]; });
+  data_array(out, *a++, n, [&](std::size_t k) { return spin[k]; });
+  data_array(out, *a++, n, [&](std::size_t k) { return ps.force(first + k); });
+  data_array(out, *a++, n, [&](std::size_t k) { return ps.material(first + k); });
   s += "</PointData>\n<Verts>\n";
-  data_array(s, connectivity_array, n, [](std::size_t k) { return k; });
-  data_array(s, offsets_array, n, [](std::size_t k) { return k + 1; });
+  data_array(out, connectivity_array, n, [](std::size_t k) { return k; });
+  data_array(out, offsets_array, n, [](std::size_t k) { return k + 1; });
   s += "</Verts>\n</Piece>\n</PolyData>\n</VTKFile>\n";
-  return s;
 }
 
 // The contacts as lines from i's centre (centre[k] for record k) along the branch (to j's image
 // centre, so a line never spans the cell, or to the contact point on a wall).
-std::string contacts_vtp(const engine::ParticleStore& ps, const std::vector<measure::ContactRecord>& records,
-                         const std::vector<Vec3>& centre) {
+// The forces are split anew for each array that shows them, rather than held for all contacts.
+void contacts_vtp(TextFile& out, const engine::ParticleStore& ps, const std::vector<measure::ContactRecord>& records,
+                  const std::vector<Vec3>& centre) {
   const std::size_t c = records.size();
-  std::vector<ContactForces> f(c);
-  for (std::size_t k = 0; k < c; ++k) f[k] = split(records[k]);
-  std::string s = fmt::format(vtk_header, "PolyData", "0.1");
+  std::string& s = out.text();
+  s += fmt::format(vtk_header, "PolyData", "0.1");
   s += fmt::format(
       "<PolyData>\n<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" "
       "NumberOfPolys=\"0\">\n",
       2 * c, c);
   s += "<Points>\n";
-  data_array(s, position_array, 2 * c,
+  data_array(out, position_array, 2 * c,
              [&](std::size_t e) { return e % 2 == 0 ? centre[e / 2] : centre[e / 2] + records[e / 2].branch; });
   s += "</Points>\n<CellData Scalars=\"normal_force\" Vectors=\"force\">\n";
   const auto wall = [&](std::size_t k) { return records[k].j == UINT32_MAX; };
   const ArrayName* a = contact_arrays;
-  data_array(s, *a++, c, [&](std::size_t k) { return ps.id(records[k].i); });
-  data_array(s, *a++, c, [&](std::size_t k) { return wall(k) ? std::int64_t{-1} : std::int64_t{ps.id(records[k].j)}; });
-  data_array(s, *a++, c, [&](std::size_t k) { return wall(k) ? std::int64_t{records[k].wall} : std::int64_t{-1}; });
-  data_array(s, *a++, c, [&](std::size_t k) { return records[k].force_on_j; });
-  data_array(s, *a++, c, [&](std::size_t k) { return f[k].magnitude; });
-  data_array(s, *a++, c, [&](std::size_t k) { return f[k].tangential_force; });
-  data_array(s, *a++, c, [&](std::size_t k) { return f[k].normal; });
-  data_array(s, *a++, c, [&](std::size_t k) { return records[k].branch; });
-  data_array(s, *a++, c, [&](std::size_t k) { return std::uint8_t{records[k].sliding}; });
+  data_array(out, *a++, c, [&](std::size_t k) { return ps.id(records[k].i); });
+  data_array(out, *a++, c, [&](std::size_t k) { return wall(k) ? std::int64_t{-1} : std::int64_t{ps.id(records[k].j)}; });
+  data_array(out, *a++, c, [&](std::size_t k) { return wall(k) ? std::int64_t{records[k].wall} : std::int64_t{-1}; });
+  data_array(out, *a++, c, [&](std::size_t k) { return records[k].force_on_j; });
+  data_array(out, *a++, c, [&](std::size_t k) { return split(records[k]).magnitude; });
+  data_array(out, *a++, c, [&](std::size_t k) { return split(records[k]).tangential_force; });
+  data_array(out, *a++, c, [&](std::size_t k) { return split(records[k]).normal; });
+  data_array(out, *a++, c, [&](std::size_t k) { return records[k].branch; });
+  data_array(out, *a++, c, [&](std::size_t k) { return std::uint8_t{records[k].sliding}; });
   s += "</CellData>\n<Lines>\n";
-  data_array(s, connectivity_array, 2 * c, [](std::size_t e) { return e; });
-  data_array(s, offsets_array, c, [](std::size_t k) { return 2 * k + 2; });
+  data_array(out, connectivity_array, 2 * c, [](std::size_t e) { return e; });
+  data_array(out, offsets_array, c, [](std::size_t k) { return 2 * k + 2; });
   s += "</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
-  return s;
 }
 
 // The parallel file of a dataset in pieces: its arrays declared as in each piece (`data` point or
@@ -181,10 +183,10 @@ std::string parallel_vtp(bool point_data, std::span<const ArrayName> arrays, std
 }
 
 // The same contacts, one row each, for scripts (docs/output.md gives the units).
-std::string contacts_csv(const engine::ParticleStore& ps, const std::vector<measure::ContactRecord>& records) {
-  std::string s =
-      "id_i,id_j,wall,branch_x,branch_y,branch_z,normal_force_x,normal_force_y,normal_force_z,"
-      "tangential_force_x,tangential_force_y,tangential_force_z,normal_force,sliding\n";
+void contacts_csv(TextFile& out, const engine::ParticleStore& ps, const std::vector<measure::ContactRecord>& records) {
+  std::string& s = out.text();
+  s += "id_i,id_j,wall,branch_x,branch_y,branch_z,normal_force_x,normal_force_y,normal_force_z,"
+       "tangential_force_x,tangential_force_y,tangential_force_z,normal_force,sliding\n";
   for (const measure::ContactRecord& r : records) {
     const ContactForces f = split(r);
     const bool wall = r.j == UINT32_MAX;
@@ -192,28 +194,28 @@ std::string contacts_csv(const engine::ParticleStore& ps, const std::vector<meas
                    wall ? std::int64_t{-1} : std::int64_t{ps.id(r.j)}, wall ? std::int64_t{r.wall} : std::int64_t{-1}, r.branch.x,
                    r.branch.y, r.branch.z, f.normal_force.x, f.normal_force.y, f.normal_force.z, f.tangential_force.x,
                    f.tangential_force.y, f.tangential_force.z, f.magnitude, int{r.sliding});
+    out.flush_if_full();
   }
-  return s;
 }
 
 // The cell as one hexahedron: the corners H s for s in {0, 1}^3, in VTK's order (the face s3 = 0
 // counter-clockwise, then s3 = 1), with its volume and H.
-std::string cell_vtu(const Mat3& h) {
+void cell_vtu(TextFile& out, const Mat3& h) {
   constexpr int corners[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-  std::string s = fmt::format(vtk_header, "UnstructuredGrid", "0.1");
+  std::string& s = out.text();
+  s += fmt::format(vtk_header, "UnstructuredGrid", "0.1");
   s += "<UnstructuredGrid>\n<Piece NumberOfPoints=\"8\" NumberOfCells=\"1\">\n<Points>\n";
-  data_array(s, position_array, 8,
+  data_array(out, position_array, 8,
              [&](std::size_t k) { return boundary::image_shift(h, corners[k][0], corners[k][1], corners[k][2]); });
   s += "</Points>\n<CellData>\n";
-  data_array(s, {"volume", "Float64", 1}, 1, [&](std::size_t) { return std::abs(determinant(h)); });
+  data_array(out, {"volume", "Float64", 1}, 1, [&](std::size_t) { return std::abs(determinant(h)); });
   s += "<DataArray type=\"Float64\" Name=\"edges\" NumberOfComponents=\"9\" format=\"ascii\">\n";
   for (int i = 0; i < 3; ++i) fmt::format_to(std::back_inserter(s), "{} {} {}\n", h(i, 0), h(i, 1), h(i, 2));
   s += "</DataArray>\n</CellData>\n<Cells>\n";
-  data_array(s, connectivity_array, 8, [](std::size_t k) { return k; });
-  data_array(s, offsets_array, 1, [](std::size_t) { return 8; });
-  data_array(s, {"types", "UInt8", 1}, 1, [](std::size_t) { return 12; });  // VTK_HEXAHEDRON
+  data_array(out, connectivity_array, 8, [](std::size_t k) { return k; });
+  data_array(out, offsets_array, 1, [](std::size_t) { return 8; });
+  data_array(out, {"types", "UInt8", 1}, 1, [](std::size_t) { return 12; });  // VTK_HEXAHEDRON
   s += "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
-  return s;
 }
 
 // The snapshot's datasets, `files` as snapshot_files lists them; in pieces, each of the particles
@@ -236,7 +238,8 @@ std::string multiblock_vtm(const std::vector<std::string>& files, std::uint32_t 
   return s;
 }
 
-using Parts = std::vector<std::pair<std::string, std::string>>;  // file name in the folder, contents
+// A file of the snapshot: its name in the folder, and what writes its text (as it is made).
+using Parts = std::vector<std::pair<std::string, std::function<void(TextFile&)>>>;
 
 void remove_parts(const std::filesystem::path& directory, const Parts& parts, std::size_t count) {
   std::error_code ignored;
@@ -248,9 +251,12 @@ void remove_parts(const std::filesystem::path& directory, const Parts& parts, st
 std::exception_ptr write_parts(const std::filesystem::path& directory, const Parts& parts) {
   std::size_t written = 0;
   try {
-    for (; written < parts.size(); ++written)
-      write_file_atomically(directory / parts[written].first, parts[written].second,
-                            parts[written].first.ends_with(".csv") ? "write the contacts table" : "write the VTK snapshot");
+    for (; written < parts.size(); ++written) {
+      TextFile out(directory / parts[written].first,
+                   parts[written].first.ends_with(".csv") ? "write the contacts table" : "write the VTK snapshot");
+      parts[written].second(out);
+      out.commit();
+    }
   } catch (...) {
     remove_parts(directory, parts, written);
     return std::current_exception();
@@ -326,23 +332,28 @@ void VtkSeries::write(const engine::World& w, const measure::ContactSums& sums) 
   // The datasets and the tables first and the .vtm last, so a .vtm is only ever beside its files.
   Parts parts;
   if (pieces == 0) {
-    parts = {{files[1], particles_vtp(ps, first, x, v, spin)}, {files[2], contacts_vtp(ps, sums.records, centre)}};
-    if (edges) parts.emplace_back(files[3], cell_vtu(*edges));
-    parts.emplace_back(files.back(), contacts_csv(ps, sums.records));
+    parts = {{files[1], [&](TextFile& out) { particles_vtp(out, ps, first, x, v, spin); }},
+             {files[2], [&](TextFile& out) { contacts_vtp(out, ps, sums.records, centre); }}};
+    if (edges) parts.emplace_back(files[3], [&](TextFile& out) { cell_vtu(out, *edges); });
+    parts.emplace_back(files.back(), [&](TextFile& out) { contacts_csv(out, ps, sums.records); });
   } else {
     const std::vector<std::string> mine = snapshot_piece_files(name, static_cast<std::uint32_t>(group.rank()));
-    parts = {{mine[0], particles_vtp(ps, first, x, v, spin)},
-             {mine[1], contacts_vtp(ps, sums.records, centre)},
-             {mine[2], contacts_csv(ps, sums.records)}};
+    parts = {{mine[0], [&](TextFile& out) { particles_vtp(out, ps, first, x, v, spin); }},
+             {mine[1], [&](TextFile& out) { contacts_vtp(out, ps, sums.records, centre); }},
+             {mine[2], [&](TextFile& out) { contacts_csv(out, ps, sums.records); }}};
     if (group.root()) {
       std::vector<std::string> particle_pieces, contact_pieces;
       for (std::uint32_t r = 0; r < pieces; ++r) {
         const std::vector<std::string> theirs = snapshot_piece_files(name, r);
         particle_pieces.push_back(theirs[0]), contact_pieces.push_back(theirs[1]);
       }
-      parts.emplace_back(files[1], parallel_vtp(true, particle_arrays, "radius", "velocity", particle_pieces));
-      parts.emplace_back(files[2], parallel_vtp(false, contact_arrays, "normal_force", "force", contact_pieces));
-      if (edges) parts.emplace_back(files[3], cell_vtu(*edges));
+      parts.emplace_back(files[1], [particle_pieces](TextFile& out) {
+        out.text() = parallel_vtp(true, particle_arrays, "radius", "velocity", particle_pieces);
+      });
+      parts.emplace_back(files[2], [contact_pieces](TextFile& out) {
+        out.text() = parallel_vtp(false, contact_arrays, "normal_force", "force", contact_pieces);
+      });
+      if (edges) parts.emplace_back(files[3], [&](TextFile& out) { cell_vtu(out, *edges); });
     }
   }
   const std::exception_ptr failed = write_parts(directory_, parts);

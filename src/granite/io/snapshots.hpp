@@ -3,7 +3,8 @@
 // snapshot a multiblock .vtm tying together the particles (.vtp, vertices), the contacts (.vtp,
 // lines between the centres) and the periodic cell (.vtu, one hexahedron), each a dataset of its
 // own so that a reader keeps every array of each, and a contacts table (.csv) for scripts; the
-// .vtm files are listed in a .pvd collection that ParaView opens as a time series.
+// .vtm files are listed in a .pvd collection that ParaView opens as a time series. Each file's
+// text goes to it as it is made (TextFile), so a snapshot holds a megabyte of it at a time.
 //
 // An MPI run's ranks write a snapshot in pieces, each its own: the particles it moves and the
 // contacts it evaluates (the wall contacts, which every rank evaluates, are the last rank's), as

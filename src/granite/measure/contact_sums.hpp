@@ -95,8 +95,9 @@ struct ContactSums {
     force_branch = stiffness = Mat3{};
     full = false;
   }
-  // A part of the sums (a block's, summed on its own thread), added in the blocks' order.
-  void add_part(const ContactSums& part) {
+  // A part of the sums (a block's, summed on its own thread), added in the blocks' order. Its
+  // records move here: the part keeps none, so a snapshot's records are held once.
+  void add_part(ContactSums& part) {
     fabric += part.fabric;
     contacts += part.contacts;
     sliding += part.sliding;
@@ -107,6 +108,7 @@ struct ContactSums {
     records.insert(records.end(), part.records.begin(), part.records.end());
     record_histories.insert(record_histories.end(), part.record_histories.begin(), part.record_histories.end());
     if (!part.records.empty()) history_width = part.history_width;
+    part.records = {}, part.record_histories = {};
   }
   // What every contact adds, sphere-sphere or wall.
   void add_state(bool at_coulomb_limit, double total_normal_force, double energy_normal, double energy_tangential) {
