@@ -359,36 +359,22 @@ void Engine::count_totals(std::size_t own_slots) {
 
 void Engine::send_ghosts() {
   ParticleStore& ps = w_.particles;
-  std::vector<parallel::Message> messages;
-  for (Peer& p : share_.peers) {
-    p.motion_buffer.resize(p.send_bodies.size() + p.receive_bodies.size());
-    for (std::size_t k = 0; k < p.send_bodies.size(); ++k) {
-      const Body& b = ps.body[p.send_bodies[k]];
-      p.motion_buffer[k] = {b.x, b.v, b.w};
-    }
-    messages.push_back({p.rank, p.motion_buffer.data(), p.send_bodies.size() * sizeof(Motion), p.motion_buffer.data() + p.send_bodies.size(),
-                        p.receive_bodies.size() * sizeof(Motion)});
-  }
-  parallel::ranks().exchange(messages);
-  for (Peer& p : share_.peers)
-    for (std::size_t k = 0; k < p.receive_bodies.size(); ++k) {
-      Body& b = ps.body[p.receive_bodies[k]];
-      const Motion& m = p.motion_buffer[p.send_bodies.size() + k];
-      b.x = m.x, b.v = m.v, b.w = m.w;
-    }
+  peer_round(
+      share_.peers, &Peer::motion_buffer, &Peer::send_bodies, &Peer::receive_bodies,
+      [&ps](std::uint32_t i) {
+        const Body& b = ps.body[i];
+        return Motion{b.x, b.v, b.w};
+      },
+      [&ps](std::uint32_t i, const Motion& m) {
+        Body& b = ps.body[i];
+        b.x = m.x, b.v = m.v, b.w = m.w;
+      });
 }
 
 void Engine::send_exports() {
-  std::vector<parallel::Message> messages;
-  for (Peer& p : share_.peers) {
-    p.export_buffer.resize(p.send_slots.size() + p.receive_slots.size());
-    for (std::size_t k = 0; k < p.send_slots.size(); ++k) p.export_buffer[k] = exports_[p.send_slots[k]];
-    messages.push_back({p.rank, p.export_buffer.data(), p.send_slots.size() * sizeof(Export), p.export_buffer.data() + p.send_slots.size(),
-                        p.receive_slots.size() * sizeof(Export)});
-  }
-  parallel::ranks().exchange(messages);
-  for (Peer& p : share_.peers)
-    for (std::size_t k = 0; k < p.receive_slots.size(); ++k) exports_[p.receive_slots[k]] = p.export_buffer[p.send_slots.size() + k];
+  peer_round(
+      share_.peers, &Peer::export_buffer, &Peer::send_slots, &Peer::receive_slots,
+      [this](std::uint32_t s) { return exports_[s]; }, [this](std::uint32_t s, const Export& e) { exports_[s] = e; });
 }
 
 void Engine::share_block_totals(bool full, bool records) {

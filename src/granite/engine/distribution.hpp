@@ -58,9 +58,37 @@ struct Peer {
   std::vector<std::uint32_t> send_bodies, receive_bodies;  // particles (store indices), ascending
   std::vector<std::uint32_t> send_listed, receive_listed;  // of all the listed pairs, not only the active
   std::vector<std::uint32_t> send_slots, receive_slots;    // export slots, ascending
+  // A round's values, those sent then those received, kept from round to round (no allocation in a step).
   std::vector<Motion> motion_buffer;
   std::vector<Export> export_buffer;
+  std::vector<Vec3> position_buffer;
+  std::vector<std::uint16_t> count_buffer;
 };
+
+// One round of messages with every peer: to each, get(i) for each index i of its `sent` list;
+// from each, one value for each index of its `received` list, handed to put(i, value). Both
+// sides list the same indices in the same order, so a value needs no index beside it.
+template <class T, class Get, class Put>
+void peer_round(std::vector<Peer>& peers, std::vector<T> Peer::*buffer, std::vector<std::uint32_t> Peer::*sent,
+                std::vector<std::uint32_t> Peer::*received, Get get, Put put) {
+  std::vector<parallel::Message> messages;
+  messages.reserve(peers.size());
+  for (Peer& p : peers) {
+    const std::vector<std::uint32_t>& out = p.*sent;
+    const std::vector<std::uint32_t>& in = p.*received;
+    std::vector<T>& values = p.*buffer;
+    values.resize(out.size() + in.size());
+    for (std::size_t k = 0; k < out.size(); ++k) values[k] = get(out[k]);
+    messages.push_back({p.rank, values.data(), out.size() * sizeof(T), values.data() + out.size(), in.size() * sizeof(T)});
+  }
+  parallel::ranks().exchange(messages);
+  for (Peer& p : peers) {
+    const std::vector<std::uint32_t>& out = p.*sent;
+    const std::vector<std::uint32_t>& in = p.*received;
+    const std::vector<T>& values = p.*buffer;
+    for (std::size_t k = 0; k < in.size(); ++k) put(in[k], values[out.size() + k]);
+  }
+}
 
 struct RankShare {
   std::vector<std::size_t> first_block;  // size ranks + 1

@@ -213,22 +213,9 @@ std::vector<std::uint32_t> Engine::refresh_halo() {
 void Engine::refresh_listed() {
   ParticleStore& ps = w_.particles;
   const parallel::Traffic before = parallel::ranks().traffic();
-  std::vector<parallel::Message> messages;
-  std::vector<std::vector<Vec3>> buffers(share_.peers.size());
-  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
-    const Peer& p = share_.peers[q];
-    std::vector<Vec3>& buffer = buffers[q];
-    buffer.resize(p.send_listed.size() + p.receive_listed.size());
-    for (std::size_t k = 0; k < p.send_listed.size(); ++k) buffer[k] = ps.position(p.send_listed[k]);
-    messages.push_back({p.rank, buffer.data(), p.send_listed.size() * sizeof(Vec3), buffer.data() + p.send_listed.size(),
-                        p.receive_listed.size() * sizeof(Vec3)});
-  }
-  parallel::ranks().exchange(messages);
-  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
-    const Peer& p = share_.peers[q];
-    for (std::size_t k = 0; k < p.receive_listed.size(); ++k)
-      ps.body[p.receive_listed[k]].x = buffers[q][p.send_listed.size() + k];
-  }
+  peer_round(
+      share_.peers, &Peer::position_buffer, &Peer::send_listed, &Peer::receive_listed,
+      [&ps](std::uint32_t i) { return ps.position(i); }, [&ps](std::uint32_t i, const Vec3& x) { ps.body[i].x = x; });
   ++share_.halo_refreshes;
   share_.halo_traffic += parallel::ranks().traffic() - before;
 }

@@ -49,21 +49,10 @@ void Engine::sum_particles(measure::ContactSums& contact_sums) {
 // count is then every rank's pairs' on it, as in one process. Before the wall contacts, which
 // every rank counts alike.
 void Engine::send_contact_counts(std::vector<std::uint16_t>& contacts) {
-  std::vector<parallel::Message> messages;
-  std::vector<std::vector<std::uint16_t>> buffers(share_.peers.size());
-  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
-    const Peer& p = share_.peers[q];
-    std::vector<std::uint16_t>& buffer = buffers[q];
-    buffer.resize(p.receive_bodies.size() + p.send_bodies.size());
-    for (std::size_t k = 0; k < p.receive_bodies.size(); ++k) buffer[k] = contacts[p.receive_bodies[k]];
-    messages.push_back({p.rank, buffer.data(), p.receive_bodies.size() * sizeof(std::uint16_t),
-                        buffer.data() + p.receive_bodies.size(), p.send_bodies.size() * sizeof(std::uint16_t)});
-  }
-  parallel::ranks().exchange(messages);
-  for (std::size_t q = 0; q < share_.peers.size(); ++q) {
-    const Peer& p = share_.peers[q];
-    for (std::size_t k = 0; k < p.send_bodies.size(); ++k) contacts[p.send_bodies[k]] += buffers[q][p.receive_bodies.size() + k];
-  }
+  peer_round(
+      share_.peers, &Peer::count_buffer, &Peer::receive_bodies, &Peer::send_bodies,
+      [&contacts](std::uint32_t i) { return contacts[i]; },
+      [&contacts](std::uint32_t i, std::uint16_t count) { contacts[i] += count; });
 }
 
 void Engine::share_tracked() {
