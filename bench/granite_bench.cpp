@@ -3,8 +3,10 @@
 // and the two measuring steps around it excluded), peak resident set size per particle, and the
 // mean number of contacts per sphere.
 //
-//   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--rolling-friction MU] [--particles N] [--steps S] [--threads T]
-//                       [--rebuild-every K] [--json] [--packing FILE] [--write-particles FILE] [--write-liggghts FILE]
+//   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--rolling-friction MU] [--particles N] [--steps S] [--threads
+//   T]
+//                       [--rebuild-every K] [--sort-every K] [--json] [--packing FILE] [--write-particles FILE] [--write-liggghts
+//                       FILE]
 //                       [--final-state FILE]
 //
 // B2 starts from a packing stored in a text file (by default <build>/bench/b2-<N>.particles),
@@ -337,6 +339,7 @@ struct Options {
   std::int64_t steps = 2000;
   int threads = 1;
   std::int64_t rebuild_every = 0;  // 0: when the skin requires it
+  std::int64_t sort_every = -1;    // -1: the engine's interval
   bool json = false;
   std::string packing_file;
   std::string write_particles_file;
@@ -392,6 +395,7 @@ int run(const Options& o) {
   const double contacts_start = 2.0 * static_cast<double>(sim.last_sums().contacts) / static_cast<double>(n);
   const double setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_started).count();
   sim.set_rebuild_every(o.rebuild_every);
+  if (o.sort_every >= 0) sim.set_spatial_sort_interval(o.sort_every);
   const std::int64_t rebuilds_before = sim.rebuilds();
 
   // The timed loop.
@@ -413,6 +417,9 @@ int run(const Options& o) {
   const measure::Measurement end = sim.step_and_measure();
   const double contacts_end = 2.0 * static_cast<double>(sim.last_sums().contacts) / static_cast<double>(n);
   const long peak = rss_peak_kib();
+  // In an MPI run each rank holds its own particles' records current, the others' as they were
+  // at the last share: rank 0 needs them all for the final state and the check below.
+  sim.share_particles();
 
   const double rate = static_cast<double>(n) * static_cast<double>(o.steps) / seconds;
   const double bytes_total = 1024.0 * static_cast<double>(peak) / static_cast<double>(n);
@@ -510,6 +517,10 @@ int main(int argc, char** argv) {
   app.add_option("--particles,-n", o.particles, "number of spheres (B1: rounded to 4 n^3)")->capture_default_str();
   app.add_option("--steps,-s", o.steps, "time steps in the timed loop")->capture_default_str();
   app.add_option("--threads,-t", o.threads, "threads (sets OMP_NUM_THREADS)")->capture_default_str();
+  app.add_option("--sort-every", o.sort_every,
+                 "re-sort the particles along the curve every K steps of the loop (a re-sort's cost; 0: never; default the "
+                 "engine's 1,000)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--rebuild-every", o.rebuild_every,
                  "rebuild the neighbour lists every K steps of the loop (their cost and memory peak; 0: when the skin requires)")
       ->check(CLI::NonNegativeNumber)

@@ -7,11 +7,14 @@ received and the messages sent: in all, in the halos of the list rebuilds and in
 and in the shares of the whole state (engine/distribution.hpp). Then it fits the step's own
 exchange (ghosts, export slots, block totals) and a halo's bytes to c n^(2/3), n = N / P spheres
 per rank (a subdomain's surface), and projects them to P ranks of n spheres each on a cluster,
-with a measuring step's contact counts of the ghosts (every --measure-every steps); and fits rank 0's
-memory at the largest N to replicated + own / P bytes a sphere, projected the same way.
+with a measuring step's contact counts of the ghosts (every --measure-every steps) and a re-sort
+(every --sort-every steps: the whole state's share and the curve's order over every particle, on
+every rank); and fits rank 0's memory at the largest N to replicated + own / P bytes a sphere,
+projected the same way.
 
 usage: bench/mpi_traffic.py [--build build] [--benchmark B1] [--particles 32000,256000] [--rebuild-every 50]
                             [--ranks 2,4,8] [--steps 300] [--project 100000000:1024] [--measure-every 100]
+                            [--sort-every 1000] [--sort-seconds 6e-8]
 """
 import argparse
 import json
@@ -48,6 +51,12 @@ def main():
                          "update, a refresh of the listed pairs' positions, every 50 steps)")
     ap.add_argument("--measure-every", type=int, default=100,
                     help="steps between measuring steps in the projection, each sending the ghosts' contact counts")
+    ap.add_argument("--sort-every", type=int, default=1000, help="steps between re-sorts (the engine's interval)")
+    ap.add_argument("--sort-seconds", type=float, default=6e-8,
+                    help="s a sphere of the whole run that a re-sort costs every rank (the curve's order over all "
+                         "of them and the permutation of the records): 31-39 ns measured at 32,000 and 256,000 "
+                         "spheres (granite_bench --sort-every 1 against 0, one process: bench/README.md), scaled "
+                         "by log2 N to 10^8")
     ap.add_argument("--project", default="100000000:1024", help="N:P of the projection")
     ap.add_argument("--rate", type=float, default=3.0e6, help="particle-steps/s of one core (this machine's B1)")
     ap.add_argument("--bandwidth", type=float, default=12.5e9, help="bytes/s a rank receives at (100 Gb/s)")
@@ -119,6 +128,11 @@ def main():
     halo = halo_rate * (halo_bytes / a.bandwidth + (2 * 2 * 26 + 3 * math.log2(big_p)) * a.latency)
     counts_bytes = count_share * c * n_rank ** (2.0 / 3.0)
     shares = (counts_bytes / a.bandwidth + 2 * 26 * a.latency) / a.measure_every
+    # A re-sort shares the whole state (engine/state_shares.cpp: a record of 96 bytes, a load of 48
+    # and a displacement of 24 for every particle of the other ranks, gathered by recursive
+    # doubling) and orders every particle on every rank: both O(N) a rank.
+    sort_bytes = 168.0 * (big_n - n_rank)
+    resort = (sort_bytes / a.bandwidth + 3 * math.log2(big_p) * a.latency + a.sort_seconds * big_n) / a.sort_every
     print(f"projection, N = {big_n:.3g} on P = {big_p} ({n_rank:.0f} spheres and {blocks // big_p} blocks a rank), "
           f"{a.rate:.3g} particle-steps/s a core, {a.bandwidth:.3g} B/s, {a.latency:.1e} s a message, {messages:.0f} messages:")
     print(f"  compute {1e3 * compute:.2f} ms a step; the exchange {exchange_bytes / 1e6:.2f} MB, {1e3 * exchange:.3f} ms "
@@ -126,7 +140,9 @@ def main():
           f"{1e3 * halo:.3f} ms a step at {halo_rate:.4f} a step (efficiency {compute / (compute + exchange + halo):.3f} "
           f"with them); a measuring step's contact counts {counts_bytes / 1e3:.1f} kB, "
           f"{1e3 * shares:.4f} ms a step at one every {a.measure_every} steps (efficiency "
-          f"{compute / (compute + exchange + halo + shares):.3f} with it)")
+          f"{compute / (compute + exchange + halo + shares):.3f} with it); a re-sort {sort_bytes / 1e9:.1f} GB received "
+          f"and {a.sort_seconds * big_n:.2f} s of ordering on every rank, {1e3 * resort:.2f} ms a step at one every "
+          f"{a.sort_every} steps (efficiency {compute / (compute + exchange + halo + shares + resort):.3f} with it)")
     # Rank 0's memory (peak RSS over the run's setup, bytes a sphere of the whole run) at the
     # largest N, fitted to replicated + own / P: every rank holds every particle's record, and
     # its own blocks' contacts (docs/architecture.md, "Many processes").
