@@ -21,10 +21,11 @@
 // its slots target. A rebuild's search reads the positions near the rank, which the others send
 // it (its halo, refresh_halo in halo.cpp); an inner-list update those of its listed pairs' second
 // particles (refresh_listed). A measuring step's sums over the particles are each block's, added
-// in block order (measuring.cpp), and it brings every rank the tracked particles' records only.
-// The particles' records are shared (each rank's part to every rank) where a step reads all of
-// them: a re-sort (with the displacements), a checkpoint, and a measuring step whose reader takes
-// every record (a snapshot, the Python module's contacts, a script's on_output).
+// in block order (measuring.cpp), and it brings every rank the tracked particles' records only
+// (at a snapshot, those listed against a wall too). The particles' records are shared (each
+// rank's part to every rank) where a step reads all of them: a re-sort (with the displacements),
+// a checkpoint, and a measuring step whose reader takes every record (the Python module's
+// contacts, a script's on_output).
 // At a re-sort, and at a new cut, a rank sends each of its pairs, with its history, to the rank
 // that now moves its first particle; at a checkpoint every rank's pairs go to rank 0, which
 // writes it.

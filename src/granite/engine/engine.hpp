@@ -100,8 +100,10 @@ class Engine {
   // The particles' records, loads and the rebuild criterion's displacements, before a checkpoint.
   void share_state() { share(Shared::state); }
   // The tracked particles' records and loads current on every rank, for the files rank 0 writes
-  // at a measuring step (every rank calls it at the same step; nothing in one process).
-  void share_tracked();
+  // at a measuring step, and with `wall_listed` those of the particles listed against a wall, whose
+  // wall contacts the last rank's snapshot piece draws from their centres (every rank calls it at
+  // the same step; nothing in one process).
+  void share_tracked(bool wall_listed);
   void synchronize() { share(Shared::all); }
   const RankShare& rank_share() const { return share_; }
 

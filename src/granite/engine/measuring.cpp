@@ -1,6 +1,7 @@
 // The engine's part of a measuring step: the sums over the particles, each rank its own blocks',
 // and, in an MPI run, the contact counts of the particles other ranks' pairs touch, and the
-// records rank 0 writes (the tracked particles'), where every record is not shared.
+// records rank 0 writes (the tracked particles') and a snapshot's wall contacts read, where
+// every record is not shared.
 #include <algorithm>
 #include <cstdint>
 #include <vector>
@@ -55,9 +56,17 @@ void Engine::send_contact_counts(std::vector<std::uint16_t>& contacts) {
       [&contacts](std::uint32_t i, std::uint16_t count) { contacts[i] += count; });
 }
 
-void Engine::share_tracked() {
-  if (!distributed_ || shared_ >= Shared::particles || w_.tracked.empty()) return;
+void Engine::share_tracked(bool wall_listed) {
+  if (!distributed_ || shared_ >= Shared::particles) return;
   ParticleStore& ps = w_.particles;
+  // The same list on every rank: the tracked ids and the wall contacts are every rank's.
+  std::vector<std::uint32_t> wanted;
+  for (const std::uint32_t id : w_.tracked) wanted.push_back(ps.index_of(id));
+  if (wall_listed)
+    for (const WallPair& p : wall_pairs_.keys()) wanted.push_back(p.particle);
+  if (wanted.empty()) return;
+  std::sort(wanted.begin(), wanted.end());
+  wanted.erase(std::unique(wanted.begin(), wanted.end()), wanted.end());
   const std::size_t me = static_cast<std::size_t>(parallel::ranks().rank());
   const std::uint32_t first = static_cast<std::uint32_t>(rank_first_particle(me)),
                       end = static_cast<std::uint32_t>(rank_first_particle(me + 1));
@@ -66,8 +75,8 @@ void Engine::share_tracked() {
     Load load;
   };
   std::vector<Record> mine;
-  for (const std::uint32_t id : w_.tracked)
-    if (const std::uint32_t p = ps.index_of(id); p >= first && p < end) mine.push_back({ps.body[p], ps.load[p]});
+  for (const std::uint32_t p : wanted)
+    if (p >= first && p < end) mine.push_back({ps.body[p], ps.load[p]});
   for (const Record& r : parallel::ranks().gather_all(mine)) {
     const std::uint32_t p = ps.index_of(r.body.id);
     ps.body[p] = r.body, ps.load[p] = r.load;

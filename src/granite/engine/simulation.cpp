@@ -134,12 +134,13 @@ measure::Measurement Simulation::measured_step(bool measuring, measure::Records 
   } else {
     engine_->step(&sums_);
   }
-  // The measurement is the blocks' sums; rank 0 writes the tracked particles, and a snapshot or
-  // the contacts every rank keeps (the Python module's) read the records their contacts name.
-  if (records != measure::Records::none)
+  // The measurement is the blocks' sums; rank 0 writes the tracked particles. A snapshot in
+  // pieces reads its own particles and, on the last rank, those of the wall contacts; the
+  // contacts every rank keeps (the Python module's) read the records their contacts name.
+  if (records == measure::Records::all)
     engine_->share_particles();
   else
-    engine_->share_tracked();
+    engine_->share_tracked(records == measure::Records::this_rank);
   const measure::Measurement m = measure::measure(*world_, sums_);
   if (control_) control_->after_step(*world_, sums_, measuring ? &m : nullptr);
   return m;
