@@ -3,11 +3,9 @@
 // and the two measuring steps around it excluded), peak resident set size per particle, and the
 // mean number of contacts per sphere.
 //
-//   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--rolling-friction MU] [--particles N] [--steps S] [--threads
-//   T]
-//                       [--rebuild-every K] [--sort-every K] [--json] [--packing FILE] [--write-particles FILE] [--write-liggghts
-//                       FILE]
-//                       [--final-state FILE]
+//   granite_bench B1|B2 [--law hertz-mindlin|mindlin-deresiewicz] [--rolling-friction MU] [--particles N]
+//                       [--steps S] [--threads T] [--rebuild-every K] [--sort-every K] [--json]
+//                       [--packing FILE] [--write-particles FILE] [--write-liggghts FILE] [--final-state FILE]
 //
 // B2 starts from a packing stored in a text file (by default <build>/bench/b2-<N>.particles),
 // generated once with packing::random_packing in a child process (so that its memory does not

@@ -96,7 +96,7 @@ struct ContactSums {
     full = false;
   }
   // A part of the sums (a block's, summed on its own thread), added in the blocks' order. Its
-  // records move here: the part keeps none, so a snapshot's records are held once.
+  // records move here: the part keeps none, so a snapshot's records are not held twice past the step.
   void add_part(ContactSums& part) {
     fabric += part.fabric;
     contacts += part.contacts;
