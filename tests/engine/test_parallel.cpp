@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
+#include <utility>
 
 #include "granite/engine/simulation.hpp"
 #include "support/contact_harness.hpp"
@@ -147,4 +150,45 @@ TEST(Parallel, ForcesAcrossBlocksBalance) {
     ASSERT_GT(magnitudes, 0.0);
     EXPECT_LT(norm(total), 1e-12 * magnitudes) << "step " << step;
   }
+}
+
+// A measuring step's contact records are every touching contact once, in list order (by store
+// index i, then j), on any thread count: the blocks write them into the step's list at places as
+// long as their active pairs, some of which do not touch, and the gaps are closed after. Checked
+// against every pair of the packing, nearest image, at the measured time.
+TEST(Parallel, ContactRecordsAreEveryTouchingContactOnceInListOrder) {
+  const engine::Setup s = sheared_packing("hertz-mindlin");
+  for (const int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    Simulation sim(s);
+    sim.advance(150);
+    const ParticleStore& ps = sim.world().particles;
+    const std::vector<Body> before = ps.body;  // at the time the step measures
+    const Mat3 H = sim.world().cell->edges, to_fractions = inverse(H);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> touching;
+    for (std::uint32_t i = 0; i < before.size(); ++i)
+      for (std::uint32_t j = 0; j < before.size(); ++j) {
+        if (before[i].id >= before[j].id) continue;  // a pair's i has the lower id
+        Vec3 d = before[j].x - before[i].x;
+        const Vec3 f = to_fractions * d;
+        d -= H * Vec3{std::round(f.x), std::round(f.y), std::round(f.z)};
+        if (norm(d) < before[i].radius + before[j].radius) touching.emplace_back(i, j);
+      }
+    std::sort(touching.begin(), touching.end());
+    sim.step_and_measure(measure::Records::this_rank);  // one process: every record
+    const measure::ContactSums& sums = sim.last_sums();
+    ASSERT_GT(sim.blocks(), 1u);
+    ASSERT_LT(sums.records.size(), sim.active_pairs()) << "some evaluated pairs do not touch: the blocks leave gaps";
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> recorded;
+    for (const measure::ContactRecord& r : sums.records) {
+      recorded.emplace_back(r.i, r.j);
+      EXPECT_LT(norm(r.branch), before[r.i].radius + before[r.j].radius) << "a record of a contact that does not touch";
+    }
+    EXPECT_TRUE(std::is_sorted(recorded.begin(), recorded.end())) << threads << " threads";
+    EXPECT_EQ(recorded, touching) << threads << " threads";
+    EXPECT_EQ(static_cast<std::int64_t>(sums.records.size()), sums.contacts);
+    EXPECT_EQ(sums.record_histories.size(), sums.records.size() * sums.history_width);
+    EXPECT_GT(sums.history_width, 0u);
+  }
+  omp_set_num_threads(2);
 }

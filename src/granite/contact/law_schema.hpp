@@ -177,20 +177,32 @@ constexpr bool history_fully_declared() {
   return bytes == sizeof(typename Law::History);
 }
 
-// Appends a history's values to `to`, its declared fields in their order (a history holds doubles
-// only), and returns how many: what a contact record carries of its law's state.
+// How many doubles a history's declared fields hold (a history holds doubles only): what a
+// contact record carries of its law's state.
 template <class Law>
-std::size_t append_history(std::vector<double>& to, const typename Law::History& h) {
-  std::size_t width = 0;
+constexpr std::size_t history_width() {
+  static_assert(sizeof(typename Law::History) % sizeof(double) == 0);
+  return sizeof(typename Law::History) / sizeof(double);
+}
+
+// Writes a history's values from `to` on, its declared fields in their order, history_width<Law>()
+// of them.
+template <class Law>
+void write_history(double* to, const typename Law::History& h) {
   for_each_history_field<Law>([&](const auto& d) {
     const auto& field = h.*d.member;
     static_assert(sizeof(field) % sizeof(double) == 0);
-    std::array<double, sizeof(field) / sizeof(double)> values;
-    std::memcpy(values.data(), &field, sizeof(field));
-    to.insert(to.end(), values.begin(), values.end());
-    width += values.size();
+    std::memcpy(to, &field, sizeof(field));
+    to += sizeof(field) / sizeof(double);
   });
-  return width;
+}
+
+// Appends them to `to`, and returns how many.
+template <class Law>
+std::size_t append_history(std::vector<double>& to, const typename Law::History& h) {
+  to.resize(to.size() + history_width<Law>());
+  write_history<Law>(to.data() + to.size() - history_width<Law>(), h);
+  return history_width<Law>();
 }
 
 // Rotates every tangent vector of a history by `rotate` (a callable Vec3 -> Vec3): what a rigid

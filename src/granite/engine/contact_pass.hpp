@@ -53,13 +53,23 @@ struct Export {
   Vec3 force, torque;
 };
 
+// Where a block writes its contact records on a measuring step that keeps them: into the step's
+// list, at a place as long as its active pairs, which the engine closes up after the pass
+// (engine.cpp), so that a snapshot's records are held once.
+struct RecordWindow {
+  measure::ContactRecord* records = nullptr;
+  double* histories = nullptr;  // the law's history width of doubles a record
+  std::size_t count = 0;        // written
+};
+
 // What a block sums, then added over the blocks in order. Summed in a local and stored once, on a
 // cache line of its own: threads never write to the same line while they run.
 struct alignas(64) BlockTotals {
   double friction = 0.0, contact_damping = 0.0, boundary_power = 0.0;
   Mat3 force_branch, stiffness;
   std::optional<OverlapFault> fault;
-  measure::ContactSums measured;  // on a full measuring step: fabric, counts, energies, records
+  measure::ContactSums measured;  // on a full measuring step: fabric, counts, energies
+  RecordWindow records;           // on one that keeps the contact records
 };
 
 // One step's pair pass, as the engine hands it to the law's pass.
@@ -82,6 +92,8 @@ class ContactPassInterface {
   virtual std::unique_ptr<HistoryStore> make_histories() const = 0;
   // The rolling and twisting resistance's histories; null in a run without it.
   virtual std::unique_ptr<HistoryStore> make_resistance_histories() const = 0;
+  // The doubles of a contact record's history (contact::history_width).
+  virtual std::size_t record_history_width() const = 0;
   // Block b's active pairs: the forces on its own particles (their loads zeroed first), its export
   // slots, its totals. Blocks are evaluated in parallel; a block touches only its own particles,
   // its slots, its totals and its pairs' rows.
@@ -105,9 +117,11 @@ class ContactPass final : public ContactPassInterface {
     if (!resistance_.on()) return nullptr;
     return std::make_unique<LawHistories<contact::ResistanceHistories>>();
   }
+  std::size_t record_history_width() const override { return contact::history_width<Law>(); }
 
   void evaluate_block(const PairPassContext& step, const Block& block, BlockTotals& totals) const override {
     BlockTotals t;
+    t.records = {totals.records.records, totals.records.histories, 0};
     ParticleStore& ps = step.world.particles;
     std::fill(ps.load.begin() + block.first, ps.load.begin() + block.end, Load{});
     RowSum row;
@@ -479,8 +493,10 @@ class ContactPass final : public ContactPassInterface {
         std::atomic_ref<std::uint16_t>(full->per_particle[i]).fetch_add(1, std::memory_order_relaxed);
         std::atomic_ref<std::uint16_t>(full->per_particle[j]).fetch_add(1, std::memory_order_relaxed);
         if (full->keep_records) {
-          m.records.push_back({i, j, ps.position(i) + n * s.arm_i[l], -f, branch, 0, s.sliding[l] != 0.0});
-          m.history_width = contact::append_history<Law>(m.record_histories, history.get(c));
+          RecordWindow& out = t.records;
+          out.records[out.count] = {i, j, ps.position(i) + n * s.arm_i[l], -f, branch, 0, s.sliding[l] != 0.0};
+          contact::write_history<Law>(out.histories + out.count * contact::history_width<Law>(), history.get(c));
+          ++out.count;
         }
       }
     }

@@ -72,11 +72,11 @@ std::int64_t rank_fault_step(int rank) {
 
 namespace {
 
-// A block's totals as bytes: a fixed size but on a full measuring step (its records).
+// A block's totals as bytes, and on a full measuring step its measurements too: a fixed size.
 constexpr std::size_t fixed_totals_bytes = 3 * sizeof(double) + 2 * sizeof(Mat3) + 1 + sizeof(OverlapFault);
+constexpr std::size_t measured_totals_bytes = sizeof(Mat3) + 2 * sizeof(std::int64_t) + 4 * sizeof(double);
 
-// `records`: with the contact records and their histories.
-void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full, bool records) {
+void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full) {
   out.put(t.friction), out.put(t.contact_damping), out.put(t.boundary_power);
   out.put(t.force_branch), out.put(t.stiffness);
   out.put<std::uint8_t>(t.fault.has_value());
@@ -85,10 +85,9 @@ void pack_totals(BinaryWriter& out, const BlockTotals& t, bool full, bool record
   const measure::ContactSums& m = t.measured;
   out.put(m.fabric), out.put(m.contacts), out.put(m.sliding), out.put(m.normal_force);
   out.put(m.elastic_normal), out.put(m.elastic_tangential), out.put(m.elastic_rolling);
-  if (records) out.put(m.records), out.put(m.record_histories), out.put<std::uint64_t>(m.history_width);
 }
 
-void unpack_totals(BinaryReader& in, BlockTotals& t, bool full, bool records) {
+void unpack_totals(BinaryReader& in, BlockTotals& t, bool full) {
   t.friction = in.get<double>(), t.contact_damping = in.get<double>(), t.boundary_power = in.get<double>();
   t.force_branch = in.get<Mat3>(), t.stiffness = in.get<Mat3>();
   t.fault.reset();
@@ -100,10 +99,6 @@ void unpack_totals(BinaryReader& in, BlockTotals& t, bool full, bool records) {
   m.fabric = in.get<Mat3>(), m.contacts = in.get<std::int64_t>(), m.sliding = in.get<std::int64_t>();
   m.normal_force = in.get<double>();
   m.elastic_normal = in.get<double>(), m.elastic_tangential = in.get<double>(), m.elastic_rolling = in.get<double>();
-  m.records.clear(), m.record_histories.clear();  // another rank's block: its records stay there
-  if (!records) return;
-  in.get(m.records), in.get(m.record_histories);
-  m.history_width = in.get<std::uint64_t>();
 }
 
 }  // namespace
@@ -361,29 +356,20 @@ void Engine::send_exports() {
       [this](std::uint32_t s) { return exports_[s]; }, [this](std::uint32_t s, const Export& e) { exports_[s] = e; });
 }
 
-void Engine::share_block_totals(bool full, bool records) {
+void Engine::share_block_totals(bool full) {
+  const std::size_t block_bytes = fixed_totals_bytes + (full ? measured_totals_bytes : 0);
   BinaryWriter out;
-  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) pack_totals(out, totals_[b], full, records);
-  std::string all;
-  if (full) {
-    all = parallel::ranks().gather_all(out.bytes());
-  } else {  // each rank's part known in size: one gather, not two
-    const std::size_t ranks = share_.first_block.size() - 1;
-    std::vector<std::size_t> counts(ranks);
-    for (std::size_t r = 0; r < ranks; ++r) counts[r] = (share_.first_block[r + 1] - share_.first_block[r]) * fixed_totals_bytes;
-    all.assign(blocks_.size() * fixed_totals_bytes, '\0');
-    std::copy(out.bytes().begin(), out.bytes().end(), all.begin() + static_cast<std::ptrdiff_t>(first_own_block_ * fixed_totals_bytes));
-    parallel::ranks().gather_all(all.data(), counts);
-  }
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) pack_totals(out, totals_[b], full);
+  const std::size_t ranks = share_.first_block.size() - 1;
+  std::vector<std::size_t> counts(ranks);
+  for (std::size_t r = 0; r < ranks; ++r) counts[r] = (share_.first_block[r + 1] - share_.first_block[r]) * block_bytes;
+  std::string all(blocks_.size() * block_bytes, '\0');
+  std::copy(out.bytes().begin(), out.bytes().end(), all.begin() + static_cast<std::ptrdiff_t>(first_own_block_ * block_bytes));
+  parallel::ranks().gather_all(all.data(), counts);
   BinaryReader in(all);
-  BlockTotals theirs;
-  for (std::size_t b = 0; b < blocks_.size(); ++b) {
-    if (b >= first_own_block_ && b < end_own_block_) {
-      unpack_totals(in, theirs, full, records);  // this rank's own, as it sent them
-      continue;
-    }
-    unpack_totals(in, totals_[b], full, records);
-  }
+  BlockTotals theirs;  // this rank's own blocks, read past as they were sent
+  for (std::size_t b = 0; b < blocks_.size(); ++b)
+    unpack_totals(in, b >= first_own_block_ && b < end_own_block_ ? theirs : totals_[b], full);
 }
 
 std::size_t Engine::rank_first_block(std::size_t r) const { return share_.first_block[r]; }

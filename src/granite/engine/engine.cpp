@@ -169,21 +169,22 @@ void Engine::pair_forces(measure::ContactSums* sums) {
   // Static, as the integration: a thread keeps the same blocks, whose particles stay in its
   // core's caches (a dynamic schedule moved them between cores and cost a third of the speed).
   // A measuring step too: each block sums its own part, and the parts are added in block order.
+  const bool records = full && full->keep_records;
+  if (records) place_records(*full);
 #pragma omp parallel for schedule(static) if (b1 - b0 > 1)
   for (std::ptrdiff_t b = b0; b < b1; ++b) pass.evaluate_block(step, blocks_[b], totals_[b]);
+  if (records) close_up_records(*full);
   if (distributed_) {
-    share_block_totals(full != nullptr, full && !full->records_local);
+    share_block_totals(full != nullptr);
     if (full) send_contact_counts(full->per_particle);
+    if (records && !full->records_local) {  // every rank's, in rank order: the blocks' order
+      full->records = parallel::ranks().gather_all(full->records);
+      full->record_histories = parallel::ranks().gather_all(full->record_histories);
+      full->records.reserve(full->records.size() + wall_pairs_.size());
+      full->record_histories.reserve(full->record_histories.size() + wall_pairs_.size() * full->history_width);
+    }
   }
   double boundary_power = 0.0;
-  if (full && full->keep_records) {  // the whole list's size first (the walls' after), so that the parts are copied once
-    std::size_t records = wall_pairs_.size(), doubles = 0, width = 0;
-    for (const BlockTotals& t : totals_) {
-      records += t.measured.records.size(), doubles += t.measured.record_histories.size();
-      if (!t.measured.records.empty()) width = t.measured.history_width;
-    }
-    full->records.reserve(records), full->record_histories.reserve(doubles + wall_pairs_.size() * width);
-  }
   for (BlockTotals& t : totals_) {
     w_.energy.friction += t.friction;
     w_.energy.contact_damping += t.contact_damping;
@@ -193,6 +194,38 @@ void Engine::pair_forces(measure::ContactSums* sums) {
     if (t.fault && !overlap_fault_) overlap_fault_ = t.fault;
   }
   w_.energy.boundary_work += boundary_power * step.dt;
+}
+
+// A measuring step's contact records go straight into its list: each of this rank's blocks
+// writes from the place of its first active pair on (it has a record for each touching one), and
+// the gaps are closed after, in block order. The list holds them once, with room for the walls'.
+void Engine::place_records(measure::ContactSums& full) {
+  const std::size_t width = pass_->record_history_width();
+  std::size_t places = 0;
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) places += blocks_[b].end_active - blocks_[b].first_pair;
+  full.history_width = width;
+  full.records.clear(), full.record_histories.clear();
+  full.records.reserve(places + wall_pairs_.size()), full.record_histories.reserve((places + wall_pairs_.size()) * width);
+  full.records.resize(places), full.record_histories.resize(places * width);
+  std::size_t at = 0;
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) {
+    totals_[b].records = {full.records.data() + at, full.record_histories.data() + at * width, 0};
+    at += blocks_[b].end_active - blocks_[b].first_pair;
+  }
+}
+
+void Engine::close_up_records(measure::ContactSums& full) {
+  const std::size_t width = full.history_width;
+  std::size_t at = 0;
+  for (std::size_t b = first_own_block_; b < end_own_block_; ++b) {
+    const RecordWindow& written = totals_[b].records;
+    // Forward copies to places no later than their own: no record is overwritten before it is read.
+    std::copy(written.records, written.records + written.count, full.records.data() + at);
+    std::copy(written.histories, written.histories + written.count * width, full.record_histories.data() + at * width);
+    at += written.count;
+    totals_[b].records = {};
+  }
+  full.records.resize(at), full.record_histories.resize(at * width);
 }
 
 // ---- integration ------------------------------------------------------------------------------

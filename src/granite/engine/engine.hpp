@@ -159,6 +159,8 @@ class Engine {
 
   [[noreturn]] void report_overlap_fault() const;
   void pair_forces(measure::ContactSums* sums);
+  void place_records(measure::ContactSums& full);
+  void close_up_records(measure::ContactSums& full);
   void integrate();
   void integrate_block(std::size_t b);
   void sum_particles(measure::ContactSums& sums);
@@ -190,7 +192,7 @@ class Engine {
   void count_totals(std::size_t own_slots);
   void send_ghosts();
   void send_exports();
-  void share_block_totals(bool full, bool records);
+  void share_block_totals(bool full);
   void share_motion_totals();
   void share_glued_loads();
   void share_lists();

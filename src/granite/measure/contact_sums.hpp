@@ -95,9 +95,9 @@ struct ContactSums {
     force_branch = stiffness = Mat3{};
     full = false;
   }
-  // A part of the sums (a block's, summed on its own thread), added in the blocks' order. Its
-  // records move here: the part keeps none, so a snapshot's records are not held twice past the step.
-  void add_part(ContactSums& part) {
+  // A part of the sums (a block's, summed on its own thread), added in the blocks' order (its
+  // records are written into this list in place: engine.cpp).
+  void add_part(const ContactSums& part) {
     fabric += part.fabric;
     contacts += part.contacts;
     sliding += part.sliding;
@@ -105,10 +105,6 @@ struct ContactSums {
     elastic_normal += part.elastic_normal;
     elastic_tangential += part.elastic_tangential;
     elastic_rolling += part.elastic_rolling;
-    records.insert(records.end(), part.records.begin(), part.records.end());
-    record_histories.insert(record_histories.end(), part.record_histories.begin(), part.record_histories.end());
-    if (!part.records.empty()) history_width = part.history_width;
-    part.records = {}, part.record_histories = {};
   }
   // What every contact adds, sphere-sphere or wall.
   void add_state(bool at_coulomb_limit, double total_normal_force, double energy_normal, double energy_tangential) {
