@@ -154,7 +154,7 @@ py::object python_value(const toml::node& n) {
   if (const auto* a = n.as_array()) {
     py::list l;
     for (const toml::node& e : *a) l.append(python_value(e));
-    return std::move(l);
+    return l;
   }
   if (const auto* b = n.as_boolean()) return py::bool_(b->get());
   if (const auto* i = n.as_integer()) return py::int_(i->get());
