@@ -310,6 +310,35 @@ def test_a_rebalance_moves_blocks_between_ranks_and_keeps_the_bits(random_packin
             assert share["imbalance"] < 1.1, share  # 4 blocks on 3 ranks cannot do better than 1.5
 
 
+def test_a_start_cuts_the_blocks_again_by_cost_once_the_first_list_is_made(tmp_path):
+    """A start cuts the 64 blocks of 131,072 FCC spheres by particles (32 and 32), before any pair
+    is found. A pair belongs to the block of its lower id, so the first blocks hold more pairs: the
+    cut by cost, made at the first list although its imbalance is under the threshold, gives rank
+    0 fewer blocks, and the pairs found under the first cut go to their owners with the bits kept."""
+    (tmp_path / "fcc.toml").write_text(f"""name = "fcc-cut"
+{MATERIAL}
+[law]
+name = "hertz-mindlin"
+[packing]
+kind = "fcc"
+cubes = [32, 32, 32]
+radius = "1e-2cm"
+overlap = "9.3e-8m"
+[[stage]]
+name = "hold"
+steps = 20
+[output]
+interval = 10
+vtk = false
+""")
+    run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")
+    run_ok(2, "run", tmp_path / "fcc.toml", "--out", tmp_path / "two")
+    same_files(tmp_path / "one", tmp_path / "two", ["history.csv", "state.bin"])
+    share = json.loads((tmp_path / "two" / "summary.json").read_text())["ranks"]
+    assert share["cuts"] == 2 and share["blocks"][0] < share["blocks"][1] and sum(share["blocks"]) == 64, share
+    assert share["imbalance"] < share["rebalance_threshold"], share
+
+
 def test_the_free_fcc_array_has_the_same_bits_on_1_to_4_ranks(tmp_path):
     fcc_case(tmp_path / "fcc.toml")
     run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")

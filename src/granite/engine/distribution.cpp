@@ -162,9 +162,14 @@ bool Engine::cut_among_ranks() {
   if (!first_cut && !whole_list_) share_ranges(cost, &Engine::rank_first_block);  // a rank knows its own blocks' pairs
   if (!first_cut) share_.imbalance = cut_imbalance(cost, share_.first_block);
   // A new cut gives particles to other ranks: only where every rank holds their records and
-  // displacements current (a re-sort, a start, a load). Their pairs follow (make_blocks).
+  // displacements current (a re-sort, a start, a load). Their pairs follow (make_blocks). A cut
+  // made on an empty list (a start's, by the particles alone) is made again by cost at the first
+  // list, whatever the imbalance: a pair belongs to the block of its lower id, so blocks can differ
+  // in pairs where they do not in particles (bench/README.md, "The cut at a start").
+  const bool empty_list = whole_list_ && pairs_.size() == 0;  // the whole list: the same on every rank
   bool moved = false;
-  if (first_cut || (shared_ >= Shared::state && share_.imbalance > rebalance_threshold)) {
+  if (first_cut ||
+      (shared_ >= Shared::state && (share_.imbalance > rebalance_threshold || (cut_on_empty_list_ && !empty_list)))) {
     std::vector<std::size_t> first_block = cut_blocks(cost, group.size());
     const bool at_resort = w_.step > 0 && resort_due();  // not the constructor's sort
     if (std::vector<std::size_t> asked = test_cut(blocks_.size(), group.size()); !at_resort && !asked.empty())
@@ -173,6 +178,7 @@ bool Engine::cut_among_ranks() {
     if (first_cut || moved) ++share_.cuts;
     share_.first_block = std::move(first_block);
     share_.imbalance = cut_imbalance(cost, share_.first_block);
+    cut_on_empty_list_ = empty_list;
   }
   share_.largest_imbalance = std::max(share_.largest_imbalance, share_.imbalance);
   const std::size_t me = static_cast<std::size_t>(group.rank());

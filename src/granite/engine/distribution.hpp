@@ -4,9 +4,10 @@
 // The blocks (engine.hpp) are the unit: rank r evaluates the pairs of, and moves the particles of,
 // the blocks [first_block[r], first_block[r + 1]), a contiguous run of blocks along the
 // space-filling curve, so a subdomain of the periodic cell's fractional coordinates (the curve is
-// drawn over them). The runs are cut by the blocks' cost, their active pairs plus their particles,
-// and cut again at a re-sort when the costliest rank carries more than rebalance_threshold times
-// the mean. Whatever the cut, every block is evaluated as a lone process evaluates it, from the
+// drawn over them). The runs are cut by the blocks' cost, their active pairs plus their particles
+// (a start's first cut, before any pair is found, by the particles, made again by cost at the
+// first list), and cut again at a re-sort when the costliest rank carries more than
+// rebalance_threshold times the mean. Whatever the cut, every block is evaluated as a lone process evaluates it, from the
 // same records in the same order, and every sum over blocks is taken over all of them in block
 // order on every rank: the bits do not depend on the number of ranks (docs/architecture.md,
 // "Many processes").
@@ -96,7 +97,7 @@ struct RankShare {
   std::vector<Peer> peers;               // this rank's, those it exchanges anything with
   double imbalance = 1.0;                // the costliest rank's cost over the mean, at the last cut
   double largest_imbalance = 1.0;        // the largest seen at a cut or a re-sort
-  std::int64_t cuts = 0;                 // the first, and every rebalance that moved blocks to another rank
+  std::int64_t cuts = 0;                 // the first, and every later cut that moved blocks to another rank
   std::int64_t whole_shares = 0;         // of the whole state, or its records (distribution.hpp)
   parallel::Traffic whole_share_traffic;  // this rank's part of the traffic, in them
   std::int64_t halo_refreshes = 0;        // of the positions a rebuild or an inner-list update reads

@@ -153,6 +153,7 @@ class Engine {
   // everything to the next step or cut), or its own blocks' alone (distribution.hpp); always in
   // one process.
   bool whole_list_ = true;
+  bool cut_on_empty_list_ = false;  // the last cut was made before any pair was found (by the particles alone)
   // The step at which this rank raises a RankFault of its own (GRANITE_TEST_RANK_FAULT=RANK:STEP,
   // for the test that every rank stops when one fails alone); -1: none.
   std::int64_t rank_fault_step_ = -1;
