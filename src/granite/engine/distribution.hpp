@@ -7,10 +7,10 @@
 // drawn over them). The runs are cut by the blocks' cost, their active pairs plus their particles
 // (a start's first cut, before any pair is found, by the particles, made again by cost at the
 // first list), and cut again at a re-sort when the costliest rank carries more than
-// rebalance_threshold times the mean. Whatever the cut, every block is evaluated as a lone process evaluates it, from the
-// same records in the same order, and every sum over blocks is taken over all of them in block
-// order on every rank: the bits do not depend on the number of ranks (docs/architecture.md,
-// "Many processes").
+// rebalance_threshold times the mean. Whatever the cut, every block is evaluated as a lone process
+// evaluates it, from the same records in the same order, and every sum over blocks is taken over
+// all of them in block order on every rank: the bits do not depend on the number of ranks
+// (docs/architecture.md, "Many processes").
 //
 // Each rank holds every particle's record, and the pairs of its own blocks with their histories
 // (every rank's pairs only after a load or a share of the whole state, until its next step). At each step it
