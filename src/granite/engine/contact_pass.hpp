@@ -6,6 +6,9 @@
 // step. The law is copied in, with the run's rolling and twisting resistance, which adds its
 // moments to a batch once the law is done (contact/rolling_resistance.hpp); every other piece of
 // state is the engine's, handed in.
+// Past 500 lines (about 510): the class's gather, batch pass and scatter share its Batch lanes and
+// are read as one loop; the block structs before it (Block, Export, RecordWindow, BlockTotals,
+// PairPassContext) could go to a header of their own, a move left to a change without features.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
