@@ -6,9 +6,6 @@
 // step. The law is copied in, with the run's rolling and twisting resistance, which adds its
 // moments to a batch once the law is done (contact/rolling_resistance.hpp); every other piece of
 // state is the engine's, handed in.
-// Past 500 lines (about 510): the class's gather, batch pass and scatter share its Batch lanes and
-// are read as one loop; the block structs before it (Block, Export, RecordWindow, BlockTotals,
-// PairPassContext) could go to a header of their own, a move left to a change without features.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -28,65 +25,12 @@
 #include "granite/core/vec3.hpp"
 #include "granite/engine/contact_table.hpp"
 #include "granite/engine/history_table.hpp"
+#include "granite/engine/pair_blocks.hpp"
 #include "granite/engine/resistance_lanes.hpp"
 #include "granite/engine/world.hpp"
 #include "granite/measure/contact_sums.hpp"
 
 namespace granite::engine {
-
-// The first overlap beyond the world's limit found in a step.
-struct OverlapFault {
-  std::uint32_t i, j;  // j = UINT32_MAX: a wall, index `wall`
-  std::size_t wall;
-  double ratio;
-};
-
-// A block of consecutive particles and the listed pairs whose first particle it holds.
-struct Block {
-  std::uint32_t first = 0, end = 0;          // particles [first, end)
-  std::size_t first_pair = 0, end_pair = 0;  // pairs whose i it holds
-  std::size_t end_active = 0;                // [first_pair, end_active): the active ones
-  std::size_t first_export = 0;              // its first export slot
-  std::size_t first_import = 0, end_import = 0;
-  bool holds(std::uint32_t p) const { return p >= first && p < end; }
-};
-
-// The force and torque of a pair on its j when j lies in another block.
-struct Export {
-  Vec3 force, torque;
-};
-
-// Where a block writes its contact records on a measuring step that keeps them: into the step's
-// list, at a place as long as its active pairs, which the engine closes up after the pass
-// (engine.cpp), so that a snapshot's records are held once.
-struct RecordWindow {
-  measure::ContactRecord* records = nullptr;
-  double* histories = nullptr;  // the law's history width of doubles a record
-  std::size_t count = 0;        // written
-};
-
-// What a block sums, then added over the blocks in order. Summed in a local and stored once, on a
-// cache line of its own: threads never write to the same line while they run.
-struct alignas(64) BlockTotals {
-  double friction = 0.0, contact_damping = 0.0, boundary_power = 0.0;
-  Mat3 force_branch, stiffness;
-  std::optional<OverlapFault> fault;
-  measure::ContactSums measured;  // on a full measuring step: fabric, counts, energies
-  RecordWindow records;           // on one that keeps the contact records
-};
-
-// One step's pair pass, as the engine hands it to the law's pass.
-struct PairPassContext {
-  World& world;
-  ContactTable<Pair>& pairs;
-  std::vector<Export>& exports;
-  bool periodic;
-  Mat3 H, L;  // the cell's edges and velocity gradient (zero without a cell)
-  Mat3 L_last;  // the cell's velocity gradient of the last step: the pairs' relative motion in it
-  double dt;
-  bool stress;                 // a measuring step: sum the stress and stiffness
-  measure::ContactSums* full;  // a full measuring step: its sums (the per-particle counts)
-};
 
 class ContactPassInterface {
  public:
@@ -178,8 +122,10 @@ class ContactPass final : public ContactPassInterface {
       const Vec3 wi = ps.spin(i);
       const contact::ContactKinematics k =
           contact::contact_kinematics(-wall.normal, ps.radius(i) - gap, ps.velocity(i) - wall.velocity, wi * arm, Vec3{}, wi, dt);
-      if (k.overlap > w.overlap_limit * ps.radius(i) && !fault) fault = OverlapFault{i, UINT32_MAX, pair.wall, k.overlap / ps.radius(i)};
-      const contact::PairProperties props = contact::reduce(w.elastic_wall(ps.material(i), pair.wall), 1.0 / ps.radius(i), 1.0 / ps.mass(i));
+      if (k.overlap > w.overlap_limit * ps.radius(i) && !fault)
+        fault = OverlapFault{i, UINT32_MAX, pair.wall, k.overlap / ps.radius(i)};
+      const contact::PairProperties props =
+          contact::reduce(w.elastic_wall(ps.material(i), pair.wall), 1.0 / ps.radius(i), 1.0 / ps.mass(i));
       History h = history.get(c);
       const contact::ContactResult r = law_.evaluate(k, props, h);
       history.set(c, h);
@@ -191,8 +137,17 @@ class ContactPass final : public ContactPassInterface {
       w.energy.contact_damping += r.damping_work;
       if (resistance) {  // the wall neither spins nor moves in rotation: I_j infinite
         const double mass = ps.mass(i), inertia = ps.inertia(i), radius = ps.radius(i);
-        const contact::ResistanceInput in{k.normal, wi, k.twist, dt, r.normal_force, radius, k.overlap, r.normal_stiffness,
-                                          r.tangential_stiffness, inertia + mass * radius * radius, inertia};
+        const contact::ResistanceInput in{k.normal,
+                                          wi,
+                                          k.twist,
+                                          dt,
+                                          r.normal_force,
+                                          radius,
+                                          k.overlap,
+                                          r.normal_stiffness,
+                                          r.tangential_stiffness,
+                                          inertia + mass * radius * radius,
+                                          inertia};
         contact::ResistanceHistory rh = resistance->get(c);
         const contact::ResistanceResult m = contact::resist(resistance_, in, rh);
         resistance->set(c, rh);
@@ -257,7 +212,8 @@ class ContactPass final : public ContactPassInterface {
   // Loads what a batch of pairs needs from the particles. Scalar loads: on the AMD machine these
   // figures come from, AVX-512 gathers were slower than the loads they replace (bench/README.md).
   template <bool one_material>
-  [[gnu::optimize("no-tree-vectorize")]] static void gather(const PairPassContext& step, Batch& s, std::size_t c0, std::size_t count) {
+  [[gnu::optimize("no-tree-vectorize")]] static void gather(const PairPassContext& step, Batch& s, std::size_t c0,
+                                                            std::size_t count) {
     const ParticleStore& ps = step.world.particles;
     const std::vector<Pair>& keys = step.pairs.keys();
     const Pair* pairs = keys.data() + c0;
@@ -387,12 +343,32 @@ class ContactPass final : public ContactPassInterface {
   // releases what its springs stored. The vectorised loop (resistance_lanes.hpp), then the scalar
   // step for the lanes it flagged.
   void resist_batch(Batch& s, ResistanceTable& history, std::size_t c0, std::size_t count, double dt) const {
-    const ResistanceLanes lanes{s.normal.x, s.normal.y, s.normal.z,
-                                s.spin_i.x, s.spin_i.y, s.spin_i.z, s.spin_j.x, s.spin_j.y, s.spin_j.z,
-                                s.radius_i, s.radius_j, s.mass_i, s.mass_j,
-                                s.normal_force, s.overlap, s.normal_stiffness, s.tangential_stiffness, s.touching,
-                                s.torque_i.x, s.torque_i.y, s.torque_i.z, s.torque_j.x, s.torque_j.y, s.torque_j.z,
-                                s.friction_work, s.damping_work};
+    const ResistanceLanes lanes{s.normal.x,
+                                s.normal.y,
+                                s.normal.z,
+                                s.spin_i.x,
+                                s.spin_i.y,
+                                s.spin_i.z,
+                                s.spin_j.x,
+                                s.spin_j.y,
+                                s.spin_j.z,
+                                s.radius_i,
+                                s.radius_j,
+                                s.mass_i,
+                                s.mass_j,
+                                s.normal_force,
+                                s.overlap,
+                                s.normal_stiffness,
+                                s.tangential_stiffness,
+                                s.touching,
+                                s.torque_i.x,
+                                s.torque_i.y,
+                                s.torque_i.z,
+                                s.torque_j.x,
+                                s.torque_j.y,
+                                s.torque_j.z,
+                                s.friction_work,
+                                s.damping_work};
     resist_lanes(resistance_, lanes, history.columns(c0), s.redo, count, dt);
     for (std::size_t l = 0; l < count; ++l)
       if (s.redo[l] != 0) {
@@ -425,7 +401,8 @@ class ContactPass final : public ContactPassInterface {
   }
 
   [[gnu::always_inline]] static contact::PairProperties properties(const Batch& s, std::size_t l) {
-    return contact::reduce_spheres({s.young[l], s.shear[l], s.friction[l]}, s.radius_i[l], s.radius_j[l], s.mass_i[l], s.mass_j[l]);
+    return contact::reduce_spheres({s.young[l], s.shear[l], s.friction[l]}, s.radius_i[l], s.radius_j[l], s.mass_i[l],
+                                   s.mass_j[l]);
   }
 
   // The force and torque on a row's particle i, summed over its pairs and added once: a row's
@@ -483,7 +460,8 @@ class ContactPass final : public ContactPassInterface {
       if (deforming) t.boundary_power -= dot(-f, step.L * branch);
       if (step.stress) {
         t.force_branch += outer(-f, branch);
-        measure::add_contact_stiffness(t.stiffness, s.normal.get(l), s.distance[l], s.normal_stiffness[l], s.tangential_stiffness[l]);
+        measure::add_contact_stiffness(t.stiffness, s.normal.get(l), s.distance[l], s.normal_stiffness[l],
+                                       s.tangential_stiffness[l]);
       }
       if (full) {  // this block's part; the counts per particle are shared, so added atomically
         measure::ContactSums& m = t.measured;

@@ -35,7 +35,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "granite/engine/contact_pass.hpp"
+#include "granite/engine/pair_blocks.hpp"
 #include "granite/engine/particles.hpp"
 #include "granite/parallel/ranks.hpp"
 
