@@ -1,7 +1,7 @@
 #pragma once
 // The case file's keys, declared once per section: what each key holds (its quantity and bounds),
 // its default as users see it, which kinds of its section read it (packing and control kinds), and
-// one line of documentation. The case reader (case_file.cpp) takes from here its unknown-key
+// one line of documentation. The case reader (case_reader.hpp) takes from here its unknown-key
 // check, its other-kind check, and the unit and bounds of every value it reads; the reference
 // tables of docs/case-file.md are printed from here (case_reference.hpp; a test compares). The
 // [law] section is the laws' own schemas (contact/law_schema.hpp).
