@@ -212,6 +212,15 @@ def same_snapshots(one, out):
         assert mine[name] == theirs[name], f"{name} differs between {one.name} and {out.name}"
 
 
+def test_a_random_packing_grown_on_2_ranks_is_one_process_s(random_packing):
+    """The packing's own runs are distributed: each rank's copy of the particles is current only for
+    those it moves, so the packing must be taken from the whole state, or each rank would start the
+    case from a packing of its own (the history would part from one process's at its first row)."""
+    work = random_packing
+    run_ok(0, "run", work / "prepare.toml", "--out", work / "prepared-one")
+    same_files(work / "prepared-one", work / "prepared", ["history.csv", "state.bin"])
+
+
 def test_a_sheared_random_packing_has_the_same_bits_on_1_to_4_ranks(random_packing):
     work = random_packing
     run_ok(0, "run", work / "shear.toml", "--out", work / "one")

@@ -215,6 +215,9 @@ RandomPacking random_packing(const RandomPackingSpec& spec, const PackingProgres
   // together, so the contact geometry is the same and the Hertz stress, which depends on
   // overlap / radius only, is unchanged.
   RandomPacking out;
+  // Under MPI each rank's records are current only for the particles it moves and its ghosts:
+  // every rank takes the packing from the whole state, so every rank's case starts from the same one.
+  sim.share_particles();
   const double back = 1.0 / growth;
   out.cell = setup.cell;
   out.cell.edges = out.cell.edges * back;
