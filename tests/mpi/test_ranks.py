@@ -621,6 +621,55 @@ progress = false
         assert wall_rows[:-1] == [0] * (ranks - 1) and wall_rows[-1] > 10, wall_rows
 
 
+def test_a_deposit_under_gravity_with_rolling_resistance_has_the_same_bits_on_3_ranks(tmp_path):
+    """5,000 spheres of a gas fall under gravity onto a floor, in a cell periodic along x and y
+    (3 blocks), with rolling resistance: contacts form everywhere, the lists are rebuilt hundreds of
+    times, the re-sorts move blocks between ranks as the spheres settle, and the wall contacts
+    grow."""
+    (tmp_path / "deposit.toml").write_text(f"""name = "deposit"
+{MATERIAL}
+[law]
+name = "hertz-mindlin"
+[law.rolling]
+model = "epsd"
+friction = 0.1
+[cell]
+size = ["4e-3m", "4e-3m", "5e-3m"]
+periodic_axes = "xy"
+[packing]
+kind = "gas"
+count = 5000
+min_radius = "0.8e-4m"
+max_radius = "1.2e-4m"
+seed = 11
+[[wall]]
+name = "floor"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+[[wall]]
+name = "lid"
+point = [0, 0, "5e-3m"]
+normal = [0, 0, -1]
+[integration]
+local_damping = 0.05
+gravity = [0, 0, "-1e4m/s2"]
+[[stage]]
+name = "fall"
+steps = 40000
+[output]
+interval = 1000
+vtk_interval = 10000
+progress = false
+""")
+    run_ok(0, "run", tmp_path / "deposit.toml", "--out", tmp_path / "one")
+    summary = json.loads((tmp_path / "one" / "summary.json").read_text())
+    assert summary["counts"]["neighbour_rebuilds"] > 100 and summary["counts"]["wall_contacts"] > 100, summary["counts"]
+    assert summary["final"]["sliding_fraction"] > 0.1
+    run_ok(3, "run", tmp_path / "deposit.toml", "--out", tmp_path / "three")
+    same_files(tmp_path / "one", tmp_path / "three", ["history.csv", "walls.csv", "state.bin", "vtk/snapshots.pvd"])
+    same_snapshots(tmp_path / "one", tmp_path / "three")
+
+
 def test_ranks_without_a_block_are_said_and_change_nothing(tmp_path):
     fcc_case(tmp_path / "fcc.toml", cubes=2)
     run_ok(0, "run", tmp_path / "fcc.toml", "--out", tmp_path / "one")
