@@ -255,6 +255,46 @@ def test_a_sheared_random_packing_has_the_same_bits_on_1_to_4_ranks(random_packi
         assert sorted(p.name for p in out.iterdir()) == sorted(p.name for p in one.iterdir())
 
 
+def test_a_cell_sheared_past_a_shear_strain_of_2_has_the_same_bits_on_3_ranks(random_packing):
+    """The subdomains are runs of the curve in the cell's fractional coordinates, so they deform
+    with it: the packing loosened while sheared, then sheared at constant volume to a shear strain
+    of 2.1 (the cell's edges 64 degrees off their start), with rebuilds throughout, whose halos
+    are found among the images of a strongly skewed cell."""
+    work = random_packing
+    (work / "skewed.toml").write_text(f"""name = "skewed"
+{MATERIAL}
+[law]
+name = "hertz-mindlin"
+[packing]
+kind = "file"
+from = "prepared"
+[integration]
+local_damping = 0.05
+[[stage]]
+name = "loosen"
+steps = 8000
+velocity_gradient = [[0, 3e3, 0], [0, 600, 0], [0, 0, 0]]
+[[stage]]
+name = "shear"
+steps = 12000
+velocity_gradient = [[0, 6e3, 0], [0, 0, 0], [0, 0, 0]]
+[output]
+interval = 500
+vtk_interval = 5000
+progress = false
+""")
+    run_ok(0, "run", work / "skewed.toml", "--out", work / "skewed-one")
+    one = work / "skewed-one"
+    summary = json.loads((one / "summary.json").read_text())
+    assert summary["counts"]["neighbour_rebuilds"] > 50
+    last = (one / "history.csv").read_text().splitlines()[-1].split(",")
+    header = (one / "history.csv").read_text().splitlines()[0].split(",")
+    assert -2.0 * float(last[header.index("strain_xy")]) > 2.0, "the cell must be sheared past a shear strain of 2"
+    run_ok(3, "run", work / "skewed.toml", "--out", work / "skewed-three")
+    same_files(one, work / "skewed-three", ["history.csv", "state.bin", "vtk/snapshots.pvd"])
+    same_snapshots(one, work / "skewed-three")
+
+
 def test_rebuilds_and_inner_list_updates_read_only_the_halo_and_keep_the_bits(random_packing):
     """The shear with a thicker skin: the lists last, so inner-list updates come between the
     rebuilds. Neither shares the particles' records any more: a rebuild brings each rank the
