@@ -534,11 +534,13 @@ class Simulation final : public engine::RunObserver {
       report = engine::run_stages(*sim_, setup_.stages, setup_.output, *this, state_, pause);
       sim_->share_particles();                // read between runs on every rank
     } catch (const engine::Interrupted& e) {  // agreed by every rank
+      sim_->share_particles();                // what the script reads next: the whole state, on every rank
       wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       PyErr_SetString(PyExc_KeyboardInterrupt, e.what());
       throw py::error_already_set();
     } catch (const std::exception& e) {
       end_every_rank_if_alone(e);
+      sim_->share_particles();  // every rank failed at this step: the state there, whole on every rank
       throw;
     }
     wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -97,18 +97,56 @@ def test_a_fault_every_rank_finds_raises_on_every_rank(tmp_path):
     fcc_case(tmp_path / "fcc.toml", cubes=11)
     text = (tmp_path / "fcc.toml").read_text().replace("[integration]\n", "[integration]\ntime_step = 5e-7\nallow_unstable_time_step = true\n")
     (tmp_path / "unstable.toml").write_text(text)
-    # Each rank says what it caught in a file of its own (the ranks' standard outputs interleave).
-    script = ("import sys, granite\ntry:\n    granite.Simulation(granite.Case.from_toml(sys.argv[1]), out=sys.argv[2]).run()\n"
-              "except granite.NumericalFault as e:\n"
-              "    open(sys.argv[2] + '-caught-' + str(granite.rank()), 'w').write(str(e).split(' overlap by')[0])\n")
+    # Each rank says what it caught in a file of its own (the ranks' standard outputs interleave),
+    # with what it reads of the state at the fault: the whole state on every rank, with an output
+    # directory (where fault.bin is written) or without one.
+    script = ("import hashlib, sys, granite\nout = sys.argv[2] if sys.argv[3] == 'out' else None\n"
+              "sim = granite.Simulation(granite.Case.from_toml(sys.argv[1]), out=out)\n"
+              "try:\n    sim.run()\nexcept granite.NumericalFault as e:\n"
+              "    read = hashlib.sha256(sim.positions.tobytes() + sim.velocities.tobytes()).hexdigest()\n"
+              "    open(sys.argv[2] + '-caught-' + str(granite.rank()), 'w').write(str(e).split(' overlap by')[0] + read)\n")
     (tmp_path / "script.py").write_text(script)
-    one = python(0, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / "one")
-    many = python(3, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / "three", timeout=300)
-    assert one.returncode == 0 and many.returncode == 0, many.stderr[-3000:]
+    one = python(0, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / "one", "out")
+    assert one.returncode == 0, one.stderr[-3000:]
     said = (tmp_path / "one-caught-0").read_text()
     assert said.startswith("runaway overlap: particles")
-    assert all((tmp_path / f"three-caught-{r}").read_text() == said for r in range(3))
+    for name, out in (("three", "out"), ("three-no-out", "none")):
+        many = python(3, tmp_path / "script.py", tmp_path / "unstable.toml", tmp_path / name, out, timeout=300)
+        assert many.returncode == 0, many.stderr[-3000:]
+        assert all((tmp_path / f"{name}-caught-{r}").read_text() == said for r in range(3)), name
     assert filecmp.cmp(tmp_path / "one" / "fault.bin", tmp_path / "three" / "fault.bin", shallow=False)
+
+
+def test_an_interrupt_leaves_the_whole_state_on_every_rank(tmp_path):
+    """SIGINT on rank 0 alone, from its on_output: every rank agrees on it and raises
+    KeyboardInterrupt at the same step, and what the script reads next is the whole state there on
+    every rank (each rank moved only its own particles), as save writes it."""
+    fcc_case(tmp_path / "fcc.toml", cubes=11)
+    script = """
+import hashlib, os, signal, sys, granite
+rank = granite.rank()
+def interrupt(row):
+    if rank == 0 and row["step"] >= 300:
+        os.kill(os.getpid(), signal.SIGINT)
+sim = granite.Simulation(granite.Case.from_toml(sys.argv[1]), on_output=interrupt)
+try:
+    sim.run()
+    raise SystemExit("the run was not interrupted")
+except KeyboardInterrupt:
+    pass
+read = hashlib.sha256(sim.positions.tobytes() + sim.velocities.tobytes() + sim.forces.tobytes()).hexdigest()
+sim.save(sys.argv[2] + "/interrupted.bin")
+saved = granite.Simulation.load(sys.argv[2] + "/interrupted.bin")
+kept = hashlib.sha256(saved.positions.tobytes() + saved.velocities.tobytes() + saved.forces.tobytes()).hexdigest()
+open(sys.argv[2] + "/read-" + str(rank), "w").write(f"{sim.current_step} {read} {kept}")
+"""
+    (tmp_path / "script.py").write_text(script)
+    done = python(2, tmp_path / "script.py", tmp_path / "fcc.toml", tmp_path, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    read = [(tmp_path / f"read-{r}").read_text().split() for r in range(2)]
+    assert read[0] == read[1], read
+    step, seen, saved = read[0]
+    assert int(step) > 300 and seen == saved, read[0]
 
 
 def test_a_refused_output_directory_is_left_alone(tmp_path):
