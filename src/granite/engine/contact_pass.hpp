@@ -122,10 +122,8 @@ class ContactPass final : public ContactPassInterface {
       const Vec3 wi = ps.spin(i);
       const contact::ContactKinematics k =
           contact::contact_kinematics(-wall.normal, ps.radius(i) - gap, ps.velocity(i) - wall.velocity, wi * arm, Vec3{}, wi, dt);
-      if (k.overlap > w.overlap_limit * ps.radius(i) && !fault)
-        fault = OverlapFault{i, UINT32_MAX, pair.wall, k.overlap / ps.radius(i)};
-      const contact::PairProperties props =
-          contact::reduce(w.elastic_wall(ps.material(i), pair.wall), 1.0 / ps.radius(i), 1.0 / ps.mass(i));
+      if (k.overlap > w.overlap_limit * ps.radius(i) && !fault) fault = OverlapFault{i, UINT32_MAX, pair.wall, k.overlap / ps.radius(i)};
+      const contact::PairProperties props = contact::reduce(w.elastic_wall(ps.material(i), pair.wall), 1.0 / ps.radius(i), 1.0 / ps.mass(i));
       History h = history.get(c);
       const contact::ContactResult r = law_.evaluate(k, props, h);
       history.set(c, h);
@@ -137,17 +135,8 @@ class ContactPass final : public ContactPassInterface {
       w.energy.contact_damping += r.damping_work;
       if (resistance) {  // the wall neither spins nor moves in rotation: I_j infinite
         const double mass = ps.mass(i), inertia = ps.inertia(i), radius = ps.radius(i);
-        const contact::ResistanceInput in{k.normal,
-                                          wi,
-                                          k.twist,
-                                          dt,
-                                          r.normal_force,
-                                          radius,
-                                          k.overlap,
-                                          r.normal_stiffness,
-                                          r.tangential_stiffness,
-                                          inertia + mass * radius * radius,
-                                          inertia};
+        const contact::ResistanceInput in{k.normal, wi, k.twist, dt, r.normal_force, radius, k.overlap, r.normal_stiffness,
+                                          r.tangential_stiffness, inertia + mass * radius * radius, inertia};
         contact::ResistanceHistory rh = resistance->get(c);
         const contact::ResistanceResult m = contact::resist(resistance_, in, rh);
         resistance->set(c, rh);
@@ -212,8 +201,7 @@ class ContactPass final : public ContactPassInterface {
   // Loads what a batch of pairs needs from the particles. Scalar loads: on the AMD machine these
   // figures come from, AVX-512 gathers were slower than the loads they replace (bench/README.md).
   template <bool one_material>
-  [[gnu::optimize("no-tree-vectorize")]] static void gather(const PairPassContext& step, Batch& s, std::size_t c0,
-                                                            std::size_t count) {
+  [[gnu::optimize("no-tree-vectorize")]] static void gather(const PairPassContext& step, Batch& s, std::size_t c0, std::size_t count) {
     const ParticleStore& ps = step.world.particles;
     const std::vector<Pair>& keys = step.pairs.keys();
     const Pair* pairs = keys.data() + c0;
@@ -343,32 +331,12 @@ class ContactPass final : public ContactPassInterface {
   // releases what its springs stored. The vectorised loop (resistance_lanes.hpp), then the scalar
   // step for the lanes it flagged.
   void resist_batch(Batch& s, ResistanceTable& history, std::size_t c0, std::size_t count, double dt) const {
-    const ResistanceLanes lanes{s.normal.x,
-                                s.normal.y,
-                                s.normal.z,
-                                s.spin_i.x,
-                                s.spin_i.y,
-                                s.spin_i.z,
-                                s.spin_j.x,
-                                s.spin_j.y,
-                                s.spin_j.z,
-                                s.radius_i,
-                                s.radius_j,
-                                s.mass_i,
-                                s.mass_j,
-                                s.normal_force,
-                                s.overlap,
-                                s.normal_stiffness,
-                                s.tangential_stiffness,
-                                s.touching,
-                                s.torque_i.x,
-                                s.torque_i.y,
-                                s.torque_i.z,
-                                s.torque_j.x,
-                                s.torque_j.y,
-                                s.torque_j.z,
-                                s.friction_work,
-                                s.damping_work};
+    const ResistanceLanes lanes{s.normal.x, s.normal.y, s.normal.z,
+                                s.spin_i.x, s.spin_i.y, s.spin_i.z, s.spin_j.x, s.spin_j.y, s.spin_j.z,
+                                s.radius_i, s.radius_j, s.mass_i, s.mass_j,
+                                s.normal_force, s.overlap, s.normal_stiffness, s.tangential_stiffness, s.touching,
+                                s.torque_i.x, s.torque_i.y, s.torque_i.z, s.torque_j.x, s.torque_j.y, s.torque_j.z,
+                                s.friction_work, s.damping_work};
     resist_lanes(resistance_, lanes, history.columns(c0), s.redo, count, dt);
     for (std::size_t l = 0; l < count; ++l)
       if (s.redo[l] != 0) {
@@ -401,8 +369,7 @@ class ContactPass final : public ContactPassInterface {
   }
 
   [[gnu::always_inline]] static contact::PairProperties properties(const Batch& s, std::size_t l) {
-    return contact::reduce_spheres({s.young[l], s.shear[l], s.friction[l]}, s.radius_i[l], s.radius_j[l], s.mass_i[l],
-                                   s.mass_j[l]);
+    return contact::reduce_spheres({s.young[l], s.shear[l], s.friction[l]}, s.radius_i[l], s.radius_j[l], s.mass_i[l], s.mass_j[l]);
   }
 
   // The force and torque on a row's particle i, summed over its pairs and added once: a row's
@@ -460,8 +427,7 @@ class ContactPass final : public ContactPassInterface {
       if (deforming) t.boundary_power -= dot(-f, step.L * branch);
       if (step.stress) {
         t.force_branch += outer(-f, branch);
-        measure::add_contact_stiffness(t.stiffness, s.normal.get(l), s.distance[l], s.normal_stiffness[l],
-                                       s.tangential_stiffness[l]);
+        measure::add_contact_stiffness(t.stiffness, s.normal.get(l), s.distance[l], s.normal_stiffness[l], s.tangential_stiffness[l]);
       }
       if (full) {  // this block's part; the counts per particle are shared, so added atomically
         measure::ContactSums& m = t.measured;

@@ -63,7 +63,7 @@ struct PairPassContext {
   ContactTable<Pair>& pairs;
   std::vector<Export>& exports;
   bool periodic;
-  Mat3 H, L;    // the cell's edges and velocity gradient (zero without a cell)
+  Mat3 H, L;  // the cell's edges and velocity gradient (zero without a cell)
   Mat3 L_last;  // the cell's velocity gradient of the last step: the pairs' relative motion in it
   double dt;
   bool stress;                 // a measuring step: sum the stress and stiffness
