@@ -25,8 +25,9 @@
 // in block order (measuring.cpp), and it brings every rank the tracked particles' records only
 // (at a snapshot, those listed against a wall too). The particles' records are shared (each
 // rank's part to every rank) where a step reads all of them: a re-sort (with the displacements),
-// a checkpoint, and a measuring step whose reader takes every record (the Python module's
-// contacts, a script's on_output).
+// a checkpoint, a measuring step whose reader takes every record (the Python module's
+// contacts, a script's on_output), and a reader of the whole run between steps (the end of a
+// random packing's growth, of a Python script's call).
 // At a re-sort, and at a new cut, a rank sends each of its pairs, with its history, to the rank
 // that now moves its first particle; at a checkpoint every rank's pairs go to rank 0, which
 // writes it.
