@@ -5,7 +5,7 @@
 // and picks up where it stopped; the GIL is released while it steps and taken only to call the
 // script's on_output. A change of the case between stages rebuilds the simulation from the case
 // and loads the running state into it, as a checkpoint's resume does.
-// Past 500 lines (about 560): one class whose parts, the runs, the change between stages, the read
+// Past 500 lines (about 630): one class whose parts, the runs, the change between stages, the read
 // access and the observer's hooks, share one state (the simulation, its run state, its files and
 // what it measured); the helpers it alone uses sit above it.
 #include <fmt/format.h>
