@@ -3,6 +3,7 @@ and any thread count, its checkpoints resume on another P, rank 0 writes every f
 failure on any rank ends every rank with the CLI's exit code (docs/architecture.md, "Many
 processes"). CTest runs this file where the build has MPI, with GRANITE_BINARY and GRANITE_MPIEXEC;
 the ranks are oversubscribed on a machine with fewer cores."""
+import csv
 import filecmp
 import json
 import os
@@ -287,9 +288,9 @@ progress = false
     one = work / "skewed-one"
     summary = json.loads((one / "summary.json").read_text())
     assert summary["counts"]["neighbour_rebuilds"] > 50
-    last = (one / "history.csv").read_text().splitlines()[-1].split(",")
-    header = (one / "history.csv").read_text().splitlines()[0].split(",")
-    assert -2.0 * float(last[header.index("strain_xy")]) > 2.0, "the cell must be sheared past a shear strain of 2"
+    with open(one / "history.csv", newline="") as f:
+        last = list(csv.DictReader(f))[-1]
+    assert -2.0 * float(last["strain_xy"]) > 2.0, "the cell must be sheared past a shear strain of 2"
     run_ok(3, "run", work / "skewed.toml", "--out", work / "skewed-three")
     same_files(one, work / "skewed-three", ["history.csv", "state.bin", "vtk/snapshots.pvd"])
     same_snapshots(one, work / "skewed-three")
